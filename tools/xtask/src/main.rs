@@ -1,0 +1,233 @@
+//! `cargo xtask`: the gaitlab workspace's developer tasks (HOST side only).
+//!
+//! - `cargo xtask ci` runs exactly what CI runs (`.ci/run` calls nothing else);
+//!   the list of steps is the table [`ci::CI`].
+//! - `cargo xtask golden [--bless]` runs the golden-file tests, and with
+//!   `--bless` lets them rewrite their files.
+//! - `cargo xtask bench [NAME]` runs one benchmark of [`BENCHES`], or lists them.
+//!
+//! Everything is driven through `std::process::Command`; every command runs
+//! from the workspace root, whatever the caller's directory.
+
+#![forbid(unsafe_code)]
+
+mod ci;
+mod workspace;
+
+use std::ffi::OsString;
+use std::path::{Path, PathBuf};
+use std::process::{Command, ExitCode};
+
+use anyhow::{Context, Result, bail};
+use clap::{Parser, Subcommand};
+
+/// Environment variable that lets golden tests rewrite their committed files
+/// (when set to `1`); every golden test in the workspace reads this name.
+pub const BLESS_ENV: &str = "GAITLAB_BLESS";
+
+/// The substring that names a golden test: `cargo test` runs the tests whose
+/// names contain it.
+const GOLDEN_FILTER: &str = "golden";
+
+/// A benchmark that `cargo xtask bench NAME` can run.
+struct Bench {
+    /// The name given on the command line.
+    name: &'static str,
+    /// The workspace package that holds the bench target.
+    package: &'static str,
+    /// The bench target (`benches/TARGET.rs`) inside that package.
+    target: &'static str,
+}
+
+/// The benchmarks `cargo xtask bench` knows, in the order it lists them.
+const BENCHES: &[Bench] = &[Bench {
+    name: "fuzzy",
+    package: "fuzzy-nostd",
+    target: "fuzzy",
+}];
+
+/// Developer tasks for the gaitlab workspace.
+#[derive(Parser)]
+#[command(name = "cargo xtask", bin_name = "cargo xtask", version)]
+struct Cli {
+    /// The task to run.
+    #[command(subcommand)]
+    task: Task,
+}
+
+/// The tasks `cargo xtask` can run.
+#[derive(Subcommand)]
+enum Task {
+    /// Run exactly what CI runs, in order, stopping at the first failure.
+    ///
+    /// Ensures the rustup target thumbv7em-none-eabihf, then runs
+    /// `cargo fmt --all --check`, `cargo clippy --workspace --all-targets -- -D warnings`,
+    /// `cargo test --workspace`, and builds every `#![no_std]` workspace package for
+    /// thumbv7em-none-eabihf with `--no-default-features`.
+    Ci,
+    /// Run the golden-file tests (`cargo test --workspace golden`).
+    Golden {
+        /// Let the tests rewrite their golden files (sets GAITLAB_BLESS=1), then show `git diff --stat`.
+        #[arg(long)]
+        bless: bool,
+    },
+    /// Run a benchmark with `cargo bench`; without a name, list the benchmarks.
+    Bench {
+        /// The benchmark to run (see `cargo xtask bench` for the list).
+        name: Option<String>,
+        /// Extra arguments passed to the bench harness (after `--`).
+        #[arg(last = true)]
+        harness_args: Vec<String>,
+    },
+}
+
+/// Runs the task; prints an error as one plain line (no backtrace, even with
+/// `RUST_BACKTRACE` set) and exits with status 1.
+fn main() -> ExitCode {
+    let root = workspace_root();
+    let result = match Cli::parse().task {
+        Task::Ci => ci::run(&root),
+        Task::Golden { bless } => golden(&root, bless),
+        Task::Bench { name, harness_args } => bench(&root, name.as_deref(), &harness_args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(error) => {
+            eprintln!("error: {error:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// The workspace root: two levels above this crate's manifest (`tools/xtask`).
+fn workspace_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .ancestors()
+        .nth(2)
+        .expect("tools/xtask lies two levels below the workspace root")
+        .to_path_buf()
+}
+
+/// A `cargo` command run from `root`: the cargo that runs this xtask (`$CARGO`),
+/// or `cargo` from `PATH`.
+fn cargo(root: &Path) -> Command {
+    let program = std::env::var_os("CARGO").unwrap_or_else(|| OsString::from("cargo"));
+    let mut command = Command::new(program);
+    command.current_dir(root);
+    command
+}
+
+/// Runs `command` with inherited stdio; fails unless it exits successfully.
+/// `shown` is how the command is named in the error.
+fn run(mut command: Command, shown: &str) -> Result<()> {
+    let status = command
+        .status()
+        .with_context(|| format!("could not start `{shown}`"))?;
+    if !status.success() {
+        bail!("`{shown}` failed ({status})");
+    }
+    Ok(())
+}
+
+/// `cargo xtask golden [--bless]`.
+fn golden(root: &Path, bless: bool) -> Result<()> {
+    let mut test = cargo(root);
+    test.args(["test", "--workspace", GOLDEN_FILTER]);
+    let shown = if bless {
+        test.env(BLESS_ENV, "1");
+        format!("{BLESS_ENV}=1 cargo test --workspace {GOLDEN_FILTER}")
+    } else {
+        // A GAITLAB_BLESS left in the shell must not turn a check into a rewrite.
+        test.env_remove(BLESS_ENV);
+        format!("cargo test --workspace {GOLDEN_FILTER}")
+    };
+    println!("==> {shown}");
+    run(test, &shown)?;
+
+    if bless {
+        println!("==> git diff --stat");
+        let mut diff = Command::new("git");
+        diff.current_dir(root).args(["diff", "--stat"]);
+        run(diff, "git diff --stat")?;
+        println!(
+            "The golden tests ran with {BLESS_ENV}=1 and may have rewritten their files: \
+             read this diff before committing (new golden files are untracked: see `git status`)."
+        );
+    }
+    Ok(())
+}
+
+/// `cargo xtask bench [NAME] [-- ARGS]`.
+fn bench(root: &Path, name: Option<&str>, harness_args: &[String]) -> Result<()> {
+    let Some(name) = name else {
+        println!("Benchmarks (run one with `cargo xtask bench NAME`):");
+        for b in BENCHES {
+            println!(
+                "  {:<10} cargo bench -p {} --bench {}",
+                b.name, b.package, b.target
+            );
+        }
+        return Ok(());
+    };
+    let Some(b) = BENCHES.iter().find(|b| b.name == name) else {
+        let known: Vec<_> = BENCHES.iter().map(|b| b.name).collect();
+        bail!("unknown benchmark `{name}`; known: {}", known.join(", "));
+    };
+
+    let packages = workspace::packages(root)?;
+    let package = packages
+        .iter()
+        .find(|p| p.name == b.package)
+        .with_context(|| format!("benchmark `{name}`: no workspace package `{}`", b.package))?;
+    if !package.has_target("bench", b.target) {
+        bail!(
+            "benchmark `{name}`: package `{}` has no bench target `{}` yet \
+             (expected `benches/{}.rs` in that package)",
+            b.package,
+            b.target,
+            b.target
+        );
+    }
+
+    let mut command = cargo(root);
+    command.args(["bench", "-p", b.package, "--bench", b.target]);
+    let mut shown = format!("cargo bench -p {} --bench {}", b.package, b.target);
+    if !harness_args.is_empty() {
+        command.arg("--").args(harness_args);
+        shown = format!("{shown} -- {}", harness_args.join(" "));
+    }
+    println!("==> {shown}");
+    run(command, &shown)
+}
+
+/// Checks of the command line and the bench table.
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::CommandFactory;
+
+    /// clap accepts the derived command line.
+    #[test]
+    fn cli_is_well_formed() {
+        Cli::command().debug_assert();
+    }
+
+    /// No benchmark name is listed twice.
+    #[test]
+    fn bench_names_are_unique() {
+        for (i, a) in BENCHES.iter().enumerate() {
+            assert!(
+                BENCHES[i + 1..].iter().all(|b| b.name != a.name),
+                "bench `{}` is listed twice",
+                a.name
+            );
+        }
+    }
+
+    /// The computed root is the workspace root.
+    #[test]
+    fn workspace_root_holds_the_workspace_manifest() {
+        let manifest = std::fs::read_to_string(workspace_root().join("Cargo.toml")).unwrap();
+        assert!(manifest.contains("[workspace]"));
+    }
+}
