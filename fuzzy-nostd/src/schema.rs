@@ -230,7 +230,7 @@ macro_rules! parameter_set {
                         max: $max,
                         default: $default,
                         step: $step,
-                        doc: $doc,
+                        doc: $doc.trim_ascii_start(),
                     },
                 )+],
             };

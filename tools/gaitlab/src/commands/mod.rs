@@ -1,0 +1,3 @@
+//! The subcommands, one module each: an `Args` struct and a `run` function.
+
+pub mod params;
