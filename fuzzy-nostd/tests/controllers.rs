@@ -124,7 +124,7 @@ proptest! {
     #[test]
     fn unit_cube_round_trip_stays_in_bounds(
         behaviour in prop_oneof![Just(Behaviour::Walk), Just(Behaviour::Kick)],
-        seed in proptest::collection::vec(0.0f32..=1.0, 22),
+        seed in proptest::collection::vec(0.0f32..=1.0, 32),
     ) {
         let schema = behaviour.schema();
         let unit = &seed[..schema.len()];
@@ -307,8 +307,14 @@ fn a_bad_clock_holds_every_joint() {
 #[test]
 fn kicking_swings_the_leg_through_when_the_body_is_left() {
     let p = KickParams {
+        frequency: 0.5,
         hip_gain: 60.0,
         leg_gain: 60.0,
+        hip_windup: -0.3,
+        hip_kick: 0.5,
+        leg_side_start: 0.05,
+        leg_side_ramp: 0.1,
+        knee_back: 0.5,
         ..KickParams::DEFAULT
     };
     let controller = KickController::new(&p).unwrap();
