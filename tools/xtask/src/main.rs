@@ -40,11 +40,23 @@ struct Bench {
 }
 
 /// The benchmarks `cargo xtask bench` knows, in the order it lists them.
-const BENCHES: &[Bench] = &[Bench {
-    name: "fuzzy",
-    package: "fuzzy-nostd",
-    target: "fuzzy",
-}];
+const BENCHES: &[Bench] = &[
+    Bench {
+        name: "fuzzy",
+        package: "fuzzy-nostd",
+        target: "fuzzy",
+    },
+    Bench {
+        name: "sim",
+        package: "gaitlab-sim",
+        target: "sim",
+    },
+    Bench {
+        name: "wire",
+        package: "onboard-protocol",
+        target: "wire",
+    },
+];
 
 /// Developer tasks for the gaitlab workspace.
 #[derive(Parser)]

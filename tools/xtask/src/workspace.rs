@@ -56,12 +56,21 @@ impl Package {
     }
 }
 
-/// Whether a crate root declares `#![no_std]`: a line that is exactly the
-/// attribute (a trailing `//` comment allowed).
+/// Whether a crate root declares `#![no_std]` for the robot build: a line
+/// that is exactly the attribute, or `#![cfg_attr(not(feature = "std"), no_std)]`
+/// (`no_std` unless the `std` feature is on; CI builds such crates with
+/// `--no-default-features`). Spaces inside the attribute do not matter; a
+/// trailing `//` comment is allowed.
 pub fn declares_no_std(source: &str) -> bool {
     source.lines().any(|line| {
-        let code = line.split("//").next().unwrap_or_default().trim();
-        code == "#![no_std]"
+        let code: String = line
+            .split("//")
+            .next()
+            .unwrap_or_default()
+            .chars()
+            .filter(|c| !c.is_whitespace())
+            .collect();
+        code == "#![no_std]" || code == r#"#![cfg_attr(not(feature="std"),no_std)]"#
     })
 }
 
@@ -137,6 +146,28 @@ mod tests {
         assert!(!declares_no_std("// #![no_std]\n"));
         assert!(!declares_no_std("#![cfg_attr(not(test), no_std)]\n"));
         assert!(!declares_no_std(""));
+    }
+
+    /// `no_std` unless the `std` feature is on counts too (such crates are
+    /// built for the robot with `--no-default-features`); other conditions
+    /// and mentions in comments do not.
+    #[test]
+    fn no_std_without_the_std_feature_is_found() {
+        assert!(declares_no_std(
+            "//! Docs.\n#![cfg_attr(not(feature = \"std\"), no_std)]\n#![forbid(unsafe_code)]\n"
+        ));
+        assert!(declares_no_std(
+            "#![cfg_attr( not( feature = \"std\" ), no_std )] // robot side\n"
+        ));
+        assert!(!declares_no_std(
+            "// #![cfg_attr(not(feature = \"std\"), no_std)]\n"
+        ));
+        assert!(!declares_no_std(
+            "#![cfg_attr(not(feature = \"alloc\"), no_std)]\n"
+        ));
+        assert!(!declares_no_std(
+            "#![cfg_attr(feature = \"std\", no_std)]\n"
+        ));
     }
 
     /// Packages, targets and kinds are read from `cargo metadata` JSON.

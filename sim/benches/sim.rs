@@ -1,0 +1,56 @@
+//! Wall milliseconds per 20-s walking trial on one thread, and trials per
+//! second on all cores. Run with `cargo xtask bench sim`.
+//!
+//! The one-thread figure is the best of five trials (the run least disturbed
+//! by the machine); the all-core figure is one batch of trials through
+//! `Simulator::run_batch`.
+
+use std::time::Instant;
+
+use fuzzy_nostd::{Behaviour, WalkParams};
+use gaitlab_sim::{Environment, Gait, Job, Simulator};
+
+fn best_ms(sim: &Simulator, environment: &Environment, runs: u32) -> f64 {
+    let gait = Gait::Walk(WalkParams::DEFAULT);
+    (0..runs)
+        .map(|seed| {
+            let start = Instant::now();
+            std::hint::black_box(sim.run(&gait, environment, u64::from(seed)));
+            start.elapsed().as_secs_f64() * 1e3
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+fn main() {
+    let sim = Simulator::robovie_m().expect("the shipped robot loads");
+    let s = sim.settings();
+    println!(
+        "settings: physics {} Hz, control {} Hz, {} solver iteration(s), {} s walking trial, default gait",
+        s.physics_hz, s.control_hz, s.solver_iterations, s.walk_seconds
+    );
+    for name in ["nominal", "worn-servos"] {
+        let environment = Environment::named(name).expect("built-in environment");
+        let dof = sim.degrees_of_freedom(Behaviour::Walk, &environment);
+        let runs = if name == "nominal" { 5 } else { 3 };
+        let ms = best_ms(&sim, &environment, runs);
+        println!("  {name:<12} {dof:>2} DOF  {ms:7.1} ms per trial on one thread (best of {runs})");
+    }
+
+    let nominal = Environment::nominal();
+    let threads = rayon::current_num_threads();
+    let jobs: Vec<Job<'_>> = (0..(8 * threads as u64))
+        .map(|seed| Job {
+            gait: Gait::Walk(WalkParams::DEFAULT),
+            environment: &nominal,
+            seed,
+        })
+        .collect();
+    let start = Instant::now();
+    std::hint::black_box(sim.run_batch(&jobs));
+    let seconds = start.elapsed().as_secs_f64();
+    println!(
+        "  nominal batch: {} trials on {threads} threads in {seconds:.2} s = {:.1} trials/s",
+        jobs.len(),
+        jobs.len() as f64 / seconds
+    );
+}

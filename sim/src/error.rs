@@ -1,0 +1,77 @@
+//! The one error type of this crate.
+
+use std::fmt;
+use std::path::PathBuf;
+
+/// What can go wrong when loading the robot, its servo profile or a reality
+/// profile, or when a trial cannot be set up. Each names the file and what
+/// was expected.
+#[derive(Debug)]
+#[non_exhaustive]
+pub enum SimError {
+    /// A file could not be read.
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// The URDF file is malformed or does not match the joint map.
+    Urdf {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong and what was expected.
+        message: String,
+    },
+    /// A servo or reality profile is malformed.
+    Profile {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong (with the line, for TOML syntax errors).
+        message: String,
+    },
+    /// No reality profile has this name.
+    UnknownProfile {
+        /// The name asked for.
+        name: String,
+        /// The names that exist.
+        known: String,
+    },
+    /// A parameter set was refused by the controller's schema.
+    Params(fuzzy_nostd::Error),
+}
+
+impl fmt::Display for SimError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SimError::Io { path, source } => write!(f, "cannot read {}: {source}", path.display()),
+            SimError::Urdf { path, message } => {
+                write!(f, "robot description {}: {message}", path.display())
+            }
+            SimError::Profile { path, message } => {
+                write!(f, "profile {}: {message}", path.display())
+            }
+            SimError::UnknownProfile { name, known } => write!(
+                f,
+                "no reality profile called `{name}`: use one of {known}, or the path of a .toml profile"
+            ),
+            SimError::Params(e) => write!(f, "parameter set refused: {e}"),
+        }
+    }
+}
+
+impl std::error::Error for SimError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            SimError::Io { source, .. } => Some(source),
+            SimError::Params(e) => Some(e),
+            _ => None,
+        }
+    }
+}
+
+impl From<fuzzy_nostd::Error> for SimError {
+    fn from(e: fuzzy_nostd::Error) -> Self {
+        SimError::Params(e)
+    }
+}

@@ -1,0 +1,417 @@
+//! The robot description: a URDF file read with `urdf-rs`, checked against
+//! fuzzy-nostd's joint map, and turned into a Rapier multibody.
+//!
+//! Building takes the set of joints to simulate. Every other joint is frozen
+//! at its standing angle (0) and the links it connects are merged into one
+//! rigid body (masses, centres of mass and inertias added, colliders kept):
+//! a controller that never moves a joint does not pay for its degree of
+//! freedom, and Rapier's multibody cost grows with links x DOF^2.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use fuzzy_nostd::{Joint, JointSet};
+use rapier3d::glamx::EulerRot;
+use rapier3d::prelude::*;
+
+use crate::SimError;
+
+/// The robot as its URDF file describes it, checked against the joint map.
+#[derive(Debug, Clone)]
+pub struct RobotModel {
+    source: PathBuf,
+    urdf: urdf_rs::Robot,
+    /// Index of the root link in `urdf.links`.
+    root: usize,
+    /// For each link, the joint (index in `urdf.joints`) that has it as child.
+    parent_joint: Vec<Option<usize>>,
+    /// For each link, its pose at zero joint angles, in the root link's frame.
+    rest_pose: Vec<Pose>,
+    /// For each joint of the joint map, its index in `urdf.joints`.
+    joint_index: [usize; fuzzy_nostd::JOINT_COUNT],
+}
+
+impl RobotModel {
+    /// Reads and checks a URDF file.
+    pub fn load(path: &Path) -> Result<Self, SimError> {
+        let text = std::fs::read_to_string(path).map_err(|source| SimError::Io {
+            path: path.to_owned(),
+            source,
+        })?;
+        Self::from_urdf_str(&text, path)
+    }
+
+    /// Parses and checks URDF text; `source` names it in error messages.
+    pub fn from_urdf_str(text: &str, source: &Path) -> Result<Self, SimError> {
+        let invalid = |message: String| SimError::Urdf {
+            path: source.to_owned(),
+            message,
+        };
+        let urdf = urdf_rs::read_from_string(text).map_err(|e| invalid(e.to_string()))?;
+
+        let link_index: HashMap<&str, usize> = urdf
+            .links
+            .iter()
+            .enumerate()
+            .map(|(i, link)| (link.name.as_str(), i))
+            .collect();
+        let mut parent_joint = vec![None; urdf.links.len()];
+        for (j, joint) in urdf.joints.iter().enumerate() {
+            for end in [&joint.parent.link, &joint.child.link] {
+                if !link_index.contains_key(end.as_str()) {
+                    return Err(invalid(format!(
+                        "joint `{}` refers to the link `{end}`, which is not defined",
+                        joint.name
+                    )));
+                }
+            }
+            let child = link_index[joint.child.link.as_str()];
+            if parent_joint[child].replace(j).is_some() {
+                return Err(invalid(format!(
+                    "link `{}` is the child of two joints; a URDF robot is a tree",
+                    joint.child.link
+                )));
+            }
+        }
+        let roots: Vec<usize> = (0..urdf.links.len())
+            .filter(|&l| parent_joint[l].is_none())
+            .collect();
+        let [root] = roots[..] else {
+            return Err(invalid(format!(
+                "expected exactly one root link, found {}",
+                roots.len()
+            )));
+        };
+
+        let mut joint_index = [usize::MAX; fuzzy_nostd::JOINT_COUNT];
+        for (j, joint) in urdf.joints.iter().enumerate() {
+            let Some(known) = Joint::from_name(&joint.name) else {
+                return Err(invalid(format!(
+                    "joint `{}` is not in the controller's joint map (fuzzy-nostd joints.rs); \
+                     expected one of: {}",
+                    joint.name,
+                    joint_names()
+                )));
+            };
+            if !matches!(joint.joint_type, urdf_rs::JointType::Revolute) {
+                return Err(invalid(format!(
+                    "joint `{}` must be revolute (a servo), found {:?}",
+                    joint.name, joint.joint_type
+                )));
+            }
+            let limits = known.limits();
+            let (lower, upper) = (joint.limit.lower as f32, joint.limit.upper as f32);
+            if (lower - limits.lower).abs() > 1e-6 || (upper - limits.upper).abs() > 1e-6 {
+                return Err(invalid(format!(
+                    "joint `{}` has limits [{lower}, {upper}] but the joint map says [{}, {}]; \
+                     the firmware clamps to the joint map, so the two must agree",
+                    joint.name, limits.lower, limits.upper
+                )));
+            }
+            joint_index[known.index()] = j;
+        }
+        if let Some(missing) = Joint::ALL
+            .iter()
+            .find(|j| joint_index[j.index()] == usize::MAX)
+        {
+            return Err(invalid(format!(
+                "the joint `{}` of the joint map is missing",
+                missing.name()
+            )));
+        }
+
+        let mut model = RobotModel {
+            source: source.to_owned(),
+            rest_pose: vec![Pose::IDENTITY; urdf.links.len()],
+            urdf,
+            root,
+            parent_joint,
+            joint_index,
+        };
+        for link in model.links_root_first() {
+            if let Some(j) = model.parent_joint[link] {
+                let joint = &model.urdf.joints[j];
+                let parent = link_index_of(&model.urdf, &joint.parent.link);
+                model.rest_pose[link] = model.rest_pose[parent] * pose(&joint.origin);
+            }
+        }
+        Ok(model)
+    }
+
+    /// The file the model was read from.
+    pub fn source(&self) -> &Path {
+        &self.source
+    }
+
+    /// The robot's name in the URDF.
+    pub fn name(&self) -> &str {
+        &self.urdf.name
+    }
+
+    /// Number of links.
+    pub fn link_count(&self) -> usize {
+        self.urdf.links.len()
+    }
+
+    /// The revolute joints' names, in URDF order.
+    pub fn joint_names(&self) -> impl Iterator<Item = &str> {
+        self.urdf.joints.iter().map(|j| j.name.as_str())
+    }
+
+    /// Sum of all link masses, in kg.
+    pub fn total_mass(&self) -> f64 {
+        self.urdf.links.iter().map(|l| l.inertial.mass.value).sum()
+    }
+
+    /// The servo limits the URDF gives a joint: (effort in N m, velocity in rad/s).
+    pub fn servo_limits(&self, joint: Joint) -> (f32, f32) {
+        let limit = &self.urdf.joints[self.joint_index[joint.index()]].limit;
+        (limit.effort as f32, limit.velocity as f32)
+    }
+
+    /// The height of the lowest collision point above the root frame's origin
+    /// at zero joint angles, negated: where to put the root so the soles touch
+    /// z = 0.
+    pub fn standing_root_height(&self) -> f32 {
+        let mut lowest = f32::INFINITY;
+        for (l, link) in self.urdf.links.iter().enumerate() {
+            for collision in &link.collision {
+                if let urdf_rs::Geometry::Box { size } = &collision.geometry {
+                    let frame = self.rest_pose[l] * pose(&collision.origin);
+                    let half = Vector::new(size[0] as f32, size[1] as f32, size[2] as f32) * 0.5;
+                    for corner in 0..8 {
+                        let sign = |bit: u32| if corner & (1 << bit) == 0 { -1.0 } else { 1.0 };
+                        let p = Vector::new(half.x * sign(0), half.y * sign(1), half.z * sign(2));
+                        lowest = lowest.min(frame.transform_point(p).z);
+                    }
+                }
+            }
+        }
+        -lowest
+    }
+
+    /// Links in an order where every parent comes before its children.
+    fn links_root_first(&self) -> Vec<usize> {
+        let mut order = vec![self.root];
+        let mut next = 0;
+        while next < order.len() {
+            let parent = &self.urdf.links[order[next]].name;
+            for joint in &self.urdf.joints {
+                if &joint.parent.link == parent {
+                    order.push(link_index_of(&self.urdf, &joint.child.link));
+                }
+            }
+            next += 1;
+        }
+        order
+    }
+
+    /// Builds the robot into `world` with `simulated` joints (the others
+    /// frozen and merged), the root placed at `root_pose`.
+    pub fn build(
+        &self,
+        world: &mut PhysicsWorld,
+        simulated: JointSet,
+        root_pose: Pose,
+        options: &BuildOptions,
+    ) -> BuiltRobot {
+        let order = self.links_root_first();
+        // The body each link belongs to: itself if its joint is simulated (or
+        // it is the root), else its parent's body.
+        let mut body_of = vec![usize::MAX; self.urdf.links.len()];
+        for &link in &order {
+            body_of[link] = match self.parent_joint[link] {
+                Some(j) if !self.is_simulated(j, simulated) => {
+                    let parent = &self.urdf.joints[j].parent.link;
+                    body_of[link_index_of(&self.urdf, parent)]
+                }
+                _ => link,
+            };
+        }
+
+        let mut handles: HashMap<usize, RigidBodyHandle> = HashMap::new();
+        let mut joints = [None; fuzzy_nostd::JOINT_COUNT];
+        for &body_link in order.iter().filter(|&&l| body_of[l] == l) {
+            let body_frame = self.rest_pose[body_link];
+            let members = (0..self.urdf.links.len()).filter(|&l| body_of[l] == body_link);
+            let mut mass = MassProperties::default();
+            let mut colliders = Vec::new();
+            for member in members {
+                let link = &self.urdf.links[member];
+                let relative = body_frame.inverse() * self.rest_pose[member];
+                let scale = options.mass_scale(&link.name);
+                mass += link_mass(&link.inertial, scale).transform_by(&relative);
+                for collision in &link.collision {
+                    if let urdf_rs::Geometry::Box { size } = &collision.geometry {
+                        let half =
+                            Vector::new(size[0] as f32, size[1] as f32, size[2] as f32) * 0.5;
+                        let is_foot = link.name.ends_with("_foot");
+                        let collider = ColliderBuilder::cuboid(half.x, half.y, half.z)
+                            .position(relative * pose(&collision.origin))
+                            .density(0.0)
+                            .friction(if is_foot { options.foot_friction } else { 0.5 })
+                            .collision_groups(ROBOT_COLLISIONS);
+                        colliders.push(collider);
+                    }
+                }
+            }
+            let builder = RigidBodyBuilder::dynamic()
+                .pose(root_pose * body_frame)
+                .additional_mass_properties(mass)
+                .can_sleep(false);
+            let handle = world.bodies.insert(builder);
+            for collider in colliders {
+                world
+                    .colliders
+                    .insert_with_parent(collider, handle, &mut world.bodies);
+            }
+            handles.insert(body_link, handle);
+
+            if let Some(j) = self.parent_joint[body_link] {
+                let joint = &self.urdf.joints[j];
+                let parent_link = link_index_of(&self.urdf, &joint.parent.link);
+                let parent_body = body_of[parent_link];
+                let in_parent = self.rest_pose[parent_body].inverse()
+                    * self.rest_pose[parent_link]
+                    * pose(&joint.origin);
+                let axis = Vector::new(
+                    joint.axis.xyz[0] as f32,
+                    joint.axis.xyz[1] as f32,
+                    joint.axis.xyz[2] as f32,
+                )
+                .normalize_or_zero();
+                let basis = Pose::from_rotation(GenericJoint::complete_ang_frame(axis));
+                let generic = GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
+                    .local_frame1(in_parent * basis)
+                    .local_frame2(basis)
+                    .limits(
+                        JointAxis::AngX,
+                        [joint.limit.lower as f32, joint.limit.upper as f32],
+                    )
+                    .contacts_enabled(false)
+                    .build();
+                let inserted =
+                    world
+                        .multibody_joints
+                        .insert(handles[&parent_body], handle, generic, true);
+                if let (Some(inserted), Some(known)) = (inserted, Joint::from_name(&joint.name)) {
+                    joints[known.index()] = Some(inserted);
+                }
+            }
+        }
+
+        let body = |name: &str| handles[&body_of[link_index_of(&self.urdf, name)]];
+        let root = handles[&self.root];
+        if let Some(link) = world.multibody_joints.rigid_body_link(root).copied()
+            && let Some(multibody) = world.multibody_joints.get_multibody_mut(link.multibody)
+        {
+            multibody.set_self_contacts_enabled(false);
+        }
+        BuiltRobot {
+            root,
+            torso: body("torso"),
+            feet: [body("left_foot"), body("right_foot")],
+            joints,
+        }
+    }
+
+    fn is_simulated(&self, urdf_joint: usize, simulated: JointSet) -> bool {
+        Joint::from_name(&self.urdf.joints[urdf_joint].name)
+            .is_some_and(|joint| simulated.contains(joint))
+    }
+}
+
+/// The robot's links collide with the world, never with each other (the
+/// multibody's self-contacts are off too; excluding the pairs here spares
+/// the narrow phase from even looking at them).
+const ROBOT_COLLISIONS: InteractionGroups = InteractionGroups::new(
+    Group::GROUP_1,
+    Group::GROUP_1.complement(),
+    InteractionTestMode::And,
+);
+
+/// What a reality profile changes when the robot is built.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BuildOptions {
+    /// Friction coefficient of the soles.
+    pub foot_friction: f32,
+    /// Mass multipliers by link name (links not listed keep their mass).
+    pub mass_scales: Vec<(String, f32)>,
+}
+
+impl Default for BuildOptions {
+    fn default() -> Self {
+        BuildOptions {
+            foot_friction: 0.9,
+            mass_scales: Vec::new(),
+        }
+    }
+}
+
+impl BuildOptions {
+    fn mass_scale(&self, link: &str) -> f32 {
+        self.mass_scales
+            .iter()
+            .find(|(name, _)| name == link)
+            .map_or(1.0, |&(_, scale)| scale)
+    }
+}
+
+/// Handles to the parts of a built robot.
+#[derive(Debug, Clone, Copy)]
+pub struct BuiltRobot {
+    /// The root body (the pelvis).
+    pub root: RigidBodyHandle,
+    /// The body that carries the torso link (and the accelerometer).
+    pub torso: RigidBodyHandle,
+    /// The bodies that carry the left and right feet.
+    pub feet: [RigidBodyHandle; 2],
+    /// Each simulated joint's multibody joint, by joint-map index.
+    pub joints: [Option<MultibodyJointHandle>; fuzzy_nostd::JOINT_COUNT],
+}
+
+fn link_index_of(urdf: &urdf_rs::Robot, name: &str) -> usize {
+    urdf.links
+        .iter()
+        .position(|l| l.name == name)
+        .unwrap_or(usize::MAX)
+}
+
+fn joint_names() -> String {
+    Joint::ALL.map(Joint::name).join(", ")
+}
+
+/// A URDF `<origin>`: translation, then fixed-axis roll-pitch-yaw.
+fn pose(origin: &urdf_rs::Pose) -> Pose {
+    Pose::from_parts(
+        Vector::new(
+            origin.xyz[0] as f32,
+            origin.xyz[1] as f32,
+            origin.xyz[2] as f32,
+        ),
+        Rotation::from_euler(
+            EulerRot::ZYX,
+            origin.rpy[2] as f32,
+            origin.rpy[1] as f32,
+            origin.rpy[0] as f32,
+        ),
+    )
+}
+
+/// A link's mass properties in its own frame, mass scaled by `scale`.
+fn link_mass(inertial: &urdf_rs::Inertial, scale: f32) -> MassProperties {
+    let i = &inertial.inertia;
+    let frame = pose(&inertial.origin);
+    let tensor = Matrix::from_cols(
+        Vector::new(i.ixx as f32, i.ixy as f32, i.ixz as f32),
+        Vector::new(i.ixy as f32, i.iyy as f32, i.iyz as f32),
+        Vector::new(i.ixz as f32, i.iyz as f32, i.izz as f32),
+    );
+    let rotation = Matrix::from_quat(frame.rotation);
+    let tensor = rotation * tensor * rotation.transpose() * scale;
+    MassProperties::with_inertia_matrix(
+        frame.translation,
+        inertial.mass.value as f32 * scale,
+        tensor,
+    )
+}

@@ -1,0 +1,570 @@
+//! Walking and kicking trials: the fuzzy-nostd controller (the same crate the
+//! firmware links) ticking at a fixed control rate over a Rapier world
+//! stepping at a fixed higher rate.
+//!
+//! Timing: control tick `n = 1, 2, ...` starts at simulated time
+//! `(n - 1) / control_hz`; the controller is stepped with `time_s = n /
+//! control_hz` (the end of the period its targets are for) and `dt_s = 1 /
+//! control_hz`, exactly as the golden tests and the firmware do, and the
+//! targets are sent to the servos at the start of the period.
+//!
+//! Fitness (paper, section IV):
+//! - walking, 20 s from standing: `x_e - |y_e|` in mm, where `(x_e, y_e)` is
+//!   where the pelvis ends relative to where it was placed, `x` forward;
+//! - kicking, at most 10 s: the ball starts just ahead of the right foot and
+//!   a goal stands 0.3 m further on; the fitness is the time left when the
+//!   ball has crossed the goal line between the posts, in ms (faster is
+//!   better), and 0 if it never does;
+//! - a fall (the torso tilted more than 60 degrees, or the pelvis below 60 %
+//!   of its standing height) ends the trial with fitness 0.
+
+use fuzzy_nostd::{
+    Behaviour, Controller, Joint, JointSet, KickController, KickParams, WalkController, WalkParams,
+};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+use rapier3d::prelude::*;
+
+use crate::SimError;
+use crate::profile::{Environment, ModelDetail, ServoProfile};
+use crate::robot::{BuildOptions, BuiltRobot, RobotModel};
+use crate::servo::Servo;
+use crate::trace::{Trace, TraceRow};
+
+/// The fixed rates and solver settings of every trial. A fitness is only
+/// comparable with another computed under the same settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Settings {
+    /// Physics steps per second.
+    pub physics_hz: u32,
+    /// Controller steps per second (must divide `physics_hz`).
+    pub control_hz: u32,
+    /// Rapier's solver iterations per physics step.
+    pub solver_iterations: usize,
+    /// Length of a walking trial, in s.
+    pub walk_seconds: f32,
+    /// Longest kicking trial, in s.
+    pub kick_seconds: f32,
+}
+
+impl Default for Settings {
+    /// Physics at 150 Hz with one solver iteration, control at 75 Hz (hobby
+    /// servos take a new target every 13 to 20 ms). Measured on the default
+    /// gaits, 200/100 Hz changed no outcome (fall, goal) but cost a third more;
+    /// 100 Hz physics changed the distance walked by a factor of two.
+    fn default() -> Self {
+        Settings {
+            physics_hz: 150,
+            control_hz: 75,
+            solver_iterations: 1,
+            walk_seconds: 20.0,
+            kick_seconds: 10.0,
+        }
+    }
+}
+
+/// A parameter set for one behaviour.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Gait {
+    /// A walking controller's parameters.
+    Walk(WalkParams),
+    /// A kicking controller's parameters.
+    Kick(KickParams),
+}
+
+impl Gait {
+    /// A gait from values in schema order (validated).
+    pub fn from_values(behaviour: Behaviour, values: &[f32]) -> Result<Self, SimError> {
+        Ok(match behaviour {
+            Behaviour::Walk => Gait::Walk(WalkParams::from_slice(values)?),
+            Behaviour::Kick => Gait::Kick(KickParams::from_slice(values)?),
+        })
+    }
+
+    /// The default parameters of `behaviour`.
+    pub fn default_for(behaviour: Behaviour) -> Self {
+        match behaviour {
+            Behaviour::Walk => Gait::Walk(WalkParams::DEFAULT),
+            Behaviour::Kick => Gait::Kick(KickParams::DEFAULT),
+        }
+    }
+
+    /// The behaviour.
+    pub fn behaviour(&self) -> Behaviour {
+        match self {
+            Gait::Walk(_) => Behaviour::Walk,
+            Gait::Kick(_) => Behaviour::Kick,
+        }
+    }
+}
+
+/// What a trial measured.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrialResult {
+    /// The behaviour tried.
+    pub behaviour: Behaviour,
+    /// The fitness (mm for walking, ms for kicking), 0 after a fall.
+    pub fitness: f64,
+    /// When the robot fell, if it did, in s.
+    pub fell_at_s: Option<f32>,
+    /// Forward distance of the pelvis from where it was placed, in mm (as the
+    /// tracker measured it).
+    pub x_mm: f64,
+    /// Sideways distance of the pelvis (left positive), in mm.
+    pub y_mm: f64,
+    /// When the ball crossed the goal line (kicking only), in s.
+    pub goal_at_s: Option<f32>,
+    /// Simulated time, in s.
+    pub duration_s: f32,
+    /// A 64-bit digest of the final state of every body (poses and
+    /// velocities): equal digests mean bit-identical trials.
+    pub state_digest: u64,
+}
+
+impl TrialResult {
+    /// Whether the robot fell.
+    pub fn fell(&self) -> bool {
+        self.fell_at_s.is_some()
+    }
+}
+
+/// The simulated robot: its description, its servos and the trial settings.
+#[derive(Debug, Clone)]
+pub struct Simulator {
+    model: RobotModel,
+    servos: ServoProfile,
+    settings: Settings,
+}
+
+/// Ball and goal of the kicking trial (RoboCup kid-size, 2008 rules: a
+/// tennis-ball-sized orange ball, a 1.5 m wide, 0.8 m high goal).
+mod pitch {
+    pub const BALL_RADIUS: f32 = 0.0325;
+    pub const BALL_MASS: f32 = 0.057;
+    pub const GAP_TO_BALL: f32 = 0.005;
+    pub const BALL_TO_GOAL_LINE: f32 = 0.3;
+    pub const GOAL_HALF_WIDTH: f32 = 0.75;
+    pub const GOAL_HEIGHT: f32 = 0.8;
+    pub const GOAL_DEPTH: f32 = 0.4;
+    pub const POST: f32 = 0.025;
+}
+
+impl Simulator {
+    /// The Robovie-M as shipped in `robots/`, with default settings.
+    pub fn robovie_m() -> Result<Self, SimError> {
+        let model = RobotModel::from_urdf_str(
+            include_str!("../../robots/robovie-m.urdf"),
+            std::path::Path::new("robots/robovie-m.urdf"),
+        )?;
+        let servos = ServoProfile::from_toml_str(
+            include_str!("../../robots/robovie-m.servos.toml"),
+            std::path::Path::new("robots/robovie-m.servos.toml"),
+        )?;
+        Ok(Simulator::new(model, servos, Settings::default()))
+    }
+
+    /// A simulator for any robot description and servo profile.
+    pub fn new(model: RobotModel, servos: ServoProfile, settings: Settings) -> Self {
+        Simulator {
+            model,
+            servos,
+            settings,
+        }
+    }
+
+    /// The robot description.
+    pub fn model(&self) -> &RobotModel {
+        &self.model
+    }
+
+    /// The settings every trial uses.
+    pub fn settings(&self) -> Settings {
+        self.settings
+    }
+
+    /// The same simulator with other settings.
+    pub fn with_settings(mut self, settings: Settings) -> Self {
+        self.settings = settings;
+        self
+    }
+
+    /// Runs one trial. The same gait, environment and seed give a
+    /// bit-identical result on every run, process and thread.
+    pub fn run(&self, gait: &Gait, environment: &Environment, seed: u64) -> TrialResult {
+        self.run_traced(gait, environment, seed, None)
+    }
+
+    /// Runs one trial, recording every control tick into `trace` if given.
+    pub fn run_traced(
+        &self,
+        gait: &Gait,
+        environment: &Environment,
+        seed: u64,
+        trace: Option<&mut Trace>,
+    ) -> TrialResult {
+        match gait {
+            Gait::Walk(p) => match WalkController::new(p) {
+                Ok(c) => self.run_controller(&c, Behaviour::Walk, environment, seed, trace),
+                Err(_) => refused(Behaviour::Walk),
+            },
+            Gait::Kick(p) => match KickController::new(p) {
+                Ok(c) => self.run_controller(&c, Behaviour::Kick, environment, seed, trace),
+                Err(_) => refused(Behaviour::Kick),
+            },
+        }
+    }
+
+    /// The number of degrees of freedom of the multibody a trial in
+    /// `environment` simulates for `behaviour` (6 for the floating base plus
+    /// one per simulated joint).
+    pub fn degrees_of_freedom(&self, behaviour: Behaviour, environment: &Environment) -> usize {
+        6 + simulated_joints(behaviour, environment).len()
+    }
+
+    fn run_controller<C: Controller>(
+        &self,
+        controller: &C,
+        behaviour: Behaviour,
+        environment: &Environment,
+        seed: u64,
+        mut trace: Option<&mut Trace>,
+    ) -> TrialResult {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut scene = self.build_scene(behaviour, environment, &mut rng);
+        let settings = self.settings;
+        let control_dt = 1.0 / settings.control_hz as f32;
+        let physics_dt = 1.0 / settings.physics_hz as f32;
+        let substeps = (settings.physics_hz / settings.control_hz).max(1);
+        let seconds = match behaviour {
+            Behaviour::Walk => settings.walk_seconds,
+            Behaviour::Kick => settings.kick_seconds,
+        };
+        let ticks = (seconds * settings.control_hz as f32).round() as u32;
+        let accelerometer_noise = normal(environment.sensor.accelerometer);
+
+        let start = scene.world.bodies[scene.robot.root].translation();
+        let standing_height = start.z;
+        let mut state = controller.initial_state();
+        let mut previous_velocity = Vector::ZERO;
+        let mut fell_at_s = None;
+        let mut goal_at_s = None;
+        let mut now = 0.0f32;
+        let mut physics_steps = 0u64;
+        for tick in 1..=ticks {
+            let targets = controller.step(&mut state, tick as f32 * control_dt, control_dt);
+            for (joint, _, servo) in &mut scene.servos {
+                servo.command(now, targets.get(*joint));
+            }
+            for _ in 0..substeps {
+                physics_steps += 1;
+                now = physics_steps as f32 * physics_dt;
+                scene.drive_servos(now, physics_dt);
+                scene.world.step();
+            }
+
+            let torso = &scene.world.bodies[scene.robot.torso];
+            let velocity = torso.linvel();
+            let specific_force = (velocity - previous_velocity) / control_dt + Vector::Z * 9.81;
+            previous_velocity = velocity;
+            let in_torso = torso.rotation().inverse() * specific_force;
+            let accelerometer = [
+                in_torso.x + accelerometer_noise.sample(&mut rng),
+                in_torso.y + accelerometer_noise.sample(&mut rng),
+            ];
+            let upright = (*torso.rotation() * Vector::Z).z;
+            let root = scene.world.bodies[scene.robot.root].translation();
+            if let Some(trace) = trace.as_deref_mut() {
+                let pose = scene.world.bodies[scene.robot.root].position();
+                trace.rows.push(TraceRow {
+                    time_s: now,
+                    targets,
+                    pelvis_position: pose.translation.to_array(),
+                    pelvis_orientation: pose.rotation.to_array(),
+                    accelerometer,
+                });
+            }
+            if upright < 0.5 || root.z < 0.6 * standing_height {
+                fell_at_s = Some(now);
+                break;
+            }
+            if let Some(ball) = scene.ball {
+                let p = scene.world.bodies[ball].translation();
+                let line = scene.goal_line_x;
+                if p.x > line + pitch::BALL_RADIUS
+                    && p.y.abs() < pitch::GOAL_HALF_WIDTH - pitch::BALL_RADIUS
+                    && p.z < pitch::GOAL_HEIGHT
+                {
+                    goal_at_s = Some(now);
+                    break;
+                }
+            }
+        }
+
+        let end = scene.world.bodies[scene.robot.root].translation();
+        let tracker = normal(environment.sensor.tracker_mm);
+        let x_mm = f64::from(end.x - start.x) * 1000.0 + f64::from(tracker.sample(&mut rng));
+        let y_mm = f64::from(end.y - start.y) * 1000.0 + f64::from(tracker.sample(&mut rng));
+        let fitness = fitness(behaviour, fell_at_s, goal_at_s, x_mm, y_mm, seconds);
+        TrialResult {
+            behaviour,
+            fitness,
+            fell_at_s,
+            x_mm,
+            y_mm,
+            goal_at_s,
+            duration_s: now,
+            state_digest: scene.digest(),
+        }
+    }
+
+    fn build_scene(
+        &self,
+        behaviour: Behaviour,
+        environment: &Environment,
+        rng: &mut ChaCha8Rng,
+    ) -> Scene {
+        let noise = &environment.trial_noise;
+        let friction =
+            (environment.body.foot_friction + normal(noise.foot_friction).sample(rng)).max(0.05);
+        let strength = (environment.servo.strength + normal(noise.strength).sample(rng)).max(0.05);
+        let yaw = normal(noise.start_yaw).sample(rng);
+        let offset = Vector::new(
+            normal(noise.start_xy).sample(rng),
+            normal(noise.start_xy).sample(rng),
+            0.0,
+        );
+
+        let mut world = PhysicsWorld::new();
+        world.gravity = Vector::new(0.0, 0.0, -9.81);
+        world.integration_parameters.dt = 1.0 / self.settings.physics_hz as f32;
+        world.integration_parameters.num_solver_iterations = self.settings.solver_iterations;
+        if let Ok(v) = std::env::var("PRED") {
+            world.integration_parameters.normalized_prediction_distance = v.parse().unwrap();
+        }
+        let ground = world.bodies.insert(RigidBodyBuilder::fixed());
+        world.colliders.insert_with_parent(
+            ColliderBuilder::halfspace(rapier3d::na::Unit::new_unchecked(Vector::Z)).friction(0.9),
+            ground,
+            &mut world.bodies,
+        );
+
+        let options = BuildOptions {
+            foot_friction: friction,
+            mass_scales: environment
+                .body
+                .mass_scale
+                .iter()
+                .map(|(link, scale)| (link.clone(), *scale))
+                .collect(),
+        };
+        let root_pose = Pose::from_parts(
+            offset + Vector::Z * (self.model.standing_root_height() + 0.0005),
+            Rotation::from_rotation_z(yaw),
+        );
+        let simulated = simulated_joints(behaviour, environment);
+        let robot = self.model.build(&mut world, simulated, root_pose, &options);
+
+        let mut servos = Vec::new();
+        for joint in simulated.iter() {
+            let Some(handle) = robot.joints[joint.index()] else {
+                continue;
+            };
+            let mut spec = self.servos.spec(joint);
+            spec.stiffness *= strength;
+            spec.torque_limit *= strength;
+            spec.latency += environment.servo.extra_latency;
+            spec.backlash += environment.servo.extra_backlash;
+            spec.deadband += environment.servo.extra_deadband;
+            if let Some((multibody, link)) = world.multibody_joints.get_mut(handle) {
+                if let Some(dof) = multibody.link(link).map(|l| l.assembly_id()) {
+                    multibody.damping_mut()[dof] = spec.damping;
+                    multibody.armature_mut()[dof] = spec.armature;
+                }
+                // The floating base is free: no joint damping on its six DOF.
+                for dof in 0..6 {
+                    multibody.damping_mut()[dof] = 0.0;
+                }
+            }
+            servos.push((joint, handle, Servo::new(spec, 0.0)));
+        }
+
+        let (ball, goal_line_x) = if behaviour == Behaviour::Kick {
+            let (ball, line) = add_ball_and_goal(&mut world, &robot);
+            (Some(ball), line)
+        } else {
+            (None, f32::INFINITY)
+        };
+        Scene {
+            world,
+            robot,
+            servos,
+            ball,
+            goal_line_x,
+        }
+    }
+}
+
+/// The paper's fitness: `x_e - |y_e|` (mm) for walking; for kicking, the
+/// time left in the trial when the goal was scored (ms); 0 after a fall or
+/// without a goal.
+pub fn fitness(
+    behaviour: Behaviour,
+    fell_at_s: Option<f32>,
+    goal_at_s: Option<f32>,
+    x_mm: f64,
+    y_mm: f64,
+    trial_seconds: f32,
+) -> f64 {
+    match (behaviour, fell_at_s, goal_at_s) {
+        (_, Some(_), _) => 0.0,
+        (Behaviour::Walk, None, _) => x_mm - y_mm.abs(),
+        (Behaviour::Kick, None, Some(t)) => f64::from(trial_seconds - t).max(0.0) * 1000.0,
+        (Behaviour::Kick, None, None) => 0.0,
+    }
+}
+
+/// A trial of a controller the schema refused: nothing ran.
+fn refused(behaviour: Behaviour) -> TrialResult {
+    TrialResult {
+        behaviour,
+        fitness: 0.0,
+        fell_at_s: None,
+        x_mm: 0.0,
+        y_mm: 0.0,
+        goal_at_s: None,
+        duration_s: 0.0,
+        state_digest: 0,
+    }
+}
+
+/// The joints a trial simulates: the driven ones, or all of them.
+fn simulated_joints(behaviour: Behaviour, environment: &Environment) -> JointSet {
+    match environment.model {
+        ModelDetail::Full => JointSet::of(&Joint::ALL),
+        ModelDetail::Driven => match behaviour {
+            Behaviour::Walk => WalkController::DRIVEN_JOINTS,
+            Behaviour::Kick => KickController::DRIVEN_JOINTS,
+        },
+    }
+}
+
+fn normal(standard_deviation: f32) -> Normal<f32> {
+    Normal::new(0.0, standard_deviation.max(0.0)).unwrap_or_else(|_| {
+        Normal::new(0.0, 0.0).expect("a zero standard deviation is always valid")
+    })
+}
+
+/// Puts the ball just ahead of the right foot and the goal beyond it;
+/// returns the ball and the x of the goal line.
+fn add_ball_and_goal(world: &mut PhysicsWorld, robot: &BuiltRobot) -> (RigidBodyHandle, f32) {
+    let foot = &world.bodies[robot.feet[1]];
+    let mut toe = f32::NEG_INFINITY;
+    let mut foot_y = 0.0;
+    for &collider in foot.colliders() {
+        let aabb = world.colliders[collider].compute_aabb();
+        toe = toe.max(aabb.maxs.x);
+        foot_y = 0.5 * (aabb.mins.y + aabb.maxs.y);
+    }
+    let ball_x = toe + pitch::GAP_TO_BALL + pitch::BALL_RADIUS;
+    let ball = world.bodies.insert(
+        RigidBodyBuilder::dynamic()
+            .translation(Vector::new(ball_x, foot_y, pitch::BALL_RADIUS))
+            // Rolling resistance of a ball on a carpet, which Rapier's
+            // contacts do not model.
+            .linear_damping(0.3)
+            .angular_damping(0.3)
+            .can_sleep(false),
+    );
+    let ball_volume = 4.0 / 3.0 * std::f32::consts::PI * pitch::BALL_RADIUS.powi(3);
+    world.colliders.insert_with_parent(
+        ColliderBuilder::ball(pitch::BALL_RADIUS)
+            .density(pitch::BALL_MASS / ball_volume)
+            .friction(0.5)
+            .restitution(0.5),
+        ball,
+        &mut world.bodies,
+    );
+
+    let line = ball_x + pitch::BALL_TO_GOAL_LINE;
+    let goal = world.bodies.insert(RigidBodyBuilder::fixed());
+    let (w, h, d, p) = (
+        pitch::GOAL_HALF_WIDTH,
+        pitch::GOAL_HEIGHT,
+        pitch::GOAL_DEPTH,
+        pitch::POST,
+    );
+    let parts = [
+        (
+            Vector::new(p, p, 0.5 * h),
+            Vector::new(line + p, w + p, 0.5 * h),
+        ),
+        (
+            Vector::new(p, p, 0.5 * h),
+            Vector::new(line + p, -w - p, 0.5 * h),
+        ),
+        (
+            Vector::new(p, w + 2.0 * p, p),
+            Vector::new(line + p, 0.0, h + p),
+        ),
+        (
+            Vector::new(p, w + 2.0 * p, 0.5 * h),
+            Vector::new(line + d, 0.0, 0.5 * h),
+        ),
+    ];
+    for (half, centre) in parts {
+        world.colliders.insert_with_parent(
+            ColliderBuilder::cuboid(half.x, half.y, half.z).translation(centre),
+            goal,
+            &mut world.bodies,
+        );
+    }
+    (ball, line)
+}
+
+/// One trial's world.
+struct Scene {
+    world: PhysicsWorld,
+    robot: BuiltRobot,
+    servos: Vec<(Joint, MultibodyJointHandle, Servo)>,
+    ball: Option<RigidBodyHandle>,
+    goal_line_x: f32,
+}
+
+impl Scene {
+    /// Updates every servo's spring for the physics step ending at `now`.
+    fn drive_servos(&mut self, now: f32, dt: f32) {
+        for (_, handle, servo) in &mut self.servos {
+            let Some((multibody, link)) = self.world.multibody_joints.get_mut(*handle) else {
+                continue;
+            };
+            let Some(link) = multibody.link_mut(link) else {
+                continue;
+            };
+            let angle = link.joint.coords()[3];
+            let rest = servo.rest_angle(now, dt, angle);
+            link.joint.set_spring(3, servo.spec().stiffness, rest);
+        }
+    }
+
+    /// FNV-1a over the bits of every body's pose and velocity.
+    fn digest(&self) -> u64 {
+        let mut digest: u64 = 0xcbf2_9ce4_8422_2325;
+        for (_, body) in self.world.bodies.iter() {
+            let pose = body.position();
+            let values = pose
+                .translation
+                .to_array()
+                .into_iter()
+                .chain(pose.rotation.to_array())
+                .chain(body.linvel().to_array())
+                .chain(body.angvel().to_array());
+            for value in values {
+                for byte in value.to_bits().to_le_bytes() {
+                    digest = (digest ^ u64::from(byte)).wrapping_mul(0x0000_0100_0000_01b3);
+                }
+            }
+        }
+        digest
+    }
+}

@@ -1,0 +1,219 @@
+//! Trials: the fitness rules, falls, goals, and determinism.
+
+use std::path::Path;
+
+use fuzzy_nostd::{Behaviour, KickParams, WalkParams};
+use gaitlab_sim::{Environment, Gait, Job, SimError, Simulator, fitness};
+
+fn simulator() -> Simulator {
+    Simulator::robovie_m().expect("the shipped robot loads")
+}
+
+#[test]
+fn walking_fitness_is_forward_distance_minus_sideways_drift() {
+    let walk = |x, y| fitness(Behaviour::Walk, None, None, x, y, 20.0);
+    assert_eq!(
+        walk(500.0, 0.0),
+        500.0,
+        "a straight walk scores its distance"
+    );
+    assert_eq!(
+        walk(500.0, -120.0),
+        380.0,
+        "drift to the right is subtracted"
+    );
+    assert_eq!(walk(500.0, 120.0), 380.0, "and so is drift to the left");
+    assert_eq!(
+        walk(-50.0, 10.0),
+        -60.0,
+        "walking backwards scores below zero"
+    );
+    let fallen = fitness(Behaviour::Walk, Some(3.2), None, 500.0, 0.0, 20.0);
+    assert_eq!(fallen, 0.0, "a fall scores 0 whatever the distance");
+}
+
+#[test]
+fn kicking_fitness_rewards_a_fast_goal_and_nothing_else() {
+    let kick = |fell, goal| fitness(Behaviour::Kick, fell, goal, 0.0, 0.0, 10.0);
+    assert_eq!(kick(None, Some(2.5)), 7500.0, "the time left, in ms");
+    assert!(
+        kick(None, Some(1.0)) > kick(None, Some(2.0)),
+        "faster is better"
+    );
+    assert_eq!(kick(None, None), 0.0, "no goal");
+    assert_eq!(kick(Some(1.5), Some(1.0)), 0.0, "a fall");
+}
+
+#[test]
+fn the_default_gait_walks_without_falling_and_a_wild_one_falls() {
+    let sim = simulator();
+    let nominal = Environment::nominal();
+    let steady = sim.run(&Gait::Walk(WalkParams::DEFAULT), &nominal, 1);
+    assert!(!steady.fell(), "{steady:?}");
+    assert_eq!(steady.duration_s, 20.0);
+    assert!(
+        steady.x_mm > 20.0,
+        "the default gait makes some progress: {steady:?}"
+    );
+    assert_eq!(steady.fitness, steady.x_mm - steady.y_mm.abs());
+
+    let wild = WalkParams {
+        amplitude: 0.35,
+        frequency: 2.5,
+        gain: 40.0,
+        swing_hip: 0.6,
+        support_hip: -0.4,
+        step_torso: 0.6,
+        ..WalkParams::DEFAULT
+    };
+    let fallen = sim.run(&Gait::Walk(wild), &nominal, 1);
+    assert!(fallen.fell(), "{fallen:?}");
+    assert!(fallen.duration_s < 20.0, "a fall ends the trial");
+    assert_eq!(fallen.fitness, 0.0);
+}
+
+#[test]
+fn a_kick_that_never_reaches_the_ball_scores_nothing() {
+    // The kicking leg barely moves: no fall, no goal, fitness 0.
+    let timid = KickParams {
+        amplitude: 0.02,
+        hip_gain: 0.5,
+        leg_gain: 0.5,
+        hip_kick: 0.0,
+        hip_windup: 0.0,
+        ..KickParams::DEFAULT
+    };
+    let result = simulator().run(&Gait::Kick(timid), &Environment::nominal(), 1);
+    assert_eq!(result.goal_at_s, None, "{result:?}");
+    assert!(!result.fell(), "{result:?}");
+    assert_eq!(result.fitness, 0.0);
+    assert_eq!(result.duration_s, 10.0);
+}
+
+#[test]
+fn a_good_kick_scores_a_goal() {
+    // Found by a random search of the kick schema on a reality profile; it
+    // scores in every world.
+    let values = [
+        0.27, 1.58, 0.11, 0.07, 0.06, 0.26, 19.7, 36.4, 0.41, 0.29, 0.26, -0.15, 1.118, 0.03, 0.71,
+        -0.04, 0.43, -0.31, 0.02, 0.15, 0.76, -0.28, 0.83,
+    ];
+    let gait = Gait::Kick(KickParams::from_slice(&values).unwrap());
+    let result = simulator().run(&gait, &Environment::nominal(), 1);
+    let goal = result.goal_at_s.expect("a goal");
+    assert!(goal < 2.0, "{result:?}");
+    assert!((result.fitness - f64::from(10.0 - goal) * 1000.0).abs() < 1e-9);
+}
+
+#[test]
+fn equal_inputs_give_bit_identical_trials_on_any_thread() {
+    let sim = simulator();
+    let nominal = Environment::nominal();
+    let profile = Environment::named("slippery-floor").unwrap();
+    let gait = Gait::Walk(WalkParams::DEFAULT);
+    let first = sim.run(&gait, &nominal, 7);
+    assert_eq!(sim.run(&gait, &nominal, 7), first, "same thread, twice");
+    let other = std::thread::scope(|s| s.spawn(|| sim.run(&gait, &nominal, 7)).join().unwrap());
+    assert_eq!(other, first, "another thread");
+
+    // A batch gives the same results whatever the number of threads.
+    let jobs: Vec<Job<'_>> = (0..4)
+        .map(|i| Job {
+            gait,
+            environment: if i % 2 == 0 { &nominal } else { &profile },
+            seed: 100 + i,
+        })
+        .collect();
+    let on = |threads| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| sim.run_batch(&jobs))
+    };
+    let one = on(1);
+    assert_eq!(on(2), one);
+    assert_eq!(
+        one[0],
+        sim.run(&gait, &nominal, 100),
+        "a batch trial is a plain trial"
+    );
+    // The reality profile's noise depends on the seed, the nominal world has none.
+    assert_ne!(one[1].state_digest, one[3].state_digest);
+    assert_eq!(
+        sim.run(&gait, &nominal, 101).state_digest,
+        first.state_digest
+    );
+}
+
+/// What this protects: the exact physics of the learning simulation. Every
+/// learned parameter set and every recorded F_S is only comparable under the
+/// same model, settings and Rapier version; a change of any of them (a
+/// dependency bump included) shows up here first, and must be blessed on
+/// purpose with `cargo xtask golden --bless`.
+#[test]
+fn golden_final_state_digests() {
+    let sim = simulator();
+    let nominal = Environment::nominal();
+    let profile = Environment::named("worn-servos").unwrap();
+    let walk = sim.run(&Gait::Walk(WalkParams::DEFAULT), &nominal, 0);
+    let kick = sim.run(&Gait::Kick(KickParams::DEFAULT), &nominal, 0);
+    let real = sim.run(&Gait::Walk(WalkParams::DEFAULT), &profile, 3);
+    let actual = format!(
+        "# Final-state digests of default trials (see tests/trials.rs).\n\
+         # Regenerate only with `cargo xtask golden --bless`, and read the diff.\n\
+         walk nominal seed 0: {:#018x} fitness {:.3}\n\
+         kick nominal seed 0: {:#018x} fitness {:.3}\n\
+         walk worn-servos seed 3: {:#018x} fitness {:.3}\n",
+        walk.state_digest,
+        walk.fitness,
+        kick.state_digest,
+        kick.fitness,
+        real.state_digest,
+        real.fitness,
+    );
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/digests.txt");
+    if std::env::var("GAITLAB_BLESS").as_deref() == Ok("1") {
+        std::fs::write(&path, &actual).unwrap();
+        return;
+    }
+    let expected = std::fs::read_to_string(&path).unwrap_or_default();
+    assert!(
+        expected == actual,
+        "trial digests differ from {}.\nIf intended, run `cargo xtask golden --bless` and read the diff.\n\
+         --- expected\n{expected}--- actual\n{actual}",
+        path.display()
+    );
+}
+
+#[test]
+fn built_in_profiles_load_and_bad_ones_are_refused_clearly() {
+    for name in ["worn-servos", "slippery-floor", "heavy-battery"] {
+        let profile = Environment::named(name).unwrap();
+        assert_eq!(profile.name, name);
+        assert!(!profile.description.is_empty());
+    }
+    let err = Environment::named("moon").unwrap_err();
+    assert!(matches!(err, SimError::UnknownProfile { .. }));
+    assert!(err.to_string().contains("worn-servos"), "{err}");
+
+    let source = Path::new("bad.toml");
+    let unknown_key = "model = \"full\"\n[body]\nfoot_friktion = 0.5\n";
+    let m = Environment::from_toml_str(unknown_key, source)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        m.starts_with("profile bad.toml:") && m.contains("foot_friktion"),
+        "{m}"
+    );
+    let negative = "model = \"full\"\n[servo]\nstrength = -1.0\n";
+    let m = Environment::from_toml_str(negative, source)
+        .unwrap_err()
+        .to_string();
+    assert!(m.contains("`servo.strength` = -1"), "{m}");
+    let wrong_type = "model = \"full\"\n[sensor]\ntracker_mm = \"five\"\n";
+    let m = Environment::from_toml_str(wrong_type, source)
+        .unwrap_err()
+        .to_string();
+    assert!(m.contains("line 3"), "toml names the line: {m}");
+}
