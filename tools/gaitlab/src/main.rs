@@ -6,12 +6,16 @@
 //!
 //! - `gaitlab params <walk|kick> [--format table|toml] [--output FILE]`:
 //!   a controller's parameter schema, or its default parameter file.
+//! - `gaitlab trial <walk|kick> [--params FILE] [--profile NAME] [--seed N]
+//!   [--trace FILE] [--json]`: one trial.
 
 #![forbid(unsafe_code)]
 
 mod args;
 mod commands;
 mod output;
+
+use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
@@ -30,12 +34,27 @@ enum Command {
     /// Show a controller's parameters (name, unit, bounds, default, step), or
     /// write its default parameter file.
     Params(commands::params::Args),
+    /// Run one walking or kicking trial in the simulation or on a reality
+    /// profile, and print its fitness, fall and end position.
+    Trial(commands::trial::Args),
 }
 
-fn main() -> anyhow::Result<()> {
-    let cli = Cli::parse();
+/// Runs the command; an error is printed as one `error: ...` line with its
+/// causes (never a backtrace: the message says what to do) and exit code 1.
+fn main() -> ExitCode {
+    match run(Cli::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(error) => {
+            eprintln!("error: {error:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Params(args) => commands::params::run(&args),
+        Command::Trial(args) => commands::trial::run(&args),
     }
 }
 

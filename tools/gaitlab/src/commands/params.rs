@@ -129,7 +129,9 @@ mod tests {
     fn table_columns_line_up() {
         let text = table(Behaviour::Kick);
         let lines: Vec<&str> = text.lines().collect();
-        assert!(lines[0].starts_with("kick controller: 22 parameters, schema 0x"));
+        let count = Behaviour::Kick.schema().len();
+        let title = format!("kick controller: {count} parameters, schema 0x");
+        assert!(lines[0].starts_with(&title), "{}", lines[0]);
         assert_eq!(lines[1], "");
         let doc_column = lines[2].find("doc").unwrap();
         for (line, spec) in lines[3..].iter().zip(Behaviour::Kick.schema().params) {
