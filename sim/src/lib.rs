@@ -22,6 +22,7 @@ mod error;
 pub mod profile;
 pub mod robot;
 pub mod servo;
+mod session;
 pub mod trace;
 pub mod trial;
 
@@ -29,5 +30,6 @@ pub use batch::Job;
 pub use error::SimError;
 pub use profile::{Environment, ModelDetail, ServoProfile};
 pub use robot::RobotModel;
+pub use session::Session;
 pub use trace::{Trace, TraceRow};
 pub use trial::{Gait, Settings, Simulator, TrialResult, fitness};

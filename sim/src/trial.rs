@@ -30,7 +30,8 @@ use crate::SimError;
 use crate::profile::{Environment, ModelDetail, ServoProfile};
 use crate::robot::{BuildOptions, BuiltRobot, RobotModel};
 use crate::servo::Servo;
-use crate::trace::{Trace, TraceRow};
+use crate::session::Session;
+use crate::trace::Trace;
 
 /// The fixed rates and solver settings of every trial. A fitness is only
 /// comparable with another computed under the same settings.
@@ -139,7 +140,7 @@ pub struct Simulator {
 
 /// Ball and goal of the kicking trial (RoboCup kid-size, 2008 rules: a
 /// tennis-ball-sized orange ball, a 1.5 m wide, 0.8 m high goal).
-mod pitch {
+pub(crate) mod pitch {
     pub const BALL_RADIUS: f32 = 0.0325;
     pub const BALL_MASS: f32 = 0.057;
     pub const GAP_TO_BALL: f32 = 0.005;
@@ -230,92 +231,29 @@ impl Simulator {
         seed: u64,
         mut trace: Option<&mut Trace>,
     ) -> TrialResult {
-        let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let mut scene = self.build_scene(behaviour, environment, &mut rng);
-        let settings = self.settings;
-        let control_dt = 1.0 / settings.control_hz as f32;
-        let physics_dt = 1.0 / settings.physics_hz as f32;
-        let substeps = (settings.physics_hz / settings.control_hz).max(1);
-        let seconds = match behaviour {
-            Behaviour::Walk => settings.walk_seconds,
-            Behaviour::Kick => settings.kick_seconds,
-        };
-        let ticks = (seconds * settings.control_hz as f32).round() as u32;
-        let accelerometer_noise = normal(environment.sensor.accelerometer);
-
-        let start = scene.world.bodies[scene.robot.root].translation();
-        let standing_height = start.z;
+        let mut session = self.start(behaviour, environment, seed);
+        let dt = session.control_period();
         let mut state = controller.initial_state();
-        let mut previous_velocity = Vector::ZERO;
-        let mut fell_at_s = None;
-        let mut goal_at_s = None;
-        let mut now = 0.0f32;
-        let mut physics_steps = 0u64;
-        for tick in 1..=ticks {
-            let targets = controller.step(&mut state, tick as f32 * control_dt, control_dt);
-            for (joint, _, servo) in &mut scene.servos {
-                servo.command(now, targets.get(*joint));
-            }
-            for _ in 0..substeps {
-                physics_steps += 1;
-                now = physics_steps as f32 * physics_dt;
-                scene.drive_servos(now, physics_dt);
-                scene.world.step();
-            }
-
-            let torso = &scene.world.bodies[scene.robot.torso];
-            let velocity = torso.linvel();
-            let specific_force = (velocity - previous_velocity) / control_dt + Vector::Z * 9.81;
-            previous_velocity = velocity;
-            let in_torso = torso.rotation().inverse() * specific_force;
-            let accelerometer = [
-                in_torso.x + accelerometer_noise.sample(&mut rng),
-                in_torso.y + accelerometer_noise.sample(&mut rng),
-            ];
-            let upright = (*torso.rotation() * Vector::Z).z;
-            let root = scene.world.bodies[scene.robot.root].translation();
+        while !session.is_over() {
+            let time = session.next_tick() as f32 * dt;
+            let targets = controller.step(&mut state, time, dt);
+            let tick = session.apply(&targets);
             if let Some(trace) = trace.as_deref_mut() {
-                let pose = scene.world.bodies[scene.robot.root].position();
-                trace.rows.push(TraceRow {
-                    time_s: now,
-                    targets,
-                    pelvis_position: pose.translation.to_array(),
-                    pelvis_orientation: pose.rotation.to_array(),
-                    accelerometer,
-                });
-            }
-            if upright < 0.5 || root.z < 0.6 * standing_height {
-                fell_at_s = Some(now);
-                break;
-            }
-            if let Some(ball) = scene.ball {
-                let p = scene.world.bodies[ball].translation();
-                let line = scene.goal_line_x;
-                if p.x > line + pitch::BALL_RADIUS
-                    && p.y.abs() < pitch::GOAL_HALF_WIDTH - pitch::BALL_RADIUS
-                    && p.z < pitch::GOAL_HEIGHT
-                {
-                    goal_at_s = Some(now);
-                    break;
-                }
+                trace.rows.push(tick);
             }
         }
+        session.finish()
+    }
 
-        let end = scene.world.bodies[scene.robot.root].translation();
-        let tracker = normal(environment.sensor.tracker_mm);
-        let x_mm = f64::from(end.x - start.x) * 1000.0 + f64::from(tracker.sample(&mut rng));
-        let y_mm = f64::from(end.y - start.y) * 1000.0 + f64::from(tracker.sample(&mut rng));
-        let fitness = fitness(behaviour, fell_at_s, goal_at_s, x_mm, y_mm, seconds);
-        TrialResult {
-            behaviour,
-            fitness,
-            fell_at_s,
-            x_mm,
-            y_mm,
-            goal_at_s,
-            duration_s: now,
-            state_digest: scene.digest(),
-        }
+    /// Starts a trial that the caller advances one control tick at a time
+    /// with [`Session::apply`]: the way a controller running elsewhere (the
+    /// firmware in the loop, the emulated robot) drives the simulated body.
+    /// [`Simulator::run`] is this loop with the controller in-process, so
+    /// both give bit-identical results for the same targets.
+    pub fn start(&self, behaviour: Behaviour, environment: &Environment, seed: u64) -> Session {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let scene = self.build_scene(behaviour, environment, &mut rng);
+        Session::new(scene, rng, behaviour, environment, self.settings)
     }
 
     fn build_scene(
@@ -449,7 +387,7 @@ fn simulated_joints(behaviour: Behaviour, environment: &Environment) -> JointSet
     }
 }
 
-fn normal(standard_deviation: f32) -> Normal<f32> {
+pub(crate) fn normal(standard_deviation: f32) -> Normal<f32> {
     Normal::new(0.0, standard_deviation.max(0.0)).unwrap_or_else(|_| {
         Normal::new(0.0, 0.0).expect("a zero standard deviation is always valid")
     })
@@ -523,17 +461,17 @@ fn add_ball_and_goal(world: &mut PhysicsWorld, robot: &BuiltRobot) -> (RigidBody
 }
 
 /// One trial's world.
-struct Scene {
-    world: PhysicsWorld,
-    robot: BuiltRobot,
-    servos: Vec<(Joint, MultibodyJointHandle, Servo)>,
-    ball: Option<RigidBodyHandle>,
-    goal_line_x: f32,
+pub(crate) struct Scene {
+    pub(crate) world: PhysicsWorld,
+    pub(crate) robot: BuiltRobot,
+    pub(crate) servos: Vec<(Joint, MultibodyJointHandle, Servo)>,
+    pub(crate) ball: Option<RigidBodyHandle>,
+    pub(crate) goal_line_x: f32,
 }
 
 impl Scene {
     /// Updates every servo's spring for the physics step ending at `now`.
-    fn drive_servos(&mut self, now: f32, dt: f32) {
+    pub(crate) fn drive_servos(&mut self, now: f32, dt: f32) {
         for (_, handle, servo) in &mut self.servos {
             let Some((multibody, link)) = self.world.multibody_joints.get_mut(*handle) else {
                 continue;
@@ -548,7 +486,7 @@ impl Scene {
     }
 
     /// FNV-1a over the bits of every body's pose and velocity.
-    fn digest(&self) -> u64 {
+    pub(crate) fn digest(&self) -> u64 {
         let mut digest: u64 = 0xcbf2_9ce4_8422_2325;
         for (_, body) in self.world.bodies.iter() {
             let pose = body.position();

@@ -217,3 +217,30 @@ fn built_in_profiles_load_and_bad_ones_are_refused_clearly() {
         .to_string();
     assert!(m.contains("line 3"), "toml names the line: {m}");
 }
+
+#[test]
+fn a_session_driven_from_outside_is_the_same_trial_as_run() {
+    // The emulated robot and the firmware in the loop drive a Session with
+    // targets computed elsewhere; with the same controller the trial must be
+    // bit for bit the in-process one.
+    use fuzzy_nostd::{Controller, WalkController};
+    let sim = simulator();
+    let profile = Environment::named("heavy-battery").unwrap();
+    let controller = WalkController::new(&WalkParams::DEFAULT).unwrap();
+    let mut session = sim.start(Behaviour::Walk, &profile, 9);
+    let mut state = controller.initial_state();
+    let dt = session.control_period();
+    let mut ticks = 0;
+    while !session.is_over() {
+        let targets = controller.step(&mut state, session.next_tick() as f32 * dt, dt);
+        let row = session.apply(&targets);
+        assert_eq!(row.time_s, session.time());
+        ticks += 1;
+    }
+    let outside = session.finish();
+    assert_eq!(
+        outside,
+        sim.run(&Gait::Walk(WalkParams::DEFAULT), &profile, 9)
+    );
+    assert_eq!(ticks, (outside.duration_s / dt).round() as u32);
+}

@@ -1,0 +1,193 @@
+//! A trial advanced one control tick at a time by its caller.
+
+use fuzzy_nostd::{Behaviour, JointTargets};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+use rapier3d::prelude::*;
+
+use crate::profile::Environment;
+use crate::trace::TraceRow;
+use crate::trial::{Scene, Settings, TrialResult, fitness, normal, pitch};
+
+/// A running trial: the world, the clock, and what has happened so far.
+///
+/// Each [`Session::apply`] sends one control tick's joint targets to the
+/// servos and advances the physics by one control period. The trial is over
+/// after its duration, a fall, or a goal; [`Session::finish`] then measures
+/// it as a tracker would.
+pub struct Session {
+    scene: Scene,
+    rng: ChaCha8Rng,
+    behaviour: Behaviour,
+    accelerometer_noise: Normal<f32>,
+    tracker_noise: Normal<f32>,
+    control_dt: f32,
+    physics_dt: f32,
+    substeps: u32,
+    seconds: f32,
+    ticks: u32,
+    tick: u32,
+    physics_steps: u64,
+    now: f32,
+    start: Vector,
+    standing_height: f32,
+    previous_velocity: Vector,
+    accelerometer: [f32; 2],
+    fell_at_s: Option<f32>,
+    goal_at_s: Option<f32>,
+}
+
+impl Session {
+    pub(crate) fn new(
+        scene: Scene,
+        rng: ChaCha8Rng,
+        behaviour: Behaviour,
+        environment: &Environment,
+        settings: Settings,
+    ) -> Self {
+        let seconds = match behaviour {
+            Behaviour::Walk => settings.walk_seconds,
+            Behaviour::Kick => settings.kick_seconds,
+        };
+        let start = scene.world.bodies[scene.robot.root].translation();
+        Session {
+            rng,
+            behaviour,
+            accelerometer_noise: normal(environment.sensor.accelerometer),
+            tracker_noise: normal(environment.sensor.tracker_mm),
+            control_dt: 1.0 / settings.control_hz as f32,
+            physics_dt: 1.0 / settings.physics_hz as f32,
+            substeps: (settings.physics_hz / settings.control_hz).max(1),
+            seconds,
+            ticks: (seconds * settings.control_hz as f32).round() as u32,
+            tick: 0,
+            physics_steps: 0,
+            now: 0.0,
+            start,
+            standing_height: start.z,
+            previous_velocity: Vector::ZERO,
+            accelerometer: [0.0, 0.0],
+            fell_at_s: None,
+            goal_at_s: None,
+            scene,
+        }
+    }
+
+    /// The behaviour being tried.
+    pub fn behaviour(&self) -> Behaviour {
+        self.behaviour
+    }
+
+    /// The control period, in s.
+    pub fn control_period(&self) -> f32 {
+        self.control_dt
+    }
+
+    /// The number of the next control tick (1 for the first); the controller
+    /// is stepped with `time_s = next_tick * control_period`.
+    pub fn next_tick(&self) -> u32 {
+        self.tick + 1
+    }
+
+    /// Simulated time, in s.
+    pub fn time(&self) -> f32 {
+        self.now
+    }
+
+    /// The torso accelerometer's last reading (x forward, y left), in m/s^2;
+    /// `[0, 0]` before the first tick.
+    pub fn accelerometer(&self) -> [f32; 2] {
+        self.accelerometer
+    }
+
+    /// Whether the trial has ended (its duration, a fall, or a goal).
+    pub fn is_over(&self) -> bool {
+        self.tick >= self.ticks || self.fell_at_s.is_some() || self.goal_at_s.is_some()
+    }
+
+    /// Sends one tick's targets to the servos and advances the physics by a
+    /// control period; returns what happened, as a trace row. After the
+    /// trial is over it changes nothing and returns the last state.
+    pub fn apply(&mut self, targets: &JointTargets) -> TraceRow {
+        if !self.is_over() {
+            self.tick += 1;
+            self.advance(targets);
+        }
+        let pose = self.scene.world.bodies[self.scene.robot.root].position();
+        TraceRow {
+            time_s: self.now,
+            targets: *targets,
+            pelvis_position: pose.translation.to_array(),
+            pelvis_orientation: pose.rotation.to_array(),
+            accelerometer: self.accelerometer,
+        }
+    }
+
+    fn advance(&mut self, targets: &JointTargets) {
+        let scene = &mut self.scene;
+        for (joint, _, servo) in &mut scene.servos {
+            servo.command(self.now, targets.get(*joint));
+        }
+        for _ in 0..self.substeps {
+            self.physics_steps += 1;
+            self.now = self.physics_steps as f32 * self.physics_dt;
+            scene.drive_servos(self.now, self.physics_dt);
+            scene.world.step();
+        }
+
+        let torso = &scene.world.bodies[scene.robot.torso];
+        let velocity = torso.linvel();
+        let specific_force =
+            (velocity - self.previous_velocity) / self.control_dt + Vector::Z * 9.81;
+        self.previous_velocity = velocity;
+        let in_torso = torso.rotation().inverse() * specific_force;
+        self.accelerometer = [
+            in_torso.x + self.accelerometer_noise.sample(&mut self.rng),
+            in_torso.y + self.accelerometer_noise.sample(&mut self.rng),
+        ];
+
+        let upright = (*torso.rotation() * Vector::Z).z;
+        let root = scene.world.bodies[scene.robot.root].translation();
+        if upright < 0.5 || root.z < 0.6 * self.standing_height {
+            self.fell_at_s = Some(self.now);
+            return;
+        }
+        if let Some(ball) = scene.ball {
+            let p = scene.world.bodies[ball].translation();
+            if p.x > scene.goal_line_x + pitch::BALL_RADIUS
+                && p.y.abs() < pitch::GOAL_HALF_WIDTH - pitch::BALL_RADIUS
+                && p.z < pitch::GOAL_HEIGHT
+            {
+                self.goal_at_s = Some(self.now);
+            }
+        }
+    }
+
+    /// Ends the trial: the tracker measures the end position (with the
+    /// environment's tracker noise) and the fitness is computed.
+    pub fn finish(mut self) -> TrialResult {
+        let end = self.scene.world.bodies[self.scene.robot.root].translation();
+        let noise = |rng: &mut ChaCha8Rng, d: &Normal<f32>| f64::from(d.sample(rng));
+        let x_mm =
+            f64::from(end.x - self.start.x) * 1000.0 + noise(&mut self.rng, &self.tracker_noise);
+        let y_mm =
+            f64::from(end.y - self.start.y) * 1000.0 + noise(&mut self.rng, &self.tracker_noise);
+        TrialResult {
+            behaviour: self.behaviour,
+            fitness: fitness(
+                self.behaviour,
+                self.fell_at_s,
+                self.goal_at_s,
+                x_mm,
+                y_mm,
+                self.seconds,
+            ),
+            fell_at_s: self.fell_at_s,
+            x_mm,
+            y_mm,
+            goal_at_s: self.goal_at_s,
+            duration_s: self.now,
+            state_digest: self.scene.digest(),
+        }
+    }
+}
