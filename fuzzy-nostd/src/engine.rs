@@ -410,8 +410,36 @@ impl<const IN: usize, const OUT: usize, const TERMS: usize, const RULES: usize, 
         }
         let degrees = &degrees[..self.rules.len()];
 
-        for (index, (variable, out)) in self.outputs.iter().zip(outputs.iter_mut()).enumerate() {
-            *out = self.defuzzify(index as u8, variable, degrees);
+        // One pass over the rules: each output's activation, and the degree of
+        // each of its terms, aggregated in rule order (fuzzylite's grouping).
+        let mut activations = [0.0f32; OUT];
+        let mut groups = [[None::<f32>; TERMS]; OUT];
+        for (rule, &degree) in self.rules.iter().zip(degrees) {
+            let output = usize::from(rule.output);
+            let grouping = self
+                .outputs
+                .get(output)
+                .and_then(|variable| variable.aggregation)
+                .unwrap_or(SNorm::UnboundedSum);
+            if let Some(activation) = activations.get_mut(output) {
+                *activation = grouping.compute(*activation, degree);
+            }
+            let group = groups
+                .get_mut(output)
+                .and_then(|terms| terms.get_mut(usize::from(rule.term)));
+            if let Some(group) = group {
+                *group = Some(match *group {
+                    None => degree,
+                    Some(sum) => activation_degree(grouping.compute(sum, degree)),
+                });
+            }
+        }
+
+        let per_output = self.outputs.iter().zip(activations).zip(&groups);
+        for (index, (((variable, activation), groups), out)) in
+            per_output.zip(outputs.iter_mut()).enumerate()
+        {
+            *out = self.defuzzify(index as u8, variable, degrees, activation, groups);
         }
         Ok(())
     }
@@ -462,21 +490,25 @@ impl<const IN: usize, const OUT: usize, const TERMS: usize, const RULES: usize, 
         }
     }
 
-    fn defuzzify(&self, index: u8, variable: &OutputVariable<TERMS>, degrees: &[f32]) -> Inference {
-        let concluding = || {
-            self.rules
-                .iter()
-                .zip(degrees)
-                .filter(move |(rule, _)| rule.output == index)
-        };
+    /// One output's result from the rule degrees, its activation and the
+    /// aggregated degree of each of its terms (`None`: no rule concludes on it).
+    fn defuzzify(
+        &self,
+        index: u8,
+        variable: &OutputVariable<TERMS>,
+        degrees: &[f32],
+        activation: f32,
+        groups: &[Option<f32>; TERMS],
+    ) -> Inference {
         let grouping = variable.aggregation.unwrap_or(SNorm::UnboundedSum);
-        let activation = concluding().fold(0.0, |acc, (_, &d)| grouping.compute(acc, d));
 
         let raw = match variable.defuzzifier {
             Defuzzifier::Centroid { resolution } => {
                 let implication = self.operators.implication;
+                let concluding = self.rules.iter().zip(degrees);
+                let concluding = concluding.filter(|(rule, _)| rule.output == index);
                 let membership = |x: f32| {
-                    concluding().fold(0.0, |y, (rule, &degree)| {
+                    concluding.clone().fold(0.0, |y, (rule, &degree)| {
                         let term = variable.terms.get(usize::from(rule.term));
                         let mu = term.map_or(f32::NAN, |term| term.membership(x));
                         grouping.compute(y, implication.compute(degree, mu))
@@ -486,18 +518,14 @@ impl<const IN: usize, const OUT: usize, const TERMS: usize, const RULES: usize, 
             }
             Defuzzifier::WeightedAverage | Defuzzifier::WeightedSum => {
                 // fuzzylite: 0 when some rule concludes here, NaN when none does.
-                let mut weighted_sum = if concluding().next().is_some() {
+                let mut weighted_sum = if groups.iter().any(Option::is_some) {
                     0.0
                 } else {
                     f32::NAN
                 };
                 let mut weights = 0.0f32;
-                for (term_index, term) in variable.terms.iter().enumerate() {
-                    let group = concluding()
-                        .filter(|(rule, _)| usize::from(rule.term) == term_index)
-                        .map(|(_, &d)| d)
-                        .reduce(|acc, d| activation_degree(grouping.compute(acc, d)));
-                    if let Some(w) = group {
+                for (term, group) in variable.terms.iter().zip(groups) {
+                    if let Some(w) = *group {
                         weighted_sum += w * term.membership(w);
                         weights += w;
                     }
