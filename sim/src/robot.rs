@@ -16,6 +16,9 @@ use rapier3d::prelude::*;
 
 use crate::SimError;
 
+/// The links the simulator looks up by name.
+const REQUIRED_LINKS: [&str; 3] = ["torso", "left_foot", "right_foot"];
+
 /// The robot as its URDF file describes it, checked against the joint map.
 #[derive(Debug, Clone)]
 pub struct RobotModel {
@@ -110,6 +113,15 @@ impl RobotModel {
             }
             joint_index[known.index()] = j;
         }
+        for needed in REQUIRED_LINKS {
+            if !link_index.contains_key(needed) {
+                return Err(invalid(format!(
+                    "there is no link `{needed}`; the simulator needs the links {} \
+                     (the accelerometer sits on the torso, the fitness uses the feet)",
+                    REQUIRED_LINKS.join(", ")
+                )));
+            }
+        }
         if let Some(missing) = Joint::ALL
             .iter()
             .find(|j| joint_index[j.index()] == usize::MAX)
@@ -156,6 +168,11 @@ impl RobotModel {
     /// The revolute joints' names, in URDF order.
     pub fn joint_names(&self) -> impl Iterator<Item = &str> {
         self.urdf.joints.iter().map(|j| j.name.as_str())
+    }
+
+    /// Whether the robot has a link called `name`.
+    pub fn has_link(&self, name: &str) -> bool {
+        self.urdf.links.iter().any(|link| link.name == name)
     }
 
     /// Sum of all link masses, in kg.

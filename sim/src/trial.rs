@@ -174,6 +174,27 @@ impl Simulator {
         }
     }
 
+    /// Checks that `environment` fits this robot: every link whose mass it
+    /// scales exists. Call it once before running trials in an environment
+    /// read from a file.
+    pub fn check(&self, environment: &Environment) -> Result<(), SimError> {
+        match environment
+            .body
+            .mass_scale
+            .keys()
+            .find(|link| !self.model.has_link(link))
+        {
+            Some(link) => Err(SimError::Profile {
+                path: format!("reality profile `{}`", environment.name).into(),
+                message: format!(
+                    "`body.mass_scale.{link}`: the robot `{}` has no link `{link}`",
+                    self.model.name()
+                ),
+            }),
+            None => Ok(()),
+        }
+    }
+
     /// The robot description.
     pub fn model(&self) -> &RobotModel {
         &self.model

@@ -211,6 +211,10 @@ fn built_in_profiles_load_and_bad_ones_are_refused_clearly() {
         .unwrap_err()
         .to_string();
     assert!(m.contains("`servo.strength` = -1"), "{m}");
+    let unknown_link = "model = \"full\"\n[body.mass_scale]\nhead = 1.2\n";
+    let profile = Environment::from_toml_str(unknown_link, source).unwrap();
+    let m = simulator().check(&profile).unwrap_err().to_string();
+    assert!(m.contains("has no link `head`"), "{m}");
     let wrong_type = "model = \"full\"\n[sensor]\ntracker_mm = \"five\"\n";
     let m = Environment::from_toml_str(wrong_type, source)
         .unwrap_err()

@@ -86,3 +86,10 @@ fn a_missing_file_is_an_io_error_naming_it() {
         "{err}"
     );
 }
+
+#[test]
+fn the_links_the_simulator_needs_must_exist() {
+    let text = URDF.replace("\"torso\"", "\"chest\"");
+    let m = message(&text);
+    assert!(m.contains("there is no link `torso`"), "{m}");
+}

@@ -46,6 +46,7 @@ pub fn run(args: &Args) -> Result<()> {
     let gait = Gait::from_values(args.behaviour, &values)?;
     let environment = Environment::named(&args.profile)?;
     let simulator = Simulator::robovie_m()?;
+    simulator.check(&environment)?;
 
     let mut trace = args.trace.as_ref().map(|_| Trace::default());
     let result = simulator.run_traced(&gait, &environment, args.seed, trace.as_mut());
