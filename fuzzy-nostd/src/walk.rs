@@ -37,7 +37,7 @@ parameter_set! {
     /// The tunable parameters of the walking controller.
     pub struct WalkParams for "walk" {
         /// Amplitude A of the torso oscillator
-        amplitude: "rad" in [0.02, 0.35], default 0.10, step 0.01;
+        amplitude: "rad" in [0.02, 0.35], default 0.12, step 0.01;
         /// Frequency omega of the torso oscillator
         frequency: "Hz" in [0.2, 2.5], default 0.8, step 0.05;
         /// Half width of the body_center triangle
@@ -55,7 +55,7 @@ parameter_set! {
         /// Waist pitch of the standing pose
         stand_torso: "rad" in [-0.2, 0.6], default 0.05, step 0.01;
         /// Hip pitch of the swinging (stepping) leg
-        swing_hip: "rad" in [-0.2, 0.6], default 0.12, step 0.01;
+        swing_hip: "rad" in [-0.2, 0.6], default 0.16, step 0.01;
         /// Hip pitch of the supporting leg
         support_hip: "rad" in [-0.4, 0.2], default -0.04, step 0.01;
         /// Ankle pitch of the swinging leg

@@ -86,9 +86,11 @@ fn default_file_has_header_behaviour_and_one_commented_key_per_parameter() {
         "# Each value must stay inside its bounds; `gaitlab params walk` lists them."
     );
     assert_eq!(lines.next().unwrap(), "behaviour = \"walk\"");
-    assert!(text.contains(
-        "\n# Amplitude A of the torso oscillator [rad] in [0.02, 0.35], step 0.01\namplitude = 0.1\n"
-    ));
+    let amplitude = schema.find("amplitude").unwrap().1;
+    assert!(text.contains(&format!(
+        "\n# Amplitude A of the torso oscillator [rad] in [0.02, 0.35], step 0.01\namplitude = {}\n",
+        amplitude.default
+    )));
     // Keys in schema order, each right after its comment.
     let keys: Vec<&str> = text
         .lines()

@@ -37,6 +37,11 @@ pub enum SimError {
         /// The names that exist.
         known: String,
     },
+    /// The trial settings are inconsistent.
+    Settings {
+        /// What is wrong.
+        message: String,
+    },
     /// A parameter set was refused by the controller's schema.
     Params(fuzzy_nostd::Error),
 }
@@ -55,6 +60,7 @@ impl fmt::Display for SimError {
                 f,
                 "no reality profile called `{name}`: use one of {known}, or the path of a .toml profile"
             ),
+            SimError::Settings { message } => write!(f, "trial settings: {message}"),
             SimError::Params(e) => write!(f, "parameter set refused: {e}"),
         }
     }

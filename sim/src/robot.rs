@@ -52,12 +52,21 @@ impl RobotModel {
         };
         let urdf = urdf_rs::read_from_string(text).map_err(|e| invalid(e.to_string()))?;
 
-        let link_index: HashMap<&str, usize> = urdf
-            .links
-            .iter()
-            .enumerate()
-            .map(|(i, link)| (link.name.as_str(), i))
-            .collect();
+        let mut link_index: HashMap<&str, usize> = HashMap::new();
+        for (i, link) in urdf.links.iter().enumerate() {
+            if link_index.insert(link.name.as_str(), i).is_some() {
+                return Err(invalid(format!("two links are called `{}`", link.name)));
+            }
+            for collision in &link.collision {
+                if !matches!(collision.geometry, urdf_rs::Geometry::Box { .. }) {
+                    return Err(invalid(format!(
+                        "link `{}` has a collision shape other than <box>; \
+                         the simulator supports boxes only",
+                        link.name
+                    )));
+                }
+            }
+        }
         let mut parent_joint = vec![None; urdf.links.len()];
         for (j, joint) in urdf.joints.iter().enumerate() {
             for end in [&joint.parent.link, &joint.child.link] {
@@ -102,6 +111,13 @@ impl RobotModel {
                     joint.name, joint.joint_type
                 )));
             }
+            let axis = joint.axis.xyz;
+            if axis.iter().all(|c| *c == 0.0) || axis.iter().any(|c| !c.is_finite()) {
+                return Err(invalid(format!(
+                    "joint `{}` has the axis {axis:?}; expected a non-zero direction",
+                    joint.name
+                )));
+            }
             let limits = known.limits();
             let (lower, upper) = (joint.limit.lower as f32, joint.limit.upper as f32);
             if (lower - limits.lower).abs() > 1e-6 || (upper - limits.upper).abs() > 1e-6 {
@@ -140,7 +156,15 @@ impl RobotModel {
             parent_joint,
             joint_index,
         };
-        for link in model.links_root_first() {
+        let order = model.links_root_first();
+        if order.len() != model.urdf.links.len() {
+            return Err(invalid(format!(
+                "{} links cannot be reached from the root `{}`",
+                model.urdf.links.len() - order.len(),
+                model.urdf.links[root].name
+            )));
+        }
+        for link in order {
             if let Some(j) = model.parent_joint[link] {
                 let joint = &model.urdf.joints[j];
                 let parent = link_index_of(&model.urdf, &joint.parent.link);

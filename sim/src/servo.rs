@@ -5,16 +5,18 @@
 //! joint spring, integrated implicitly, plus joint damping and rotor
 //! armature), driven by an internal motor reference:
 //!
-//! 1. a command reaches the servo `latency` seconds after it is sent;
+//! 1. a command reaches the servo `latency` seconds after it is sent
+//!    (rounded to whole physics steps, so the delay never drifts);
 //! 2. the motor reference moves toward the latest command at most
-//!    `speed_limit` rad/s, and not at all while the error is within
-//!    `deadband` (the servo's electronics ignore small errors);
-//! 3. the gears have `backlash`: the output is not pulled while it lies
-//!    within `backlash / 2` of the reference;
-//! 4. the spring pulls the joint toward that reference with `stiffness`,
-//!    but its rest point is kept within `torque_limit / stiffness` of the
-//!    joint's current angle, so the spring torque never exceeds
-//!    `torque_limit`.
+//!    `speed_limit` rad/s;
+//! 3. the servo's electronics ignore a position error (reference minus
+//!    joint angle) within `deadband`: no pull at all;
+//! 4. the gears have `backlash`: outside the deadband the spring pulls the
+//!    joint only to the near edge of the play, `backlash / 2` around the
+//!    reference;
+//! 5. the spring's stiffness is `stiffness`, and its rest point is kept within
+//!    `torque_limit / stiffness` of the joint's current angle, so the spring
+//!    torque never exceeds `torque_limit`.
 //!
 //! Honest limits of the model: the damping torque (`damping` times the
 //! joint speed) is not clamped, and the torque limit holds at the start of a
@@ -111,12 +113,17 @@ impl ServoSpec {
     }
 }
 
-/// The changing state of one servo during a trial.
+/// The changing state of one servo during a trial. Time is counted in
+/// physics steps.
 #[derive(Debug, Clone)]
 pub struct Servo {
     spec: ServoSpec,
-    /// Commands on their way: (time they arrive, target).
-    in_flight: VecDeque<(f32, f32)>,
+    /// The latency in whole physics steps.
+    latency_steps: u64,
+    /// The largest motion of the motor reference in one physics step.
+    max_step: f32,
+    /// Commands on their way: (physics step at which they arrive, target).
+    in_flight: VecDeque<(u64, f32)>,
     /// The latest command that has arrived.
     command: f32,
     /// Where the motor is.
@@ -124,10 +131,12 @@ pub struct Servo {
 }
 
 impl Servo {
-    /// A servo holding `angle`.
-    pub fn new(spec: ServoSpec, angle: f32) -> Self {
+    /// A servo holding `angle`, in a world stepping every `physics_dt` seconds.
+    pub fn new(spec: ServoSpec, angle: f32, physics_dt: f32) -> Self {
         Servo {
             spec,
+            latency_steps: (spec.latency / physics_dt).round() as u64,
+            max_step: spec.speed_limit * physics_dt,
             in_flight: VecDeque::new(),
             command: angle,
             reference: angle,
@@ -139,25 +148,26 @@ impl Servo {
         &self.spec
     }
 
-    /// Sends a target at time `now`; it arrives after the latency.
-    pub fn command(&mut self, now: f32, target: f32) {
-        self.in_flight.push_back((now + self.spec.latency, target));
+    /// Sends a target after `step` physics steps; it arrives `latency` later.
+    pub fn command(&mut self, step: u64, target: f32) {
+        self.in_flight
+            .push_back((step + self.latency_steps, target));
     }
 
-    /// Advances the motor to time `now` over `dt` and returns the spring's
-    /// rest angle for a joint now at `angle` (see the module docs).
-    pub fn rest_angle(&mut self, now: f32, dt: f32, angle: f32) -> f32 {
+    /// Advances the motor through physics step number `step` and returns the
+    /// spring's rest angle for a joint now at `angle` (see the module docs).
+    pub fn rest_angle(&mut self, step: u64, angle: f32) -> f32 {
         while let Some(&(arrival, target)) = self.in_flight.front() {
-            if arrival > now + 1e-6 {
+            if arrival > step {
                 break;
             }
             self.command = target;
             self.in_flight.pop_front();
         }
-        let error = self.command - self.reference;
-        if error.abs() > self.spec.deadband {
-            let max_step = self.spec.speed_limit * dt;
-            self.reference += error.clamp(-max_step, max_step);
+        let travel = self.command - self.reference;
+        self.reference += travel.clamp(-self.max_step, self.max_step);
+        if (self.reference - angle).abs() <= self.spec.deadband {
+            return angle;
         }
         let half_play = 0.5 * self.spec.backlash;
         let engaged = angle.clamp(self.reference - half_play, self.reference + half_play);
@@ -181,33 +191,53 @@ mod tests {
         armature: 2e-4,
     };
 
+    const DT: f32 = 0.005;
+
     #[test]
     fn commands_arrive_after_the_latency_and_the_motor_obeys_the_speed_limit() {
-        let mut servo = Servo::new(SPEC, 0.0);
-        servo.command(0.0, 1.0);
-        // Before the command arrives the rest point stays at the joint.
-        assert_eq!(servo.rest_angle(0.005, 0.005, 0.0), 0.0);
-        // Once it has arrived, the motor moves 6 rad/s * 5 ms = 0.03 rad per
-        // step; the spring pulls from the near end of the gear play.
-        let rest = servo.rest_angle(0.010, 0.005, 0.0);
+        let mut servo = Servo::new(SPEC, 0.0, DT);
+        servo.command(0, 1.0);
+        // 10 ms of latency is two 5-ms steps: after one step nothing pulls.
+        assert_eq!(servo.rest_angle(1, 0.0), 0.0);
+        // Then the motor moves 6 rad/s * 5 ms = 0.03 rad per step and the
+        // spring pulls from the near end of the gear play.
+        let rest = servo.rest_angle(2, 0.0);
         assert!((rest - (0.03 - 0.005)).abs() < 1e-6, "{rest}");
     }
 
     #[test]
     fn the_spring_torque_never_exceeds_the_torque_limit() {
-        let mut servo = Servo::new(SPEC, 0.0);
+        let mut servo = Servo::new(SPEC, 0.0, DT);
         servo.reference = 1.0;
         servo.command = 1.0;
-        let rest = servo.rest_angle(0.0, 0.005, 0.0);
+        let rest = servo.rest_angle(1, 0.0);
         assert!((SPEC.stiffness * rest - SPEC.torque_limit).abs() < 1e-6);
     }
 
     #[test]
-    fn errors_inside_the_deadband_and_the_backlash_do_not_pull() {
-        let mut servo = Servo::new(SPEC, 0.0);
-        servo.command(0.0, 0.004);
-        let rest = servo.rest_angle(0.02, 0.005, 0.003);
-        assert_eq!(servo.reference, 0.0, "inside the deadband");
-        assert_eq!(rest, 0.003, "inside the gear play");
+    fn an_error_inside_the_deadband_does_not_pull() {
+        let mut servo = Servo::new(SPEC, 0.0, DT);
+        servo.command(0, 0.004);
+        assert_eq!(
+            servo.rest_angle(4, 0.0),
+            0.0,
+            "0.004 rad is inside the deadband"
+        );
+        assert_eq!(servo.reference, 0.004, "the motor itself still moved");
+    }
+
+    #[test]
+    fn inside_the_gear_play_the_joint_is_free() {
+        let spec = ServoSpec {
+            deadband: 0.0,
+            ..SPEC
+        };
+        let mut servo = Servo::new(spec, 0.0, DT);
+        assert_eq!(servo.rest_angle(1, 0.004), 0.004, "within backlash / 2");
+        let rest = servo.rest_angle(2, 0.02);
+        assert!(
+            (rest - 0.005).abs() < 1e-7,
+            "pulled back to the edge of the play: {rest}"
+        );
     }
 }

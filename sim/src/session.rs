@@ -49,15 +49,17 @@ impl Session {
             Behaviour::Walk => settings.walk_seconds,
             Behaviour::Kick => settings.kick_seconds,
         };
+        let physics_dt = 1.0 / settings.physics_hz as f32;
+        let substeps = settings.substeps();
         let start = scene.world.bodies[scene.robot.root].translation();
         Session {
             rng,
             behaviour,
             accelerometer_noise: normal(environment.sensor.accelerometer),
             tracker_noise: normal(environment.sensor.tracker_mm),
-            control_dt: 1.0 / settings.control_hz as f32,
-            physics_dt: 1.0 / settings.physics_hz as f32,
-            substeps: (settings.physics_hz / settings.control_hz).max(1),
+            control_dt: substeps as f32 * physics_dt,
+            physics_dt,
+            substeps,
             seconds,
             ticks: (seconds * settings.control_hz as f32).round() as u32,
             tick: 0,
@@ -107,7 +109,8 @@ impl Session {
 
     /// Sends one tick's targets to the servos and advances the physics by a
     /// control period; returns what happened, as a trace row. After the
-    /// trial is over it changes nothing and returns the last state.
+    /// trial is over the world does not move any more: the row holds the
+    /// final pose with the targets given.
     pub fn apply(&mut self, targets: &JointTargets) -> TraceRow {
         if !self.is_over() {
             self.tick += 1;
@@ -126,12 +129,12 @@ impl Session {
     fn advance(&mut self, targets: &JointTargets) {
         let scene = &mut self.scene;
         for (joint, _, servo) in &mut scene.servos {
-            servo.command(self.now, targets.get(*joint));
+            servo.command(self.physics_steps, targets.get(*joint));
         }
         for _ in 0..self.substeps {
             self.physics_steps += 1;
             self.now = self.physics_steps as f32 * self.physics_dt;
-            scene.drive_servos(self.now, self.physics_dt);
+            scene.drive_servos(self.physics_steps);
             scene.world.step();
         }
 

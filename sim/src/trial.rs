@@ -65,6 +65,33 @@ impl Default for Settings {
     }
 }
 
+impl Settings {
+    /// Physics steps per control tick.
+    pub fn substeps(&self) -> u32 {
+        (self.physics_hz / self.control_hz.max(1)).max(1)
+    }
+
+    /// Checks that the rates are positive and the control rate divides the
+    /// physics rate, and that the trial lengths are positive.
+    pub fn check(&self) -> Result<(), SimError> {
+        let problem = if self.physics_hz == 0 || self.control_hz == 0 {
+            Some("physics_hz and control_hz must be positive".to_owned())
+        } else if !self.physics_hz.is_multiple_of(self.control_hz) {
+            Some(format!(
+                "control_hz ({}) must divide physics_hz ({})",
+                self.control_hz, self.physics_hz
+            ))
+        } else if self.solver_iterations == 0 {
+            Some("solver_iterations must be at least 1".to_owned())
+        } else if !(self.walk_seconds > 0.0 && self.kick_seconds > 0.0) {
+            Some("walk_seconds and kick_seconds must be positive".to_owned())
+        } else {
+            None
+        };
+        problem.map_or(Ok(()), |message| Err(SimError::Settings { message }))
+    }
+}
+
 /// A parameter set for one behaviour.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Gait {
@@ -162,16 +189,21 @@ impl Simulator {
             include_str!("../../robots/robovie-m.servos.toml"),
             std::path::Path::new("robots/robovie-m.servos.toml"),
         )?;
-        Ok(Simulator::new(model, servos, Settings::default()))
+        Simulator::new(model, servos, Settings::default())
     }
 
     /// A simulator for any robot description and servo profile.
-    pub fn new(model: RobotModel, servos: ServoProfile, settings: Settings) -> Self {
-        Simulator {
+    pub fn new(
+        model: RobotModel,
+        servos: ServoProfile,
+        settings: Settings,
+    ) -> Result<Self, SimError> {
+        settings.check()?;
+        Ok(Simulator {
             model,
             servos,
             settings,
-        }
+        })
     }
 
     /// Checks that `environment` fits this robot: every link whose mass it
@@ -205,10 +237,11 @@ impl Simulator {
         self.settings
     }
 
-    /// The same simulator with other settings.
-    pub fn with_settings(mut self, settings: Settings) -> Self {
+    /// The same simulator with other settings (checked).
+    pub fn with_settings(mut self, settings: Settings) -> Result<Self, SimError> {
+        settings.check()?;
         self.settings = settings;
-        self
+        Ok(self)
     }
 
     /// Runs one trial. The same gait, environment and seed give a
@@ -298,12 +331,18 @@ impl Simulator {
         world.gravity = Vector::new(0.0, 0.0, -9.81);
         world.integration_parameters.dt = 1.0 / self.settings.physics_hz as f32;
         world.integration_parameters.num_solver_iterations = self.settings.solver_iterations;
-        if let Ok(v) = std::env::var("PRED") {
-            world.integration_parameters.normalized_prediction_distance = v.parse().unwrap();
-        }
+        // Contacts are predicted 5 mm ahead (Rapier's default is 20 mm): at
+        // these rates nothing travels that far in a step, and the default had
+        // the ankle links, 18 mm above the floor, carry idle contacts.
+        world.integration_parameters.normalized_prediction_distance = 0.005;
+        // The floor's friction multiplies the other body's: with 1.0 the
+        // effective friction of a sole is the sole's (Rapier would otherwise
+        // average the two and halve every change a profile makes).
         let ground = world.bodies.insert(RigidBodyBuilder::fixed());
         world.colliders.insert_with_parent(
-            ColliderBuilder::halfspace(rapier3d::na::Unit::new_unchecked(Vector::Z)).friction(0.9),
+            ColliderBuilder::halfspace(rapier3d::na::Unit::new_unchecked(Vector::Z))
+                .friction(1.0)
+                .friction_combine_rule(CoefficientCombineRule::Multiply),
             ground,
             &mut world.bodies,
         );
@@ -324,6 +363,7 @@ impl Simulator {
         let simulated = simulated_joints(behaviour, environment);
         let robot = self.model.build(&mut world, simulated, root_pose, &options);
 
+        let physics_dt = 1.0 / self.settings.physics_hz as f32;
         let mut servos = Vec::new();
         for joint in simulated.iter() {
             let Some(handle) = robot.joints[joint.index()] else {
@@ -335,17 +375,23 @@ impl Simulator {
             spec.latency += environment.servo.extra_latency;
             spec.backlash += environment.servo.extra_backlash;
             spec.deadband += environment.servo.extra_deadband;
-            if let Some((multibody, link)) = world.multibody_joints.get_mut(handle) {
-                if let Some(dof) = multibody.link(link).map(|l| l.assembly_id()) {
-                    multibody.damping_mut()[dof] = spec.damping;
-                    multibody.armature_mut()[dof] = spec.armature;
-                }
-                // The floating base is free: no joint damping on its six DOF.
-                for dof in 0..6 {
-                    multibody.damping_mut()[dof] = 0.0;
-                }
+            if let Some((multibody, link)) = world.multibody_joints.get_mut(handle)
+                && let Some(dof) = multibody.link(link).map(|l| l.assembly_id())
+            {
+                multibody.damping_mut()[dof] = spec.damping;
+                multibody.armature_mut()[dof] = spec.armature;
             }
-            servos.push((joint, handle, Servo::new(spec, 0.0)));
+            servos.push((joint, handle, Servo::new(spec, 0.0, physics_dt)));
+        }
+        // The floating base is free: Rapier gives every angular DOF of a new
+        // multibody a default damping of 0.1, which would act as air drag on
+        // the whole robot's rotation.
+        if let Some(link) = world.multibody_joints.rigid_body_link(robot.root).copied()
+            && let Some(multibody) = world.multibody_joints.get_multibody_mut(link.multibody)
+        {
+            for dof in 0..6 {
+                multibody.damping_mut()[dof] = 0.0;
+            }
         }
 
         let (ball, goal_line_x) = if behaviour == Behaviour::Kick {
@@ -418,13 +464,14 @@ pub(crate) fn normal(standard_deviation: f32) -> Normal<f32> {
 /// returns the ball and the x of the goal line.
 fn add_ball_and_goal(world: &mut PhysicsWorld, robot: &BuiltRobot) -> (RigidBodyHandle, f32) {
     let foot = &world.bodies[robot.feet[1]];
-    let mut toe = f32::NEG_INFINITY;
-    let mut foot_y = 0.0;
+    let (mut toe, mut left, mut right) = (f32::NEG_INFINITY, f32::NEG_INFINITY, f32::INFINITY);
     for &collider in foot.colliders() {
         let aabb = world.colliders[collider].compute_aabb();
         toe = toe.max(aabb.maxs.x);
-        foot_y = 0.5 * (aabb.mins.y + aabb.maxs.y);
+        left = left.max(aabb.maxs.y);
+        right = right.min(aabb.mins.y);
     }
+    let foot_y = 0.5 * (left + right);
     let ball_x = toe + pitch::GAP_TO_BALL + pitch::BALL_RADIUS;
     let ball = world.bodies.insert(
         RigidBodyBuilder::dynamic()
@@ -491,8 +538,8 @@ pub(crate) struct Scene {
 }
 
 impl Scene {
-    /// Updates every servo's spring for the physics step ending at `now`.
-    pub(crate) fn drive_servos(&mut self, now: f32, dt: f32) {
+    /// Updates every servo's spring for physics step number `step`.
+    pub(crate) fn drive_servos(&mut self, step: u64) {
         for (_, handle, servo) in &mut self.servos {
             let Some((multibody, link)) = self.world.multibody_joints.get_mut(*handle) else {
                 continue;
@@ -501,7 +548,7 @@ impl Scene {
                 continue;
             };
             let angle = link.joint.coords()[3];
-            let rest = servo.rest_angle(now, dt, angle);
+            let rest = servo.rest_angle(step, angle);
             link.joint.set_spring(3, servo.spec().stiffness, rest);
         }
     }
