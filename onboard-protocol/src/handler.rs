@@ -50,6 +50,14 @@ pub trait Body {
     /// (both near 0 when upright).
     fn accelerometer(&mut self) -> [f32; 2];
 
+    /// A trial on the robot's own clock is starting with a controller for
+    /// `behaviour`: the moment to zero a tracker (or, in an emulator, to
+    /// start a simulated trial). Called once per such trial, before its
+    /// first tick; not for lockstep trials. The default does nothing.
+    fn trial_started(&mut self, behaviour: Behaviour) {
+        let _ = behaviour;
+    }
+
     /// Where a tracker sees the robot now, in metres from where the trial
     /// started (x forward, y left); `None` (the default) without a tracker.
     /// Read once, when a trial ends.
@@ -93,7 +101,9 @@ impl HandlerConfig {
 
     /// The control period in seconds.
     pub fn dt_s(&self) -> f32 {
-        self.period_us as f32 * 1e-6
+        // A quotient of two exact numbers, so the f32 nearest the true period:
+        // the same bits as the simulation's `1.0 / control_hz`.
+        self.period_us as f32 / 1_000_000.0
     }
 }
 
@@ -408,7 +418,16 @@ impl<const SLOTS: usize> Core<SLOTS> {
                 duration_ms,
                 telemetry_every,
                 lockstep,
-            } => self.start(slot, duration_ms, telemetry_every, lockstep, now_ms),
+            } => {
+                let started = self.start(slot, duration_ms, telemetry_every, lockstep, now_ms);
+                if started.is_ok()
+                    && !lockstep
+                    && let Ok(Some(entry)) = self.table.get(slot)
+                {
+                    body.trial_started(entry.behaviour());
+                }
+                started
+            }
             Request::Stop => {
                 let trial = self.trial.as_ref().map(|t| t.id);
                 if trial.is_some() {

@@ -578,6 +578,20 @@ impl<T: Read + Write, C: Clock> Client<T, C> {
     }
 }
 
+/// How [`serve_paced`] paces the control ticks.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Pace {
+    /// One tick every control period of the wall clock, as on a robot.
+    #[default]
+    RealTime,
+    /// While a trial runs, ticks as fast as the body allows (reading the
+    /// link between batches of a few milliseconds, so that heartbeats and
+    /// `Stop` still arrive); one tick per period while idle. The watchdog
+    /// still runs on the wall clock. For an emulated robot whose trials
+    /// should not take as long as a real one's.
+    Fast,
+}
+
 /// Serves the robot side over `io` in real time: bytes from the host go to
 /// `handler` as they arrive, and every control period (the handler's
 /// [`HandlerConfig::period_us`](crate::HandlerConfig::period_us)) the handler
@@ -591,9 +605,23 @@ pub fn serve<T: Read + Write, B: crate::Body, const N: usize>(
     io: &mut T,
     handler: &mut crate::Handler<N>,
     body: &mut B,
+    on_tick: impl FnMut(&mut B, Option<JointTargets>),
+    keep_going: impl Fn() -> bool,
+) -> Result<(), Error> {
+    serve_paced(io, handler, body, Pace::RealTime, on_tick, keep_going)
+}
+
+/// [`serve`] with the ticks paced by `pace`.
+pub fn serve_paced<T: Read + Write, B: crate::Body, const N: usize>(
+    io: &mut T,
+    handler: &mut crate::Handler<N>,
+    body: &mut B,
+    pace: Pace,
     mut on_tick: impl FnMut(&mut B, Option<JointTargets>),
     keep_going: impl Fn() -> bool,
 ) -> Result<(), Error> {
+    /// How long a fast batch of ticks runs before the link is read again.
+    const BATCH: Duration = Duration::from_millis(5);
     let start = Instant::now();
     let period = Duration::from_micros(u64::from(handler.config().period_us.max(1)));
     let now_ms = || start.elapsed().as_millis() as u32;
@@ -622,8 +650,18 @@ pub fn serve<T: Read + Write, B: crate::Body, const N: usize>(
             }
             input = fed.rest;
         }
-        while start.elapsed() >= next_tick {
-            next_tick += period;
+        let batch = start.elapsed() + BATCH;
+        loop {
+            let due = start.elapsed() >= next_tick;
+            let fast = pace == Pace::Fast && handler.trial().is_some() && start.elapsed() < batch;
+            if !due && !fast {
+                break;
+            }
+            // Only due ticks move the schedule: after a fast trial the
+            // robot's idle ticks go on at the period, with no backlog.
+            if due {
+                next_tick += period;
+            }
             let tick = handler.tick(now_ms(), body, &mut out);
             io.write_all(out.get(..tick.frame).unwrap_or_default())?;
             on_tick(body, tick.targets);
@@ -647,11 +685,17 @@ pub fn open(path: &str, baud: u32) -> Result<Client<Box<dyn serialport::SerialPo
         .timeout(Duration::from_millis(10))
         .open()
         .map_err(|e| match e.kind {
+            // On Unix the path was there a moment ago: a port held by
+            // another program (its exclusive lock) is busy, not missing.
             serialport::ErrorKind::NoDevice
-            | serialport::ErrorKind::Io(std::io::ErrorKind::NotFound) => Error::NoSuchPort {
-                path: path.to_owned(),
-                reason: e.description,
-            },
+            | serialport::ErrorKind::Io(std::io::ErrorKind::NotFound)
+                if !cfg!(unix) || !std::path::Path::new(path).exists() =>
+            {
+                Error::NoSuchPort {
+                    path: path.to_owned(),
+                    reason: e.description,
+                }
+            }
             _ => Error::OpenPort {
                 path: path.to_owned(),
                 reason: e.description,

@@ -23,7 +23,8 @@
 //! - `host` (feature `std`): the client with timeouts, bounded retries and
 //!   errors that say what happened, an opener for serial ports (`serialport`
 //!   without default features: no system library needed), and `serve`, the
-//!   real-time loop of an emulated robot.
+//!   real-time loop of an emulated robot (`serve_paced` also runs trials as
+//!   fast as the body allows).
 //!
 //! ```
 //! use fuzzy_nostd::{Behaviour, WalkParams};

@@ -564,3 +564,52 @@ fn any_chunking_gives_the_same_replies() {
         assert_eq!(replies, whole, "chunks of {chunk}");
     }
 }
+
+/// A body that records which trials it was told about.
+#[derive(Debug, Default)]
+struct StartBody {
+    started: Vec<Behaviour>,
+}
+
+impl onboard_protocol::Body for StartBody {
+    fn accelerometer(&mut self) -> [f32; 2] {
+        [0.0, 0.0]
+    }
+
+    fn trial_started(&mut self, behaviour: Behaviour) {
+        self.started.push(behaviour);
+    }
+}
+
+/// The body hears of every trial on the robot's clock before its first
+/// tick, with the slot's behaviour; not of lockstep trials, refused runs or
+/// repeated requests.
+#[test]
+fn the_body_is_told_when_a_trial_starts() {
+    let mut handler: Handler = Handler::new(HandlerConfig::DEFAULT);
+    let mut body = StartBody::default();
+    let mut out = Vec::new();
+    let mut send = |seq: u16, req: &Request, body: &mut StartBody| {
+        let frame = request(seq, req);
+        handler.receive(&frame, 0, body, |f| out.extend_from_slice(f));
+        let mut out = [0u8; MAX_FRAME];
+        handler.tick(0, body, &mut out);
+    };
+    send(1, &upload(0, Behaviour::Walk, &walk(), true), &mut body);
+    send(2, &upload(1, Behaviour::Kick, &kick(), true), &mut body);
+    let run = |slot, lockstep| Request::Run {
+        slot,
+        duration_ms: 10,
+        telemetry_every: 0,
+        lockstep,
+    };
+    send(3, &run(1, false), &mut body);
+    assert_eq!(body.started, [Behaviour::Kick]);
+    send(3, &run(1, false), &mut body);
+    assert_eq!(body.started, [Behaviour::Kick], "a retry starts nothing");
+    send(4, &run(5, false), &mut body);
+    send(5, &run(0, true), &mut body);
+    send(6, &Request::Stop, &mut body);
+    send(7, &run(0, false), &mut body);
+    assert_eq!(body.started, [Behaviour::Kick, Behaviour::Walk]);
+}

@@ -71,3 +71,76 @@ fn upload_read_back_and_run_over_a_pseudo_terminal() {
     );
     drop(host_end);
 }
+
+/// `Pace::Fast` runs a trial's ticks as fast as the body allows: a 5-s
+/// trial ends well before 5 s, with every tick, every telemetry frame, and
+/// the robot still answering between batches.
+#[test]
+fn a_fast_paced_robot_runs_a_trial_quickly() {
+    let (mut robot_end, host_end) = TTYPort::pair().expect("a pseudo-terminal pair");
+    let path = host_end.name().expect("the pty has a path");
+    let stop = Arc::new(AtomicBool::new(false));
+    let robot = {
+        let stop = stop.clone();
+        std::thread::spawn(move || {
+            robot_end.set_timeout(Duration::from_millis(2)).unwrap();
+            let mut handler: Handler = Handler::new(HandlerConfig::DEFAULT);
+            let mut body = TestBody::default();
+            let mut driven = 0;
+            onboard_protocol::host::serve_paced(
+                &mut robot_end,
+                &mut handler,
+                &mut body,
+                onboard_protocol::host::Pace::Fast,
+                |_, targets| driven += usize::from(targets.is_some()),
+                || !stop.load(Ordering::Relaxed),
+            )
+            .unwrap();
+            driven
+        })
+    };
+
+    let mut client = onboard_protocol::host::open(&path, 115_200).unwrap();
+    client.info().unwrap();
+    client.upload(1, Behaviour::Walk, &walk()).unwrap();
+    let started = std::time::Instant::now();
+    let mut telemetry = 0;
+    let report = client.run(1, 5.0, |_| telemetry += 1).unwrap();
+    let elapsed = started.elapsed();
+    assert_eq!((report.end, report.ticks), (TrialEnd::Completed, 500));
+    assert_eq!(telemetry, 50);
+    assert!(elapsed < Duration::from_secs(2), "took {elapsed:?}");
+    // Idle again: no backlog of ticks, and it answers at once.
+    assert_eq!(client.heartbeat().unwrap(), None);
+
+    stop.store(true, Ordering::Relaxed);
+    assert_eq!(robot.join().unwrap(), 501, "500 ticks and the safe pose");
+    drop(host_end);
+}
+
+/// A port another program holds is reported as busy (with what to check),
+/// not as missing; a path with nothing there is missing.
+#[test]
+fn a_port_in_use_is_busy_not_missing() {
+    let (_robot_end, host_end) = TTYPort::pair().expect("a pseudo-terminal pair");
+    let path = host_end.name().expect("the pty has a path");
+    let _first = onboard_protocol::host::open(&path, 115_200).expect("the first open");
+    let Err(busy) = onboard_protocol::host::open(&path, 115_200) else {
+        panic!("a second open of {path} succeeded");
+    };
+    assert!(
+        matches!(busy, onboard_protocol::Error::OpenPort { .. }),
+        "{busy}"
+    );
+    assert!(
+        busy.to_string().contains("no other program holds it"),
+        "{busy}"
+    );
+    let Err(missing) = onboard_protocol::host::open("/nonexistent/tty", 115_200) else {
+        panic!("opened a port that does not exist");
+    };
+    assert!(
+        matches!(missing, onboard_protocol::Error::NoSuchPort { .. }),
+        "{missing}"
+    );
+}

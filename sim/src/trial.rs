@@ -50,14 +50,17 @@ pub struct Settings {
 }
 
 impl Default for Settings {
-    /// Physics at 150 Hz with one solver iteration, control at 75 Hz (hobby
-    /// servos take a new target every 13 to 20 ms). Measured on the default
-    /// gaits, 200/100 Hz changed no outcome (fall, goal) but cost a third more;
-    /// 100 Hz physics changed the distance walked by a factor of two.
+    /// Physics at 160 Hz with one solver iteration, control at 80 Hz (hobby
+    /// servos take a new target every 13 to 20 ms). Both periods are whole
+    /// microseconds (6250 and 12500 us), as a robot's timer counts them, so
+    /// the emulated robot and the firmware tick on exactly the simulation's
+    /// clock. Measured on the default gaits, 200/100 Hz changed no outcome
+    /// (fall, goal) but cost a third more; 100 Hz physics changed the
+    /// distance walked by a factor of two.
     fn default() -> Self {
         Settings {
-            physics_hz: 150,
-            control_hz: 75,
+            physics_hz: 160,
+            control_hz: 80,
             solver_iterations: 1,
             walk_seconds: 20.0,
             kick_seconds: 10.0,
