@@ -133,6 +133,47 @@ pub enum HostError {
         /// The parameter's largest allowed value.
         max: f32,
     },
+    /// A search space's dimension is unusable (bounds, default or step).
+    InvalidSpace {
+        /// What is wrong, naming the dimension.
+        message: String,
+    },
+    /// A learner's or experiment's configuration value is impossible.
+    InvalidConfig {
+        /// The key, as in configuration files (`h`, `sigma`, `real_count`).
+        key: &'static str,
+        /// What is wrong and what is allowed.
+        message: String,
+    },
+    /// The simulation refused a trial.
+    Simulation {
+        /// The simulation's error.
+        source: gaitlab_sim::SimError,
+    },
+    /// An evaluator misbehaved (e.g. returned the wrong number of results).
+    Evaluator {
+        /// The evaluator's label.
+        evaluator: String,
+        /// What went wrong.
+        message: String,
+    },
+    /// A run journal cannot be used: a line is not a journal entry, or a
+    /// recorded trial does not match the one the resumed run asks for.
+    Journal {
+        /// The journal file.
+        path: PathBuf,
+        /// The 1-based line, when one line is at fault.
+        line: Option<usize>,
+        /// What is wrong.
+        message: String,
+    },
+    /// Drawing or writing a plot failed.
+    Plot {
+        /// The image file.
+        path: PathBuf,
+        /// The plotting library's description.
+        message: String,
+    },
     /// A parameter vector does not fit its behaviour's schema.
     InvalidParameters {
         /// The behaviour whose schema was used.
@@ -253,6 +294,23 @@ impl fmt::Display for HostError {
                 "{file}:{line}: parameter `{name}` = {found} is out of bounds: \
                  allowed range is [{min}, {max}] (values are refused, never clamped)"
             ),
+            HostError::InvalidSpace { message } => write!(f, "invalid search space: {message}"),
+            HostError::InvalidConfig { key, message } => write!(f, "invalid `{key}`: {message}"),
+            HostError::Simulation { .. } => write!(f, "the simulation refused a trial"),
+            HostError::Evaluator { evaluator, message } => {
+                write!(f, "evaluator `{evaluator}`: {message}")
+            }
+            HostError::Journal {
+                path,
+                line,
+                message,
+            } => match line {
+                Some(line) => write!(f, "{}:{line}: {message}", path.display()),
+                None => write!(f, "{}: {message}", path.display()),
+            },
+            HostError::Plot { path, message } => {
+                write!(f, "cannot draw the plot `{}`: {message}", path.display())
+            }
             HostError::InvalidParameters { behaviour, .. } => {
                 write!(f, "invalid {} parameter set", behaviour.name())
             }
@@ -265,6 +323,7 @@ impl std::error::Error for HostError {
         match self {
             HostError::Io { source, .. } => Some(source),
             HostError::InvalidParameters { source, .. } => Some(source),
+            HostError::Simulation { source } => Some(source),
             _ => None,
         }
     }

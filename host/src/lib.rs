@@ -7,13 +7,27 @@
 //!   one controller parameter set) that every command reads and writes:
 //!   `gaitlab params`, trials, the learner's `best.toml`, robot upload and
 //!   download;
+//! - [`space`]: the searched parameters and the unit cube `[0, 1]^n` the
+//!   learner works in;
+//! - [`ga`]: the genetic algorithm of the paper's section IV;
+//! - [`correction`]: the correction function `ΔF` behind a trait: the
+//!   paper's literal kernel sum, a sequential variant and an interpolating
+//!   (solved) one, with divergence detection;
+//! - [`evaluator`]: what scores candidates (simulation or reality profile,
+//!   a plain function), behind one trait;
+//! - [`interleave`]: Table I (interleaved simulated and real learning) and
+//!   its baselines, real-only and sim-only;
+//! - [`seed`]: how every trial's seed derives from the run seed;
+//! - [`journal`]: every evaluation as a JSON line, flushed before use;
+//! - [`experiment`]: the paper's experiments (the 1-D example), with tables
+//!   and plots;
 //! - [`HostError`]: the crate's one error type.
 //!
 //! The parameter schemas themselves (names, bounds, defaults) come from
 //! [`fuzzy_nostd`], the controller crate shared with the robot. The learner
-//! (the genetic algorithm, the interleaving of simulated and real trials and
-//! its correction models), the evaluators (simulation, reality profile,
-//! robot over serial, operator) and the run journal come later.
+//! shows every evaluation to an [`interleave::Observer`] (the journal is one)
+//! before using it. The robot and operator evaluators, resuming a run from
+//! its journal, and `gaitlab learn` come later.
 //!
 //! ```
 //! use fuzzy_nostd::Behaviour;
@@ -28,8 +42,16 @@
 
 #![forbid(unsafe_code)]
 
+pub mod correction;
 mod error;
+pub mod evaluator;
+pub mod experiment;
+pub mod ga;
+pub mod interleave;
+pub mod journal;
 pub mod param_file;
+pub mod seed;
+pub mod space;
 
 pub use error::HostError;
 pub use param_file::ParamFile;

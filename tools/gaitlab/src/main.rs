@@ -8,11 +8,17 @@
 //!   a controller's parameter schema, or its default parameter file.
 //! - `gaitlab trial <walk|kick> [--params FILE] [--profile NAME] [--seed N]
 //!   [--trace FILE] [--json]`: one trial.
+//! - `gaitlab experiment one-d [--seeds N] [--out DIR] ...`: the paper's
+//!   1-D example, with a table and plots.
+//! - `gaitlab robot --port PATH info | list | upload | download | erase |
+//!   run | stop`: the robot's motion table over the serial link;
+//!   `gaitlab robot emulate`: a simulated robot behind a pseudo-terminal.
 
 #![forbid(unsafe_code)]
 
 mod args;
 mod commands;
+mod emulated;
 mod output;
 
 use std::process::ExitCode;
@@ -37,6 +43,11 @@ enum Command {
     /// Run one walking or kicking trial in the simulation or on a reality
     /// profile, and print its fitness, fall and end position.
     Trial(commands::trial::Args),
+    /// Run one of the paper's experiments and write its table and plots.
+    Experiment(commands::experiment::Args),
+    /// Talk to a robot over its serial link (info, list, upload, download,
+    /// erase, run, stop), or emulate one on a pseudo-terminal.
+    Robot(commands::robot::Args),
 }
 
 /// Runs the command; an error is printed as one `error: ...` line with its
@@ -55,6 +66,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Params(args) => commands::params::run(&args),
         Command::Trial(args) => commands::trial::run(&args),
+        Command::Experiment(args) => commands::experiment::run(&args),
+        Command::Robot(args) => commands::robot::run(&args),
     }
 }
 

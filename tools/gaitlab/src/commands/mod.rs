@@ -1,4 +1,6 @@
 //! The subcommands, one module each: an `Args` struct and a `run` function.
 
+pub mod experiment;
 pub mod params;
+pub mod robot;
 pub mod trial;

@@ -1,0 +1,98 @@
+//! The learner's own cost per generation, trials excluded: the GA, the
+//! bookkeeping of Table I and the correction model, with evaluators that
+//! cost nothing (closed-form functions of the walking schema's space).
+//!
+//! `cargo bench -p gaitlab-host --bench learner` (or `cargo xtask bench learner`).
+
+use std::hint::black_box;
+use std::time::Instant;
+
+use fuzzy_nostd::Behaviour;
+use gaitlab_host::correction::ModelKind;
+use gaitlab_host::evaluator::FnEvaluator;
+use gaitlab_host::ga::{Ga, GaConfig, Scored};
+use gaitlab_host::interleave::{InterleaveConfig, NoObserver, interleaved};
+use gaitlab_host::seed::generation_rng;
+use gaitlab_host::space::SearchSpace;
+
+fn sim(v: &[f64]) -> f64 {
+    v.iter()
+        .enumerate()
+        .map(|(i, x)| (x * (i as f64 + 1.0)).sin())
+        .sum()
+}
+
+fn real(v: &[f64]) -> f64 {
+    v.iter()
+        .enumerate()
+        .map(|(i, x)| (x * (i as f64 + 1.5)).cos())
+        .sum()
+}
+
+fn main() {
+    let space = SearchSpace::from_schema(&Behaviour::Walk.schema());
+    println!(
+        "learner overhead per generation (walking schema, {} parameters, population 20, zero-cost evaluators)",
+        space.len()
+    );
+
+    // The GA alone.
+    let ga = Ga::new(GaConfig::paper(space.step_unit()), space.default_unit()).expect("valid");
+    let population = ga.initial(&mut generation_rng(1, 0));
+    let scored: Vec<Scored> = population
+        .iter()
+        .map(|x| Scored {
+            x: x.clone(),
+            fitness: sim(x),
+            fell: false,
+        })
+        .collect();
+    let reps = 20_000;
+    let start = Instant::now();
+    for g in 0..reps {
+        black_box(ga.next_generation(black_box(&scored), &mut generation_rng(1, g)));
+    }
+    let per = start.elapsed().as_secs_f64() / reps as f64;
+    println!("{:<54} {:>10.2} us", "GA next_generation", per * 1e6);
+
+    // The whole loop, per iteration (simulated generation or real step).
+    for (rounds, h) in [(4, 5), (25, 10)] {
+        for model in ModelKind::ALL {
+            let config = InterleaveConfig {
+                ga: GaConfig::paper(space.step_unit()),
+                h,
+                rounds,
+                real_count: 10,
+                sigma: 0.6,
+                model,
+                seed: 3,
+                real_first: false,
+            };
+            let runs = if rounds > 10 { 3 } else { 30 };
+            let start = Instant::now();
+            for _ in 0..runs {
+                let mut s = FnEvaluator::new("sim", space.clone(), sim);
+                let mut r = FnEvaluator::new("real", space.clone(), real);
+                let out = interleaved(
+                    &config,
+                    space.default_unit(),
+                    &mut s,
+                    &mut r,
+                    &mut NoObserver,
+                )
+                .expect("valid config");
+                black_box(out);
+            }
+            let iterations = (rounds * (h + 1) * runs) as f64;
+            let per = start.elapsed().as_secs_f64() / iterations;
+            println!(
+                "{:<54} {:>10.2} us",
+                format!(
+                    "Table I, {} model, {rounds} rounds x (h={h} + 1)",
+                    model.name()
+                ),
+                per * 1e6
+            );
+        }
+    }
+}

@@ -1,0 +1,209 @@
+//! Evaluators: what scores a batch of candidate parameter vectors. The
+//! learner sees simulated and real evaluators through the one
+//! [`Evaluator`] trait and never branches on which one it has.
+//!
+//! - [`SimEvaluator`]: trials in the Rapier simulation, or on a reality
+//!   profile standing in for the robot (same type, another
+//!   [`Environment`]), run in parallel;
+//! - [`FnEvaluator`]: a fitness function of the parameter values (the 1-D
+//!   example, tests, benchmarks).
+//!
+//! A robot over the serial protocol, an operator at the keyboard and an
+//! external tracker are further implementations of the same trait.
+
+use fuzzy_nostd::Behaviour;
+use gaitlab_sim::{Environment, Gait, Job, Simulator, TrialResult};
+use serde::{Deserialize, Serialize};
+
+use crate::HostError;
+use crate::space::SearchSpace;
+
+/// One candidate to evaluate.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Candidate<'a> {
+    /// The point in the unit cube.
+    pub x: &'a [f64],
+    /// The trial's seed (from [`crate::seed::trial_seed`]).
+    pub seed: u64,
+}
+
+/// What one trial measured, for the journal and the plots.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct TrialRecord {
+    /// Forward distance, in mm, when the trial measured one.
+    pub x_mm: Option<f64>,
+    /// Sideways distance, in mm, when the trial measured one.
+    pub y_mm: Option<f64>,
+    /// When the robot fell, in s.
+    pub fell_at_s: Option<f32>,
+    /// When a kick scored, in s.
+    pub goal_at_s: Option<f32>,
+    /// The trial's length, in s.
+    pub duration_s: Option<f32>,
+    /// The simulation's final-state digest.
+    pub state_digest: Option<u64>,
+}
+
+impl From<&TrialResult> for TrialRecord {
+    fn from(r: &TrialResult) -> Self {
+        TrialRecord {
+            x_mm: Some(r.x_mm),
+            y_mm: Some(r.y_mm),
+            fell_at_s: r.fell_at_s,
+            goal_at_s: r.goal_at_s,
+            duration_s: Some(r.duration_s),
+            state_digest: Some(r.state_digest),
+        }
+    }
+}
+
+/// The score of one candidate.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Evaluation {
+    /// The fitness (0 after a fall, as in the paper).
+    pub fitness: f64,
+    /// Whether the trial fell.
+    pub fell: bool,
+    /// What was measured.
+    pub record: TrialRecord,
+}
+
+/// Scores batches of candidates.
+pub trait Evaluator {
+    /// A short description for journals and tables (`sim:nominal`,
+    /// `reality:worn-servos`, `fn:F_R`).
+    fn label(&self) -> String;
+
+    /// Evaluates every candidate; the result has one entry per candidate,
+    /// in order. An implementation may run the batch in parallel, but each
+    /// result may depend only on its candidate (point and seed).
+    fn evaluate(&mut self, batch: &[Candidate<'_>]) -> Result<Vec<Evaluation>, HostError>;
+
+    /// The most candidates the learner should pass in one call, if limited.
+    /// A robot that runs trials one after another says `Some(1)`, so that
+    /// each result is journaled as soon as it exists and a kill loses at
+    /// most the running trial; a simulation takes whole batches (`None`) to
+    /// run them in parallel.
+    fn batch_limit(&self) -> Option<usize> {
+        None
+    }
+}
+
+impl<E: Evaluator + ?Sized> Evaluator for &mut E {
+    fn label(&self) -> String {
+        (**self).label()
+    }
+
+    fn evaluate(&mut self, batch: &[Candidate<'_>]) -> Result<Vec<Evaluation>, HostError> {
+        (**self).evaluate(batch)
+    }
+
+    fn batch_limit(&self) -> Option<usize> {
+        (**self).batch_limit()
+    }
+}
+
+/// A fitness function of the parameter values (not the unit point): never
+/// falls, measures nothing else.
+pub struct FnEvaluator<F> {
+    label: String,
+    space: SearchSpace,
+    f: F,
+}
+
+impl<F: FnMut(&[f64]) -> f64> FnEvaluator<F> {
+    /// An evaluator of `f` over `space`, described as `label`.
+    pub fn new(label: impl Into<String>, space: SearchSpace, f: F) -> Self {
+        FnEvaluator {
+            label: label.into(),
+            space,
+            f,
+        }
+    }
+}
+
+impl<F: FnMut(&[f64]) -> f64> Evaluator for FnEvaluator<F> {
+    fn label(&self) -> String {
+        self.label.clone()
+    }
+
+    fn evaluate(&mut self, batch: &[Candidate<'_>]) -> Result<Vec<Evaluation>, HostError> {
+        Ok(batch
+            .iter()
+            .map(|c| Evaluation {
+                fitness: (self.f)(&self.space.to_values(c.x)),
+                fell: false,
+                record: TrialRecord::default(),
+            })
+            .collect())
+    }
+}
+
+/// Trials of a behaviour in the simulation or on a reality profile, run in
+/// parallel on every core ([`Simulator::run_batch`]), deterministic.
+pub struct SimEvaluator {
+    simulator: Simulator,
+    environment: Environment,
+    behaviour: Behaviour,
+    space: SearchSpace,
+}
+
+impl SimEvaluator {
+    /// Trials of `behaviour` in `environment`; the search space is the
+    /// behaviour's schema.
+    pub fn new(simulator: Simulator, environment: Environment, behaviour: Behaviour) -> Self {
+        SimEvaluator {
+            simulator,
+            environment,
+            behaviour,
+            space: SearchSpace::from_schema(&behaviour.schema()),
+        }
+    }
+
+    /// The parameter values (schema order, `f32`) of a unit point.
+    pub fn values(&self, x: &[f64]) -> Vec<f32> {
+        // Rounding to f32 can step a hair past a bound: clip again.
+        self.space
+            .to_values(x)
+            .iter()
+            .zip(self.space.dims())
+            .map(|(&v, d)| (v as f32).clamp(d.min as f32, d.max as f32))
+            .collect()
+    }
+}
+
+impl Evaluator for SimEvaluator {
+    fn label(&self) -> String {
+        let kind = if self.environment.name == "nominal" {
+            "sim"
+        } else {
+            "reality"
+        };
+        format!("{kind}:{}", self.environment.name)
+    }
+
+    fn evaluate(&mut self, batch: &[Candidate<'_>]) -> Result<Vec<Evaluation>, HostError> {
+        let jobs = batch
+            .iter()
+            .map(|c| {
+                let gait = Gait::from_values(self.behaviour, &self.values(c.x))
+                    .map_err(|source| HostError::Simulation { source })?;
+                Ok(Job {
+                    gait,
+                    environment: &self.environment,
+                    seed: c.seed,
+                })
+            })
+            .collect::<Result<Vec<_>, HostError>>()?;
+        Ok(self
+            .simulator
+            .run_batch(&jobs)
+            .iter()
+            .map(|r| Evaluation {
+                fitness: r.fitness,
+                fell: r.fell(),
+                record: TrialRecord::from(r),
+            })
+            .collect())
+    }
+}

@@ -1,0 +1,27 @@
+//! The paper's experiments, as library functions that the `gaitlab
+//! experiment` command (and tests, with small budgets) run.
+//!
+//! - [`one_d`]: the 1-D example of section III (Fig. 2 and 3): interleaved
+//!   learning with each correction model against the real-only and sim-only
+//!   baselines over many seeds.
+//! - [`plot`]: PNG line plots without text (no font is shipped): each
+//!   image comes with a CSV of its data and a legend in the run's
+//!   `README.md`.
+
+pub mod one_d;
+pub mod plot;
+
+/// Mean and sample standard deviation (0 for fewer than two values).
+pub fn mean_sd(values: &[f64]) -> (f64, f64) {
+    let n = values.len() as f64;
+    if values.is_empty() {
+        return (f64::NAN, f64::NAN);
+    }
+    let mean = values.iter().sum::<f64>() / n;
+    let var = if values.len() < 2 {
+        0.0
+    } else {
+        values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0)
+    };
+    (mean, var.sqrt())
+}

@@ -1,0 +1,188 @@
+//! `gaitlab experiment one-d [--seeds N] [--first-seed S] [--model M]...
+//! [--sigma S] [--h H] [--rounds R] [--real-count K] [--start X] [--out DIR]`:
+//! the paper's experiments, with tables and plots.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use gaitlab_host::correction::ModelKind;
+use gaitlab_host::experiment::one_d::{self, OneDConfig};
+
+use crate::output;
+
+/// Arguments of `gaitlab experiment`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Which experiment.
+    #[command(subcommand)]
+    pub experiment: Experiment,
+}
+
+/// The experiments.
+#[derive(Debug, clap::Subcommand)]
+pub enum Experiment {
+    /// The paper's 1-D example (Fig. 2 and 3): interleaved learning with each
+    /// correction model against a real-only and a sim-only GA, over many seeds.
+    OneD(OneDArgs),
+}
+
+/// Arguments of `gaitlab experiment one-d`; the defaults are the paper's.
+#[derive(Debug, clap::Args)]
+pub struct OneDArgs {
+    /// Number of seeds (runs per method).
+    #[arg(long, default_value_t = 20)]
+    pub seeds: u64,
+    /// The first run seed.
+    #[arg(long, default_value_t = 0)]
+    pub first_seed: u64,
+    /// Correction models to compare (repeatable): paper, sequential,
+    /// interpolating. [default: all; the figures use interpolating when it
+    /// is compared, else the first]
+    #[arg(long = "model", value_name = "MODEL", value_parser = model())]
+    pub models: Vec<ModelKind>,
+    /// Kernel width σ in x units.
+    #[arg(long, default_value_t = 0.6, allow_negative_numbers = true)]
+    pub sigma: f64,
+    /// Mutation step in x units.
+    #[arg(long, default_value_t = 0.2, allow_negative_numbers = true)]
+    pub step: f64,
+    /// Simulated generations per real evaluation.
+    #[arg(long, default_value_t = 10)]
+    pub h: usize,
+    /// Number of real evaluations.
+    #[arg(long, default_value_t = 25)]
+    pub rounds: usize,
+    /// Individuals measured for real per evaluation.
+    #[arg(long, default_value_t = 10)]
+    pub real_count: usize,
+    /// Individuals per generation.
+    #[arg(long, default_value_t = 10)]
+    pub population: usize,
+    /// Start every GA around this x (mutation noise) instead of uniformly
+    /// over [-20, 20].
+    #[arg(long, value_name = "X", allow_negative_numbers = true)]
+    pub start: Option<f64>,
+    /// Spend the first real evaluation on the initial population, before any
+    /// simulated generation (a variant; the paper simulates h generations first).
+    #[arg(long)]
+    pub real_first: bool,
+    /// The folder to write into (created; must be new or empty).
+    /// [default: runs/one-d-YYYYMMDD-HHMMSS]
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+}
+
+fn model() -> impl clap::builder::TypedValueParser<Value = ModelKind> {
+    use clap::builder::{PossibleValuesParser, TypedValueParser};
+    PossibleValuesParser::new(ModelKind::ALL.map(ModelKind::name)).try_map(|name: String| {
+        ModelKind::from_name(&name).ok_or_else(|| format!("unknown model `{name}`"))
+    })
+}
+
+/// Runs `gaitlab experiment`.
+pub fn run(args: &Args) -> Result<()> {
+    match &args.experiment {
+        Experiment::OneD(a) => one_d(a),
+    }
+}
+
+fn one_d(args: &OneDArgs) -> Result<()> {
+    let config = OneDConfig {
+        population: args.population,
+        step: args.step,
+        sigma: args.sigma,
+        h: args.h,
+        rounds: args.rounds,
+        real_count: args.real_count,
+        start: args.start,
+        real_first: args.real_first,
+        models: if args.models.is_empty() {
+            ModelKind::ALL.to_vec()
+        } else {
+            args.models.clone()
+        },
+        first_seed: args.first_seed,
+        seeds: args.seeds,
+    };
+    // Check the configuration before creating anything.
+    config.validate()?;
+    let dir = match &args.out {
+        Some(dir) => dir.clone(),
+        None => Path::new("runs").join(format!("one-d-{}", timestamp())),
+    };
+    prepare(&dir)?;
+    let command: Vec<String> = std::env::args().collect();
+    let report = one_d::run(&config, &dir, &command.join(" "))?;
+    let mut text = report.comparison.table();
+    text.push_str(&format!("\nwrote {}\n", dir.display()));
+    output::stdout(&text).context("cannot write to standard output")?;
+    Ok(())
+}
+
+/// Creates `dir`, refusing one that holds anything (nothing is overwritten).
+fn prepare(dir: &Path) -> Result<()> {
+    if dir.exists() {
+        let mut entries = std::fs::read_dir(dir)
+            .with_context(|| format!("cannot read the output folder `{}`", dir.display()))?;
+        if entries.next().is_some() {
+            bail!(
+                "the output folder `{}` is not empty; give a new one with --out",
+                dir.display()
+            );
+        }
+    }
+    std::fs::create_dir_all(dir)
+        .with_context(|| format!("cannot create the output folder `{}`", dir.display()))
+}
+
+/// The current UTC time as `YYYYMMDD-HHMMSS`.
+fn timestamp() -> String {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    let (days, rest) = (secs / 86_400, secs % 86_400);
+    // Howard Hinnant's civil-from-days.
+    let z = days as i64 + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let day = doy - (153 * mp + 2) / 5 + 1;
+    let month = if mp < 10 { mp + 3 } else { mp - 9 };
+    let year = yoe + era * 400 + i64::from(month <= 2);
+    format!(
+        "{year:04}{month:02}{day:02}-{:02}{:02}{:02}",
+        rest / 3600,
+        rest % 3600 / 60,
+        rest % 60
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn timestamps_are_compact_utc() {
+        let t = timestamp();
+        assert_eq!(t.len(), "20261213-205800".len(), "{t}");
+        assert!(t.starts_with("20"), "{t}");
+        assert_eq!(&t[8..9], "-");
+    }
+
+    #[test]
+    fn a_non_empty_output_folder_is_refused() {
+        let dir = std::env::temp_dir().join(format!("gaitlab-exp-{}", std::process::id()));
+        prepare(&dir).unwrap();
+        prepare(&dir).unwrap(); // empty: fine
+        std::fs::write(dir.join("keep.txt"), "mine").unwrap();
+        let error = prepare(&dir).unwrap_err().to_string();
+        assert!(error.contains("not empty"), "{error}");
+        assert_eq!(
+            std::fs::read_to_string(dir.join("keep.txt")).unwrap(),
+            "mine"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
