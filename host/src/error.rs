@@ -174,6 +174,36 @@ pub enum HostError {
         /// The plotting library's description.
         message: String,
     },
+    /// A run configuration file is unusable: not TOML, an unknown key, a
+    /// wrong type or an impossible value.
+    ConfigFile {
+        /// The file.
+        file: String,
+        /// The 1-based line, when known.
+        line: Option<usize>,
+        /// What is wrong, naming the key.
+        message: String,
+    },
+    /// A run folder does not belong to the run asked for: another
+    /// behaviour, parameter schema or configuration value.
+    RunMismatch {
+        /// The configuration key that differs (`behaviour`, `schema`, `sigma`).
+        key: &'static str,
+        /// Its value in the run folder.
+        recorded: String,
+        /// The value asked for.
+        requested: String,
+        /// What to do.
+        hint: String,
+    },
+    /// A run folder cannot be used as asked (not empty, not a run, a file
+    /// that would be overwritten).
+    RunFolder {
+        /// The folder.
+        dir: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
     /// A parameter vector does not fit its behaviour's schema.
     InvalidParameters {
         /// The behaviour whose schema was used.
@@ -310,6 +340,26 @@ impl fmt::Display for HostError {
             },
             HostError::Plot { path, message } => {
                 write!(f, "cannot draw the plot `{}`: {message}", path.display())
+            }
+            HostError::ConfigFile {
+                file,
+                line,
+                message,
+            } => match line {
+                Some(line) => write!(f, "{file}:{line}: {message}"),
+                None => write!(f, "{file}: {message}"),
+            },
+            HostError::RunMismatch {
+                key,
+                recorded,
+                requested,
+                hint,
+            } => write!(
+                f,
+                "the run folder was made with `{key}` = {recorded}, not {requested}: {hint}"
+            ),
+            HostError::RunFolder { dir, message } => {
+                write!(f, "the run folder `{}` {message}", dir.display())
             }
             HostError::InvalidParameters { behaviour, .. } => {
                 write!(f, "invalid {} parameter set", behaviour.name())

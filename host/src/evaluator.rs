@@ -146,6 +146,7 @@ pub struct SimEvaluator {
     environment: Environment,
     behaviour: Behaviour,
     space: SearchSpace,
+    batch_limit: Option<usize>,
 }
 
 impl SimEvaluator {
@@ -157,7 +158,17 @@ impl SimEvaluator {
             environment,
             behaviour,
             space: SearchSpace::from_schema(&behaviour.schema()),
+            batch_limit: None,
         }
+    }
+
+    /// The same evaluator, handing out at most `limit` trials per call
+    /// ([`Evaluator::batch_limit`]): a reality profile standing in for the
+    /// robot is given the number of cores, so that its trials are journaled
+    /// as each few finish and a kill loses only the ones running.
+    pub fn with_batch_limit(mut self, limit: Option<usize>) -> Self {
+        self.batch_limit = limit;
+        self
     }
 
     /// The parameter values (schema order, `f32`) of a unit point.
@@ -180,6 +191,10 @@ impl Evaluator for SimEvaluator {
             "reality"
         };
         format!("{kind}:{}", self.environment.name)
+    }
+
+    fn batch_limit(&self) -> Option<usize> {
+        self.batch_limit
     }
 
     fn evaluate(&mut self, batch: &[Candidate<'_>]) -> Result<Vec<Evaluation>, HostError> {

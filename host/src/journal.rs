@@ -142,6 +142,11 @@ impl Journal {
     pub fn lines(&self) -> u64 {
         self.lines
     }
+
+    /// The journal's file.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
 }
 
 fn io_error(action: &'static str, path: &Path, source: std::io::Error) -> HostError {

@@ -19,6 +19,9 @@
 //!   its baselines, real-only and sim-only;
 //! - [`seed`]: how every trial's seed derives from the run seed;
 //! - [`journal`]: every evaluation as a JSON line, flushed before use;
+//! - [`run`]: a learning run's configuration file, its folder and its
+//!   results (`gaitlab learn`), resumable after a kill;
+//! - [`operator`]: real trials measured by a person at the keyboard;
 //! - [`experiment`]: the paper's experiments (the 1-D example), with tables
 //!   and plots;
 //! - [`HostError`]: the crate's one error type.
@@ -26,8 +29,8 @@
 //! The parameter schemas themselves (names, bounds, defaults) come from
 //! [`fuzzy_nostd`], the controller crate shared with the robot. The learner
 //! shows every evaluation to an [`interleave::Observer`] (the journal is one)
-//! before using it. The robot and operator evaluators, resuming a run from
-//! its journal, and `gaitlab learn` come later.
+//! before using it. The robot over its serial link is an evaluator of the
+//! `gaitlab` command line, where the protocol client is.
 //!
 //! ```
 //! use fuzzy_nostd::Behaviour;
@@ -49,7 +52,9 @@ pub mod experiment;
 pub mod ga;
 pub mod interleave;
 pub mod journal;
+pub mod operator;
 pub mod param_file;
+pub mod run;
 pub mod seed;
 pub mod space;
 

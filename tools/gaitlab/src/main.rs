@@ -4,6 +4,9 @@
 //! clap arguments) and a `run` function. Only this binary uses `anyhow`; the
 //! libraries return their own error types.
 //!
+//! - `gaitlab learn <walk|kick> [--config FILE] [--real EVALUATOR] [--seed N]
+//!   [--out DIR] [--resume DIR]`: the main job, interleaved simulated and
+//!   real learning into a run folder.
 //! - `gaitlab params <walk|kick> [--format table|toml] [--output FILE]`:
 //!   a controller's parameter schema, or its default parameter file.
 //! - `gaitlab trial <walk|kick> [--params FILE] [--profile NAME] [--seed N]
@@ -37,6 +40,10 @@ struct Cli {
 /// The subcommands.
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// Learn a walking or kicking gait: simulated generations interleaved
+    /// with a few real trials (Table I of the paper), into a run folder
+    /// with the best parameter file, a summary and the learning curve.
+    Learn(commands::learn::Args),
     /// Show a controller's parameters (name, unit, bounds, default, step), or
     /// write its default parameter file.
     Params(commands::params::Args),
@@ -64,6 +71,7 @@ fn main() -> ExitCode {
 
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
+        Command::Learn(args) => commands::learn::run(&args),
         Command::Params(args) => commands::params::run(&args),
         Command::Trial(args) => commands::trial::run(&args),
         Command::Experiment(args) => commands::experiment::run(&args),

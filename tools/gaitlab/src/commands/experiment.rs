@@ -136,7 +136,7 @@ fn prepare(dir: &Path) -> Result<()> {
 }
 
 /// The current UTC time as `YYYYMMDD-HHMMSS`.
-fn timestamp() -> String {
+pub(crate) fn timestamp() -> String {
     let secs = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_secs());

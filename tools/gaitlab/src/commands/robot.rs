@@ -367,7 +367,7 @@ impl Robot {
 /// nearest number, at least one): that number, and the duration to ask for
 /// so that the robot, which rounds a duration in ms up to whole ticks, runs
 /// exactly that many.
-fn trial_length(seconds: f32, info: &Info) -> Result<(u32, f32)> {
+pub(crate) fn trial_length(seconds: f32, info: &Info) -> Result<(u32, f32)> {
     let period_us = u64::from(info.period_us.max(1));
     let max_s = f64::from(info.max_trial_ms) / 1000.0;
     let ticks = (f64::from(seconds) * 1e6 / period_us as f64)

@@ -1,0 +1,299 @@
+//! Real trials measured by a person: [`OperatorEvaluator`] writes each
+//! candidate's parameter file, asks the operator to put it on the robot,
+//! place the robot and press Enter, and then reads what was measured: for
+//! walking the end position `x y` in mm, for kicking the time of the goal;
+//! `f` for a fall. A wrong answer is explained and asked again.
+//!
+//! The input and output are any reader and writer, so that tests (and a
+//! terminal) drive it alike.
+
+use std::io::{BufRead, Write};
+use std::path::{Path, PathBuf};
+
+use fuzzy_nostd::Behaviour;
+use gaitlab_sim::{Settings, fitness};
+
+use crate::HostError;
+use crate::evaluator::{Candidate, Evaluation, Evaluator, TrialRecord};
+
+/// The largest distance, in mm, that an answer may give (a walk of 20 s
+/// covers a few metres at most; more is a typing mistake).
+pub const MAX_DISTANCE_MM: f64 = 20_000.0;
+
+/// What the operator measured.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Answer {
+    /// The robot fell.
+    Fell,
+    /// A walk ended at `(x, y)` mm (x forward, y to the left of the start).
+    Position(f64, f64),
+    /// A kick scored after this many seconds.
+    Goal(f64),
+    /// A kick scored no goal.
+    NoGoal,
+}
+
+/// Parses the operator's answer for `behaviour`; the error says what is
+/// expected. `trial_seconds` bounds the time of a goal.
+pub fn parse_answer(
+    behaviour: Behaviour,
+    line: &str,
+    trial_seconds: f32,
+) -> Result<Answer, String> {
+    let line = line.trim();
+    if matches!(line.to_ascii_lowercase().as_str(), "f" | "fell") {
+        return Ok(Answer::Fell);
+    }
+    let number = |s: &str| -> Result<f64, String> {
+        s.parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite())
+            .ok_or_else(|| format!("`{s}` is not a number"))
+    };
+    match behaviour {
+        Behaviour::Walk => {
+            let parts: Vec<&str> = line
+                .split(|c: char| c.is_whitespace() || c == ',')
+                .filter(|s| !s.is_empty())
+                .collect();
+            let [x, y] = parts[..] else {
+                return Err("type the end position as two numbers `x y` in mm \
+                            (for example `412 -35`), or `f` if it fell"
+                    .to_owned());
+            };
+            let (x, y) = (number(x)?, number(y)?);
+            if x.abs() > MAX_DISTANCE_MM || y.abs() > MAX_DISTANCE_MM {
+                return Err(format!(
+                    "{x} {y} mm is farther than {MAX_DISTANCE_MM} mm: positions are in mm"
+                ));
+            }
+            Ok(Answer::Position(x, y))
+        }
+        Behaviour::Kick => {
+            if matches!(line.to_ascii_lowercase().as_str(), "n" | "no" | "none") {
+                return Ok(Answer::NoGoal);
+            }
+            let t = number(line).map_err(|e| {
+                format!("{e}: type the time of the goal in s, `n` for no goal, or `f` if it fell")
+            })?;
+            if !(0.0..=f64::from(trial_seconds)).contains(&t) {
+                return Err(format!(
+                    "a goal comes between 0 and {trial_seconds} s after the start, not {t}"
+                ));
+            }
+            Ok(Answer::Goal(t))
+        }
+    }
+}
+
+/// The evaluation of an answer (the paper's fitness: `x - |y|` in mm for
+/// walking, the time left in ms after a goal for kicking, 0 after a fall).
+pub fn evaluation(behaviour: Behaviour, answer: Answer, trial_seconds: f32) -> Evaluation {
+    let (fell, x, y, goal) = match answer {
+        Answer::Fell => (true, None, None, None),
+        Answer::Position(x, y) => (false, Some(x), Some(y), None),
+        Answer::Goal(t) => (false, None, None, Some(t as f32)),
+        Answer::NoGoal => (false, None, None, None),
+    };
+    Evaluation {
+        fitness: fitness(
+            behaviour,
+            fell.then_some(0.0),
+            goal,
+            x.unwrap_or(0.0),
+            y.unwrap_or(0.0),
+            trial_seconds,
+        ),
+        fell,
+        record: TrialRecord {
+            x_mm: x,
+            y_mm: y,
+            goal_at_s: goal,
+            duration_s: Some(trial_seconds),
+            ..TrialRecord::default()
+        },
+    }
+}
+
+/// Real trials run and measured by a person at the keyboard.
+pub struct OperatorEvaluator<R, W> {
+    behaviour: Behaviour,
+    input: R,
+    output: W,
+    dir: PathBuf,
+    done: usize,
+    total: usize,
+    trial_seconds: f32,
+}
+
+impl<R: BufRead, W: Write> OperatorEvaluator<R, W> {
+    /// An operator answering on `input`, prompted on `output`. Each
+    /// candidate's parameter file is written into `dir` as
+    /// `trial-NN.toml`, NN counting from `done + 1` (trials already done)
+    /// up to `total`.
+    pub fn new(
+        behaviour: Behaviour,
+        input: R,
+        output: W,
+        dir: &Path,
+        done: usize,
+        total: usize,
+    ) -> Self {
+        let settings = Settings::default();
+        OperatorEvaluator {
+            behaviour,
+            input,
+            output,
+            dir: dir.to_owned(),
+            done,
+            total,
+            trial_seconds: match behaviour {
+                Behaviour::Walk => settings.walk_seconds,
+                Behaviour::Kick => settings.kick_seconds,
+            },
+        }
+    }
+
+    fn failed(&self, message: String) -> HostError {
+        HostError::Evaluator {
+            evaluator: "operator".to_owned(),
+            message,
+        }
+    }
+
+    fn say(&mut self, text: &str) -> Result<(), HostError> {
+        self.output
+            .write_all(text.as_bytes())
+            .and_then(|()| self.output.flush())
+            .map_err(|e| self.failed(format!("cannot write the prompt: {e}")))
+    }
+
+    fn read_line(&mut self) -> Result<String, HostError> {
+        let mut line = String::new();
+        let n = self
+            .input
+            .read_line(&mut line)
+            .map_err(|e| self.failed(format!("cannot read the answer: {e}")))?;
+        if n == 0 {
+            return Err(self.failed(
+                "the input ended before the trial was measured (resume the run with --resume)"
+                    .to_owned(),
+            ));
+        }
+        Ok(line)
+    }
+
+    /// Writes the candidate's parameter file (kept if it is already there
+    /// with the same bytes) and returns its path.
+    fn write_params(&self, number: usize, x: &[f64]) -> Result<PathBuf, HostError> {
+        let params = crate::run::param_file(self.behaviour, x)?;
+        std::fs::create_dir_all(&self.dir).map_err(|source| HostError::Io {
+            action: "create trial folder",
+            path: self.dir.clone(),
+            source,
+        })?;
+        let path = self.dir.join(format!("trial-{number:02}.toml"));
+        let text = params.to_toml();
+        if std::fs::read_to_string(&path).is_ok_and(|old| old == text) {
+            return Ok(path);
+        }
+        params.write(&path)?;
+        Ok(path)
+    }
+
+    fn one(&mut self, candidate: &Candidate<'_>) -> Result<Evaluation, HostError> {
+        self.done += 1;
+        let number = self.done;
+        let path = self.write_params(number, candidate.x)?;
+        self.say(&format!(
+            "\nreal trial {number} of {}: parameter set {}\n  put it on the robot (gaitlab \
+             robot --port PORT upload --slot 0 {}), place the robot on the start mark \
+             facing +x, and press Enter; then run the trial\n> ",
+            self.total,
+            path.display(),
+            path.display()
+        ))?;
+        self.read_line()?;
+        let question = match self.behaviour {
+            Behaviour::Walk => {
+                "  when it has stopped: its end position `x y` in mm (x forward, y to the \
+                 left of the start), or `f` if it fell\n> "
+            }
+            Behaviour::Kick => {
+                "  when it has stopped: the time of the goal in s after the start, `n` for \
+                 no goal, or `f` if it fell\n> "
+            }
+        };
+        loop {
+            self.say(question)?;
+            let line = self.read_line()?;
+            match parse_answer(self.behaviour, &line, self.trial_seconds) {
+                Ok(answer) => {
+                    let evaluation = evaluation(self.behaviour, answer, self.trial_seconds);
+                    self.say(&format!("  recorded: fitness {:.1}\n", evaluation.fitness))?;
+                    return Ok(evaluation);
+                }
+                Err(problem) => self.say(&format!("  {problem}; again:\n"))?,
+            }
+        }
+    }
+}
+
+impl<R: BufRead, W: Write> Evaluator for OperatorEvaluator<R, W> {
+    fn label(&self) -> String {
+        "operator".to_owned()
+    }
+
+    fn evaluate(&mut self, batch: &[Candidate<'_>]) -> Result<Vec<Evaluation>, HostError> {
+        batch.iter().map(|c| self.one(c)).collect()
+    }
+
+    fn batch_limit(&self) -> Option<usize> {
+        Some(1)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn answers_are_validated() {
+        let walk = |s| parse_answer(Behaviour::Walk, s, 20.0);
+        assert_eq!(walk("412 -35\n"), Ok(Answer::Position(412.0, -35.0)));
+        assert_eq!(walk(" 12.5, 3 "), Ok(Answer::Position(12.5, 3.0)));
+        assert_eq!(walk("F"), Ok(Answer::Fell));
+        for bad in ["", "412", "1 2 3", "x y", "nan 3", "1e9 0", "inf 0"] {
+            assert!(walk(bad).is_err(), "{bad}");
+        }
+        let kick = |s| parse_answer(Behaviour::Kick, s, 10.0);
+        assert_eq!(kick("4.5"), Ok(Answer::Goal(4.5)));
+        assert_eq!(kick("n"), Ok(Answer::NoGoal));
+        assert_eq!(kick("f"), Ok(Answer::Fell));
+        assert!(kick("11").is_err() && kick("-1").is_err() && kick("soon").is_err());
+    }
+
+    #[test]
+    fn the_operator_is_asked_again_until_the_answer_is_valid() {
+        let dir = std::env::temp_dir().join(format!("gaitlab-operator-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let input = b"\n412\n412 -35\n\nf\n".as_slice();
+        let mut output = Vec::new();
+        let mut operator = OperatorEvaluator::new(Behaviour::Walk, input, &mut output, &dir, 0, 2);
+        let x = vec![0.5; Behaviour::Walk.schema().len()];
+        let batch = [Candidate { x: &x, seed: 1 }, Candidate { x: &x, seed: 2 }];
+        let got = operator.evaluate(&batch).unwrap();
+        assert_eq!(got[0].fitness, 412.0 - 35.0);
+        assert!(!got[0].fell);
+        assert_eq!(got[0].record.y_mm, Some(-35.0));
+        assert!(got[1].fell && got[1].fitness == 0.0);
+        let error = operator.evaluate(&batch[..1]).unwrap_err().to_string();
+        assert!(error.contains("input ended"), "{error}");
+        drop(operator);
+        let prompts = String::from_utf8(output).unwrap();
+        assert!(prompts.contains("real trial 1 of 2"), "{prompts}");
+        assert!(prompts.contains("again"), "{prompts}");
+        assert!(dir.join("trial-01.toml").is_file() && dir.join("trial-02.toml").is_file());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

@@ -1,0 +1,1097 @@
+//! A learning run as `gaitlab learn` makes it: its configuration file
+//! ([`RunConfig`]), its folder ([`RunFolder`]: `config.toml`,
+//! `journal.jsonl`, and at the end `best.toml`, `best-real.toml`,
+//! `curve.png`, `curve.csv`, `real.csv`, `summary.md`), and [`execute`],
+//! which runs Table I with a journal and resumes a killed run from it.
+//!
+//! **The configuration.** Every key has a default; the defaults are the
+//! paper's robot experiment (population 20, `h = 5`, 4 real evaluations of
+//! the best 10: 24 iterations, 40 real trials). [`RunConfig::to_toml`]
+//! writes every key with its documentation; `gaitlab learn walk
+//! --print-config` prints it. Unknown keys are refused, and so are wrong
+//! types and impossible values, naming the key and its line.
+//!
+//! **The folder.** Nothing in it is ever overwritten: a new run needs a new
+//! or empty folder; a resumed run appends to the journal (cutting a line a
+//! kill left half-written) and writes each result file only if it is not
+//! there yet, or is there with the same bytes (a run killed while writing
+//! its results). Files are written under a `.partial-` name and renamed, so
+//! a kill never leaves a truncated result. `summary.md` is written last: a
+//! folder with one is a finished run.
+//!
+//! **Resuming.** A run is a pure function of its configuration and the
+//! evaluations it receives; [`execute`] with the journal's entries answers
+//! every journaled trial from the journal ([`Replay`]) and runs only the
+//! others. A folder made with another configuration, behaviour or parameter
+//! schema is refused by [`RunConfig::mismatch`] and [`RunConfig::check_identity`].
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use fuzzy_nostd::Behaviour;
+use serde::Deserialize;
+
+use crate::HostError;
+use crate::correction::ModelKind;
+use crate::evaluator::Evaluator;
+use crate::experiment::plot::{self, Panel, Series};
+use crate::ga::{GaConfig, Initialisation};
+use crate::interleave::{EvaluationEvent, InterleaveConfig, Observer, Outcome, Role, interleaved};
+use crate::journal::{Entry, Journal, Replay};
+use crate::param_file::ParamFile;
+use crate::space::SearchSpace;
+
+/// The file names of a run folder.
+pub mod files {
+    /// The effective configuration.
+    pub const CONFIG: &str = "config.toml";
+    /// Every evaluation, one JSON line each.
+    pub const JOURNAL: &str = "journal.jsonl";
+    /// `X*`: the best of the final population by corrected fitness.
+    pub const BEST: &str = "best.toml";
+    /// The best parameter set measured for real.
+    pub const BEST_REAL: &str = "best-real.toml";
+    /// The learning curve (the paper's Fig. 7).
+    pub const CURVE_PNG: &str = "curve.png";
+    /// The learning curve's data, one row per iteration.
+    pub const CURVE_CSV: &str = "curve.csv";
+    /// Every real measurement.
+    pub const REAL_CSV: &str = "real.csv";
+    /// The summary, written last.
+    pub const SUMMARY: &str = "summary.md";
+}
+
+/// Where the real trials of a run come from (the `real` key, `--real`).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum RealSpec {
+    /// `reality:NAME`: a reality profile (built-in name or profile file)
+    /// standing in for the robot.
+    Reality(String),
+    /// `serial:PORT`: a robot (or `gaitlab robot emulate`) over the serial
+    /// protocol.
+    Serial(String),
+    /// `operator`: a person at the keyboard measures each trial.
+    Operator,
+}
+
+impl RealSpec {
+    /// Parses `reality:NAME`, `serial:PORT` or `operator`.
+    pub fn parse(text: &str) -> Result<RealSpec, String> {
+        let nonempty = |rest: &str, what: &str| {
+            if rest.is_empty() {
+                Err(format!("`{text}` needs a {what} after the colon"))
+            } else {
+                Ok(rest.to_owned())
+            }
+        };
+        if text == "operator" {
+            Ok(RealSpec::Operator)
+        } else if let Some(rest) = text.strip_prefix("reality:") {
+            nonempty(rest, "profile name").map(RealSpec::Reality)
+        } else if let Some(rest) = text.strip_prefix("serial:") {
+            nonempty(rest, "port").map(RealSpec::Serial)
+        } else {
+            Err(format!(
+                "`{text}` is not a real evaluator: expected reality:NAME \
+                 (worn-servos, slippery-floor, heavy-battery or a profile file), \
+                 serial:PORT or operator"
+            ))
+        }
+    }
+}
+
+impl std::fmt::Display for RealSpec {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            RealSpec::Reality(name) => write!(f, "reality:{name}"),
+            RealSpec::Serial(port) => write!(f, "serial:{port}"),
+            RealSpec::Operator => f.write_str("operator"),
+        }
+    }
+}
+
+/// The configuration of a learning run, as in its TOML file. Every key is
+/// optional (the defaults are the paper's robot experiment); see
+/// [`RunConfig::to_toml`] for the documented file.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RunConfig {
+    /// The behaviour the run learns (`walk`, `kick`); when given in a file,
+    /// it must be the command's.
+    pub behaviour: Option<String>,
+    /// The parameter schema's hash (`0x...`); when given, it must be this
+    /// build's schema of the behaviour.
+    pub schema: Option<String>,
+    /// The run seed.
+    pub seed: u64,
+    /// Individuals per generation.
+    pub population: usize,
+    /// Simulated generations before each real evaluation.
+    pub h: usize,
+    /// Real evaluations.
+    pub rounds: usize,
+    /// Individuals measured for real in each.
+    pub real_count: usize,
+    /// Kernel width of the correction, in the unit cube.
+    pub sigma: f64,
+    /// The correction model: `paper`, `sequential` or `interpolating`.
+    pub model: String,
+    /// The simulation's environment (`nominal`, or a profile).
+    pub simulation: String,
+    /// The real evaluator: `reality:NAME`, `serial:PORT` or `operator`.
+    pub real: String,
+    /// The robot's motion-table slot that real trials over `serial:` use.
+    pub slot: u8,
+    /// Fraction of the non-elite places filled by crossover.
+    pub crossover_fraction: f64,
+    /// Parents have at least this fraction of the best fitness.
+    pub eligibility: f64,
+    /// The first generation: `defaults` (the defaults and mutations of
+    /// them) or `uniform` (uniform in the bounds).
+    pub initialisation: String,
+    /// Spend the first real evaluation on the initial population.
+    pub real_first: bool,
+}
+
+impl Default for RunConfig {
+    fn default() -> Self {
+        RunConfig {
+            behaviour: None,
+            schema: None,
+            seed: 0,
+            population: 20,
+            h: 5,
+            rounds: 4,
+            real_count: 10,
+            sigma: 0.4,
+            model: ModelKind::default().name().to_owned(),
+            simulation: "nominal".to_owned(),
+            real: "reality:worn-servos".to_owned(),
+            slot: 0,
+            crossover_fraction: 0.7,
+            eligibility: 0.5,
+            initialisation: "defaults".to_owned(),
+            real_first: false,
+        }
+    }
+}
+
+/// One key of the file: its name, its value as TOML, and its documentation.
+struct Key {
+    name: &'static str,
+    value: String,
+    doc: &'static str,
+}
+
+fn quoted(s: &str) -> String {
+    // A TOML basic string: serde's JSON escaping is valid TOML for the
+    // characters a name or a path holds.
+    serde_json::to_string(s).expect("a string serialises")
+}
+
+fn float(v: f64) -> String {
+    // `{:?}` prints the shortest text that reads back to the same f64, and
+    // always with a `.` or an exponent, so TOML reads a float.
+    format!("{v:?}")
+}
+
+impl RunConfig {
+    /// Parses a configuration file's text; `source` names it in errors.
+    /// Unknown keys, wrong types and impossible values are refused, naming
+    /// the key (and its line when the file has it).
+    pub fn parse(text: &str, source: &str) -> Result<RunConfig, HostError> {
+        let config: RunConfig = toml::from_str(text).map_err(|e| {
+            let line = e.span().map(|span| line_of(text, span.start));
+            let key = line.and_then(|l| key_on_line(text, l));
+            // toml's message is one line; its `Display` adds a snippet.
+            let message = e.message().trim().to_owned();
+            let message = match key {
+                Some(key) if !message.contains(&format!("`{key}`")) => {
+                    format!("`{key}`: {message}")
+                }
+                _ => message,
+            };
+            HostError::ConfigFile {
+                file: source.to_owned(),
+                line,
+                message,
+            }
+        })?;
+        config.validate().map_err(|e| match e {
+            HostError::InvalidConfig { key, message } => HostError::ConfigFile {
+                file: source.to_owned(),
+                line: text
+                    .lines()
+                    .position(|l| l.split('=').next().is_some_and(|k| k.trim() == key))
+                    .map(|i| i + 1),
+                message: format!("invalid `{key}`: {message}"),
+            },
+            other => other,
+        })?;
+        Ok(config)
+    }
+
+    /// Reads and parses a configuration file.
+    pub fn read(path: &Path) -> Result<RunConfig, HostError> {
+        let text = std::fs::read_to_string(path).map_err(|source| HostError::Io {
+            action: "read run configuration",
+            path: path.to_owned(),
+            source,
+        })?;
+        RunConfig::parse(&text, &path.display().to_string())
+    }
+
+    /// Checks every value, naming the offending key.
+    pub fn validate(&self) -> Result<(), HostError> {
+        let bad =
+            |key: &'static str, message: String| Err(HostError::InvalidConfig { key, message });
+        if let Some(name) = &self.behaviour
+            && Behaviour::from_name(name).is_none()
+        {
+            return bad(
+                "behaviour",
+                format!("`{name}` is not a behaviour: expected walk or kick"),
+            );
+        }
+        if ModelKind::from_name(&self.model).is_none() {
+            return bad(
+                "model",
+                format!(
+                    "`{}` is not a correction model: expected one of {}",
+                    self.model,
+                    ModelKind::ALL.map(ModelKind::name).join(", ")
+                ),
+            );
+        }
+        if let Err(message) = RealSpec::parse(&self.real) {
+            return bad("real", message);
+        }
+        if self.simulation.is_empty() {
+            return bad(
+                "simulation",
+                "needs an environment: nominal or a profile".to_owned(),
+            );
+        }
+        if self.initialisation().is_none() {
+            return bad(
+                "initialisation",
+                format!(
+                    "`{}` is not an initialisation: expected defaults or uniform",
+                    self.initialisation
+                ),
+            );
+        }
+        // The learner's own checks name the same keys as this file.
+        self.interleave_config(&SearchSpace::from_schema(&Behaviour::Walk.schema()))?
+            .validate()
+    }
+
+    fn initialisation(&self) -> Option<Initialisation> {
+        match self.initialisation.as_str() {
+            "defaults" => Some(Initialisation::AroundDefaults),
+            "uniform" => Some(Initialisation::Uniform),
+            _ => None,
+        }
+    }
+
+    /// The correction model.
+    pub fn model_kind(&self) -> ModelKind {
+        ModelKind::from_name(&self.model).unwrap_or_default()
+    }
+
+    /// The real evaluator.
+    pub fn real_spec(&self) -> Result<RealSpec, HostError> {
+        RealSpec::parse(&self.real).map_err(|message| HostError::InvalidConfig {
+            key: "real",
+            message,
+        })
+    }
+
+    /// The learner's constants over `space` (the mutation steps are the
+    /// schema's).
+    pub fn interleave_config(&self, space: &SearchSpace) -> Result<InterleaveConfig, HostError> {
+        let mut ga = GaConfig::paper(space.step_unit());
+        ga.population = self.population;
+        ga.crossover_fraction = self.crossover_fraction;
+        ga.eligibility = self.eligibility;
+        ga.initialisation = self.initialisation().ok_or(HostError::InvalidConfig {
+            key: "initialisation",
+            message: "expected defaults or uniform".to_owned(),
+        })?;
+        Ok(InterleaveConfig {
+            ga,
+            h: self.h,
+            rounds: self.rounds,
+            real_count: self.real_count,
+            sigma: self.sigma,
+            model: self.model_kind(),
+            seed: self.seed,
+            real_first: self.real_first,
+        })
+    }
+
+    /// This configuration for `behaviour`, with its identity (`behaviour`
+    /// and `schema`) filled in; refuses a file made for another behaviour
+    /// or schema.
+    pub fn for_behaviour(mut self, behaviour: Behaviour) -> Result<RunConfig, HostError> {
+        self.check_identity(behaviour)?;
+        self.behaviour = Some(behaviour.name().to_owned());
+        self.schema = Some(schema_id(behaviour));
+        Ok(self)
+    }
+
+    /// Refuses a configuration whose `behaviour` or `schema` (when given)
+    /// are not `behaviour` and this build's schema of it.
+    pub fn check_identity(&self, behaviour: Behaviour) -> Result<(), HostError> {
+        if let Some(name) = &self.behaviour
+            && name != behaviour.name()
+        {
+            return Err(HostError::RunMismatch {
+                key: "behaviour",
+                recorded: name.clone(),
+                requested: behaviour.name().to_owned(),
+                hint: "learn the behaviour the configuration is for".to_owned(),
+            });
+        }
+        let current = schema_id(behaviour);
+        if let Some(schema) = &self.schema
+            && *schema != current
+        {
+            return Err(HostError::RunMismatch {
+                key: "schema",
+                recorded: schema.clone(),
+                requested: current,
+                hint: format!(
+                    "the {} controller's parameters changed since (see `gaitlab params {}`); \
+                     start a new run",
+                    behaviour.name(),
+                    behaviour.name()
+                ),
+            });
+        }
+        Ok(())
+    }
+
+    /// The first key (in file order) whose value differs between a run's
+    /// recorded configuration `self` and `requested`, with both values.
+    pub fn mismatch(&self, requested: &RunConfig) -> Option<(&'static str, String, String)> {
+        self.keys()
+            .into_iter()
+            .zip(requested.keys())
+            .find(|(a, b)| a.value != b.value)
+            .map(|(a, b)| (a.name, a.value, b.value))
+    }
+
+    fn keys(&self) -> Vec<Key> {
+        let opt = |v: &Option<String>| v.as_deref().map_or(String::new(), quoted);
+        vec![
+            Key {
+                name: "behaviour",
+                value: opt(&self.behaviour),
+                doc: "The behaviour the run learns (walk, kick). Optional in a file you write; \
+                      when given, it must be the command's.",
+            },
+            Key {
+                name: "schema",
+                value: opt(&self.schema),
+                doc: "The hash of the behaviour's parameter schema (`gaitlab params walk` \
+                      prints it). Optional; when given, it must be this build's.",
+            },
+            Key {
+                name: "seed",
+                value: self.seed.to_string(),
+                doc: "The run seed: every trial's seed and every GA draw derive from it, so \
+                      the same seed gives the same run (`--seed` overrides it).",
+            },
+            Key {
+                name: "population",
+                value: self.population.to_string(),
+                doc: "Individuals per generation (paper: 20). At least 2.",
+            },
+            Key {
+                name: "h",
+                value: self.h.to_string(),
+                doc: "Simulated generations before each real evaluation (Table I's h; \
+                      paper: 5). At least 1.",
+            },
+            Key {
+                name: "rounds",
+                value: self.rounds.to_string(),
+                doc: "Real evaluations (paper: 4). A run has rounds * (h + 1) iterations, \
+                      (rounds * h + 1) * population simulated trials and \
+                      rounds * real_count real ones.",
+            },
+            Key {
+                name: "real_count",
+                value: self.real_count.to_string(),
+                doc: "Individuals measured for real in each real evaluation, the best by \
+                      corrected fitness (paper: the best 10 of 20). 1 to population.",
+            },
+            Key {
+                name: "sigma",
+                value: float(self.sigma),
+                doc: "Kernel width of the correction exp(-|X - X_k| / sigma^2), distances \
+                      in the unit cube of the parameters' bounds; > 0. The default 0.4 \
+                      (sigma^2 = 0.16) is about twice the length of one mutation step of \
+                      the walking schema, the paper's ratio (step 0.2, sigma 0.6 in 1-D).",
+            },
+            Key {
+                name: "model",
+                value: quoted(&self.model),
+                doc: "The correction model: \"interpolating\" (the stable default: F_C = F_R \
+                      at every measured point), \"sequential\" (the paper's kernels added one \
+                      at a time) or \"paper\" (Table I literally; diverges on a converged \
+                      population, which the summary reports).",
+            },
+            Key {
+                name: "simulation",
+                value: quoted(&self.simulation),
+                doc: "Where simulated trials run: \"nominal\" (the learning simulation) or a \
+                      reality profile name or file.",
+            },
+            Key {
+                name: "real",
+                value: quoted(&self.real),
+                doc: "Where real trials run (`--real` overrides it): \"reality:NAME\" (a \
+                      reality profile standing in for the robot: worn-servos, \
+                      slippery-floor, heavy-battery or a profile file), \"serial:PORT\" (a \
+                      robot or `gaitlab robot emulate` over the serial protocol; walking \
+                      only) or \"operator\" (you measure each trial and type the result).",
+            },
+            Key {
+                name: "slot",
+                value: self.slot.to_string(),
+                doc: "The robot's motion-table slot that serial trials upload into (its \
+                      content is replaced).",
+            },
+            Key {
+                name: "crossover_fraction",
+                value: float(self.crossover_fraction),
+                doc: "Fraction of the non-elite places filled by crossover, the rest by \
+                      mutation (paper: 0.7). In [0, 1].",
+            },
+            Key {
+                name: "eligibility",
+                value: float(self.eligibility),
+                doc: "Parents are drawn among individuals with at least this fraction of the \
+                      best fitness (paper: 0.5). In [0, 1].",
+            },
+            Key {
+                name: "initialisation",
+                value: quoted(&self.initialisation),
+                doc: "The first generation: \"defaults\" (the hand-made parameters and \
+                      mutations of them, as the paper) or \"uniform\" (uniform in the bounds).",
+            },
+            Key {
+                name: "real_first",
+                value: self.real_first.to_string(),
+                doc: "Spend the first real evaluation on the initial population, before any \
+                      simulated generation (a variant; Table I simulates h generations first).",
+            },
+        ]
+    }
+
+    /// The configuration as a TOML file with every key documented (keys
+    /// without a value, the unset identity keys, are left out).
+    pub fn to_toml(&self) -> String {
+        let mut text = String::from(
+            "# gaitlab learn: a run configuration. Every key is optional; the defaults are\n\
+             # the paper's robot experiment (population 20, h = 5, 4 real evaluations of\n\
+             # the best 10: 420 simulated and 40 real trials).\n",
+        );
+        for key in self.keys() {
+            if key.value.is_empty() {
+                continue;
+            }
+            text.push('\n');
+            let mut line = String::from("#");
+            for word in key.doc.split_whitespace() {
+                if line.len() + word.len() + 1 > 78 {
+                    let _ = writeln!(text, "{line}");
+                    line = String::from("#");
+                }
+                line.push(' ');
+                line.push_str(word);
+            }
+            let _ = writeln!(text, "{line}");
+            let _ = writeln!(text, "{} = {}", key.name, key.value);
+        }
+        text
+    }
+}
+
+/// The schema identity written in a run's configuration: `0x` and the
+/// schema hash in 16 hex digits.
+pub fn schema_id(behaviour: Behaviour) -> String {
+    format!("{:#018x}", behaviour.schema().hash())
+}
+
+fn line_of(text: &str, offset: usize) -> usize {
+    text[..offset.min(text.len())].matches('\n').count() + 1
+}
+
+fn key_on_line(text: &str, line: usize) -> Option<String> {
+    let l = text.lines().nth(line - 1)?;
+    let (key, _) = l.split_once('=')?;
+    let key = key.trim().trim_matches('"');
+    (!key.is_empty() && !key.starts_with('#') && !key.starts_with('[')).then(|| key.to_owned())
+}
+
+fn io(action: &'static str, path: &Path) -> impl FnOnce(std::io::Error) -> HostError {
+    let path = path.to_owned();
+    move |source| HostError::Io {
+        action,
+        path,
+        source,
+    }
+}
+
+/// A run folder.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunFolder {
+    dir: PathBuf,
+}
+
+impl RunFolder {
+    /// Creates the folder of a new run (refusing one that holds anything)
+    /// with its `config.toml` and an empty journal.
+    pub fn create(dir: &Path, config: &RunConfig) -> Result<(RunFolder, Journal), HostError> {
+        if dir.exists() {
+            let mut entries = std::fs::read_dir(dir).map_err(io("read run folder", dir))?;
+            if entries.next().is_some() {
+                return Err(HostError::RunFolder {
+                    dir: dir.to_owned(),
+                    message: "is not empty; nothing in it is overwritten: give a new folder \
+                              with --out, or continue the run in it with --resume"
+                        .to_owned(),
+                });
+            }
+        }
+        std::fs::create_dir_all(dir).map_err(io("create run folder", dir))?;
+        let folder = RunFolder {
+            dir: dir.to_owned(),
+        };
+        folder.write_new(files::CONFIG, config.to_toml().as_bytes())?;
+        let journal = Journal::create(&folder.path(files::JOURNAL))?;
+        Ok((folder, journal))
+    }
+
+    /// Opens an existing run folder: its recorded configuration.
+    pub fn open(dir: &Path) -> Result<(RunFolder, RunConfig), HostError> {
+        let config_path = dir.join(files::CONFIG);
+        if !config_path.is_file() {
+            return Err(HostError::RunFolder {
+                dir: dir.to_owned(),
+                message: format!(
+                    "is not a gaitlab learn run folder (it has no {})",
+                    files::CONFIG
+                ),
+            });
+        }
+        let config = RunConfig::read(&config_path)?;
+        Ok((
+            RunFolder {
+                dir: dir.to_owned(),
+            },
+            config,
+        ))
+    }
+
+    /// The folder.
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    /// A file of the folder.
+    pub fn path(&self, name: &str) -> PathBuf {
+        self.dir.join(name)
+    }
+
+    /// Whether the run finished (its summary exists).
+    pub fn is_finished(&self) -> bool {
+        self.path(files::SUMMARY).exists()
+    }
+
+    /// Writes `name` unless it exists: through a `.partial-NAME` file and a
+    /// rename, so that a kill never leaves half a file under its name. A
+    /// file already there with the same bytes is kept (a resumed run
+    /// writing what the killed one had written); with other bytes it is
+    /// refused, never overwritten.
+    pub fn write_new(&self, name: &str, bytes: &[u8]) -> Result<PathBuf, HostError> {
+        let path = self.path(name);
+        if path.exists() {
+            let old = std::fs::read(&path).map_err(io("read run file", &path))?;
+            if old == bytes {
+                return Ok(path);
+            }
+            return Err(HostError::RunFolder {
+                dir: self.dir.clone(),
+                message: format!("already has a different `{name}`, which is not overwritten"),
+            });
+        }
+        let partial = self.path(&format!(".partial-{name}"));
+        std::fs::write(&partial, bytes).map_err(io("write run file", &partial))?;
+        std::fs::rename(&partial, &path).map_err(io("write run file", &path))?;
+        Ok(path)
+    }
+}
+
+/// Shows every evaluation to the journal first (which flushes it to disk),
+/// then to another observer (progress).
+struct JournalFirst<'a> {
+    journal: &'a mut Journal,
+    then: &'a mut dyn Observer,
+}
+
+impl Observer for JournalFirst<'_> {
+    fn evaluated(&mut self, events: &[EvaluationEvent<'_>]) -> Result<(), HostError> {
+        self.journal.evaluated(events)?;
+        self.then.evaluated(events)
+    }
+}
+
+/// How many trials of a run came from the journal and how many ran.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Replayed {
+    /// Simulated trials answered from the journal.
+    pub simulated: usize,
+    /// Real trials answered from the journal.
+    pub real: usize,
+    /// Real trials run in this process.
+    pub real_ran: usize,
+}
+
+/// Runs Table I for `behaviour` with `config`, journaling every evaluation
+/// in `journal` before it is used, and answering from `entries` (the
+/// journal's lines when resuming; empty for a new run) every trial already
+/// journaled. `observer` sees each evaluation after the journal has it.
+pub fn execute(
+    config: &RunConfig,
+    behaviour: Behaviour,
+    sim: &mut dyn Evaluator,
+    real: &mut dyn Evaluator,
+    journal: &mut Journal,
+    entries: &[Entry],
+    observer: &mut dyn Observer,
+) -> Result<(Outcome, Replayed), HostError> {
+    let space = SearchSpace::from_schema(&behaviour.schema());
+    let learner = config.interleave_config(&space)?;
+    let path = journal.path().to_owned();
+    let mut sim = Replay::new(sim, Role::Simulated, entries, &path);
+    let mut real = Replay::new(real, Role::Real, entries, &path);
+    let mut observer = JournalFirst {
+        journal,
+        then: observer,
+    };
+    let outcome = interleaved(
+        &learner,
+        space.default_unit(),
+        &mut sim,
+        &mut real,
+        &mut observer,
+    )?;
+    Ok((
+        outcome,
+        Replayed {
+            simulated: sim.replayed(),
+            real: real.replayed(),
+            real_ran: real.ran(),
+        },
+    ))
+}
+
+/// The parameter file of a point of the unit cube (as the simulation runs
+/// it: each value rounded to `f32` and kept in its bounds).
+pub fn param_file(behaviour: Behaviour, x: &[f64]) -> Result<ParamFile, HostError> {
+    let space = SearchSpace::from_schema(&behaviour.schema());
+    let values = space
+        .to_values(x)
+        .iter()
+        .zip(space.dims())
+        .map(|(&v, d)| (v as f32).clamp(d.min as f32, d.max as f32))
+        .collect();
+    ParamFile::new(behaviour, values)
+}
+
+/// What [`write_results`] needs besides the outcome.
+#[derive(Debug, Clone)]
+pub struct ResultContext<'a> {
+    /// The behaviour learned.
+    pub behaviour: Behaviour,
+    /// The effective configuration.
+    pub config: &'a RunConfig,
+    /// The simulation's label and the real evaluator's.
+    pub evaluators: (String, String),
+    /// The command line that made (or resumed) the run.
+    pub command: &'a str,
+    /// Trials answered from the journal.
+    pub replayed: Replayed,
+}
+
+/// The best fitness values of a finished run, as the summary states them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Headline {
+    /// `F_C(X*)`.
+    pub best_corrected: f64,
+    /// `F_R` of `X*` when it was measured for real.
+    pub returned_real: Option<f64>,
+    /// Whether `X*` fell when it was measured for real.
+    pub returned_fell: bool,
+    /// The best `F_R` measured.
+    pub best_real: Option<f64>,
+}
+
+impl Headline {
+    /// A warning when the measured best beats `X*` for real (or `X*` fell
+    /// there): `X*` is then not the set to put on the robot.
+    pub fn advice(&self) -> Option<String> {
+        let best = self.best_real?;
+        let r = self.returned_real?;
+        if self.returned_fell {
+            Some(format!(
+                "X* (`{}`) fell when it was measured for real; the best real trial \
+                 (`{}`) scored {best:.1}: prefer that one",
+                files::BEST,
+                files::BEST_REAL
+            ))
+        } else if r < best {
+            Some(format!(
+                "X* (`{}`) measured {r:.1} for real, less than the best real trial \
+                 (`{}`, {best:.1}): prefer that one",
+                files::BEST,
+                files::BEST_REAL
+            ))
+        } else {
+            None
+        }
+    }
+}
+
+const RED: (u8, u8, u8) = (220, 30, 30);
+const GREEN: (u8, u8, u8) = (20, 160, 40);
+const BLUE: (u8, u8, u8) = (30, 60, 220);
+
+/// Writes the result files of a finished run (the summary last) and
+/// returns the headline numbers.
+pub fn write_results(
+    folder: &RunFolder,
+    outcome: &Outcome,
+    context: &ResultContext<'_>,
+) -> Result<Headline, HostError> {
+    let behaviour = context.behaviour;
+    let unit = match behaviour {
+        Behaviour::Walk => "mm",
+        Behaviour::Kick => "ms",
+    };
+    let reals: Vec<(usize, &crate::interleave::RealPoint)> = outcome
+        .history
+        .iter()
+        .flat_map(|r| r.real.iter().map(move |p| (r.iteration, p)))
+        .collect();
+    let returned_measured = reals.iter().rev().find(|(_, p)| p.x == outcome.returned.x);
+    let returned_real = returned_measured.map(|(_, p)| p.real);
+    let returned_fell = returned_measured.is_some_and(|(_, p)| p.fell);
+
+    let best = param_file(behaviour, &outcome.returned.x)?;
+    folder.write_new(files::BEST, best.to_toml().as_bytes())?;
+    if let Some(b) = &outcome.best_real {
+        folder.write_new(
+            files::BEST_REAL,
+            param_file(behaviour, &b.x)?.to_toml().as_bytes(),
+        )?;
+    }
+
+    // The learning curve: best F_C per iteration, the real measurements,
+    // the best real so far.
+    let mut curve = String::from(
+        "iteration,generation,best_corrected,best_real_this_iteration,best_real_so_far\n",
+    );
+    let mut so_far = f64::NEG_INFINITY;
+    let mut so_far_points = Vec::new();
+    for record in &outcome.history {
+        let here = record
+            .real
+            .iter()
+            .filter(|p| !p.fell)
+            .map(|p| p.real)
+            .fold(f64::NEG_INFINITY, f64::max);
+        so_far = so_far.max(here);
+        let cell = |v: f64| {
+            if v.is_finite() {
+                v.to_string()
+            } else {
+                String::new()
+            }
+        };
+        if so_far.is_finite() {
+            so_far_points.push((record.iteration as f64, so_far));
+        }
+        let _ = writeln!(
+            curve,
+            "{},{},{},{},{}",
+            record.iteration,
+            record.generation,
+            record.best.fitness,
+            cell(here),
+            cell(so_far)
+        );
+    }
+    folder.write_new(files::CURVE_CSV, curve.as_bytes())?;
+    let mut real_csv = String::from("iteration,corrected_before,real,fell\n");
+    for (iteration, p) in &reals {
+        let _ = writeln!(
+            real_csv,
+            "{iteration},{},{},{}",
+            p.corrected, p.real, p.fell
+        );
+    }
+    folder.write_new(files::REAL_CSV, real_csv.as_bytes())?;
+    let panel = Panel {
+        series: vec![
+            Series {
+                points: outcome
+                    .history
+                    .iter()
+                    .map(|r| (r.iteration as f64, r.best.fitness))
+                    .collect(),
+                colour: RED,
+                width: 2,
+                dots: false,
+            },
+            Series {
+                points: so_far_points,
+                colour: BLUE,
+                width: 1,
+                dots: false,
+            },
+            Series {
+                points: reals.iter().map(|(i, p)| (*i as f64, p.real)).collect(),
+                colour: GREEN,
+                width: 3,
+                dots: true,
+            },
+        ],
+    };
+    // Drawn into the partial file, then renamed, as every result.
+    let png_partial = folder.path(&format!(".partial-{}", files::CURVE_PNG));
+    plot::draw(&png_partial, 900, 500, &[panel])?;
+    let png = std::fs::read(&png_partial).map_err(io("read run file", &png_partial))?;
+    std::fs::remove_file(&png_partial).map_err(io("remove run file", &png_partial))?;
+    folder.write_new(files::CURVE_PNG, &png)?;
+
+    let headline = Headline {
+        best_corrected: outcome.returned.fitness,
+        returned_real,
+        returned_fell,
+        best_real: outcome.best_real.as_ref().map(|b| b.fitness),
+    };
+    let summary = summary(folder, outcome, context, &headline, unit);
+    folder.write_new(files::SUMMARY, summary.as_bytes())?;
+    Ok(headline)
+}
+
+fn summary(
+    folder: &RunFolder,
+    outcome: &Outcome,
+    context: &ResultContext<'_>,
+    headline: &Headline,
+    unit: &str,
+) -> String {
+    let c = context.config;
+    let name = context.behaviour.name();
+    let dir = folder.dir().display();
+    let mut s = format!("# gaitlab learn {name}: results\n\n");
+    let _ = writeln!(s, "Made by `{}`.\n", context.command);
+    let _ = writeln!(
+        s,
+        "Simulation `{}`, real trials on `{}`; seed {}, population {}, h = {}, {} real \
+         evaluations of the best {}, correction `{}` with sigma = {}. {} iterations, {} \
+         simulated and {} real trials.",
+        context.evaluators.0,
+        context.evaluators.1,
+        c.seed,
+        c.population,
+        c.h,
+        c.rounds,
+        c.real_count,
+        c.model,
+        c.sigma,
+        outcome.history.len(),
+        outcome.sim_trials,
+        outcome.real_trials
+    );
+    let r = context.replayed;
+    if r.simulated + r.real > 0 {
+        let _ = writeln!(
+            s,
+            "\nResumed: {} simulated and {} real trials came from the journal; {} real \
+             trials ran after the resume.",
+            r.simulated, r.real, r.real_ran
+        );
+    }
+    let opt = |v: Option<f64>| v.map_or("not measured".to_owned(), |v| format!("{v:.1} {unit}"));
+    let _ = writeln!(s, "\n| result | fitness |\n|---|---|");
+    let _ = writeln!(
+        s,
+        "| best corrected fitness F_C of X* (`best.toml`) | {:.1} {unit} |",
+        headline.best_corrected
+    );
+    let _ = writeln!(
+        s,
+        "| real fitness F_R of X* | {} |",
+        opt(headline.returned_real)
+    );
+    let _ = writeln!(
+        s,
+        "| best real fitness F_R measured (`best-real.toml`) | {} |",
+        opt(headline.best_real)
+    );
+    if let Some(advice) = headline.advice() {
+        let _ = writeln!(s, "\n**Note:** {advice}.");
+    }
+    let health = outcome.history.iter().rev().find_map(|r| r.health);
+    if let Some(h) = health {
+        let _ = writeln!(
+            s,
+            "\nCorrection at the measured points: max |ΔF| = {:.1}, max |F_R - F_S| = {:.1}.",
+            h.max_correction, h.max_residual
+        );
+    }
+    match &outcome.divergence {
+        Some((round, d)) => {
+            let _ = writeln!(
+                s,
+                "\n**The correction diverged** after real evaluation {} ({d:?}): F_C is not \
+                 to be trusted; use `best-real.toml`, or run again with `model = \
+                 \"interpolating\"`.",
+                round + 1
+            );
+        }
+        None => {
+            let _ = writeln!(s, "\nThe correction stayed bounded (no divergence).");
+        }
+    }
+    let _ = writeln!(
+        s,
+        "\nPut the result on the robot:\n\n```sh\ngaitlab robot --port PORT upload --slot 0 \
+         {dir}/{}\n```",
+        files::BEST
+    );
+    let _ = writeln!(
+        s,
+        "\nFiles: `{}` (X*), `{}` (the best measured for real), `{}` (the effective \
+         configuration; `--resume` reads it), `{}` (every evaluation), `{}` and `{}` (data), \
+         `{}`: the learning curve as the paper's Fig. 7, x = iteration: best F_C per \
+         iteration red, every real measurement a green dot, the best real so far blue (no \
+         text in the image).",
+        files::BEST,
+        files::BEST_REAL,
+        files::CONFIG,
+        files::JOURNAL,
+        files::CURVE_CSV,
+        files::REAL_CSV,
+        files::CURVE_PNG
+    );
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_the_papers_robot_experiment_and_round_trip() {
+        let c = RunConfig::default();
+        assert_eq!((c.population, c.h, c.rounds, c.real_count), (20, 5, 4, 10));
+        assert_eq!(c.real, "reality:worn-servos");
+        let full = c.clone().for_behaviour(Behaviour::Walk).unwrap();
+        let back = RunConfig::parse(&full.to_toml(), "config.toml").unwrap();
+        assert_eq!(back, full);
+        assert_eq!(RunConfig::parse("", "empty.toml").unwrap(), c);
+        let space = SearchSpace::from_schema(&Behaviour::Walk.schema());
+        let l = c.interleave_config(&space).unwrap();
+        assert_eq!((l.rounds * l.h + 1) * l.ga.population, 420);
+        assert_eq!(l.real_budget(), 40);
+    }
+
+    #[test]
+    fn bad_files_name_the_key() {
+        for (text, key) in [
+            ("hh = 3\n", "hh"),
+            ("population = 20\nh = \"five\"\n", "h"),
+            ("h = 0\n", "h"),
+            ("sigma = 0.0\n", "sigma"),
+            ("sigma = -1.0\n", "sigma"),
+            ("real_count = 21\n", "real_count"),
+            ("model = \"gp\"\n", "model"),
+            ("real = \"robot\"\n", "real"),
+            ("behaviour = \"run\"\n", "behaviour"),
+            ("initialisation = \"random\"\n", "initialisation"),
+        ] {
+            let error = RunConfig::parse(text, "my.toml").unwrap_err().to_string();
+            assert!(error.contains(&format!("`{key}`")), "{text}: {error}");
+            assert!(error.starts_with("my.toml:"), "{text}: {error}");
+        }
+        let error = RunConfig::parse("seed = 1\nh = 0\n", "my.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(error.starts_with("my.toml:2:"), "{error}");
+    }
+
+    #[test]
+    fn identity_and_mismatches_are_named() {
+        let walk = RunConfig::default().for_behaviour(Behaviour::Walk).unwrap();
+        let error = walk
+            .check_identity(Behaviour::Kick)
+            .unwrap_err()
+            .to_string();
+        assert!(error.contains("behaviour"), "{error}");
+        let mut old = walk.clone();
+        old.schema = Some("0x0000000000000001".to_owned());
+        let error = old.check_identity(Behaviour::Walk).unwrap_err().to_string();
+        assert!(error.contains("schema"), "{error}");
+        let mut other = walk.clone();
+        other.sigma = 0.5;
+        let (key, a, b) = walk.mismatch(&other).unwrap();
+        assert_eq!((key, a.as_str(), b.as_str()), ("sigma", "0.4", "0.5"));
+        assert_eq!(walk.mismatch(&walk.clone()), None);
+    }
+
+    #[test]
+    fn run_folders_never_overwrite() {
+        let dir = std::env::temp_dir().join(format!("gaitlab-run-folder-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let config = RunConfig::default().for_behaviour(Behaviour::Walk).unwrap();
+        let (folder, journal) = RunFolder::create(&dir, &config).unwrap();
+        drop(journal);
+        let error = RunFolder::create(&dir, &config).unwrap_err().to_string();
+        assert!(error.contains("not empty"), "{error}");
+        folder.write_new("a.txt", b"one").unwrap();
+        folder.write_new("a.txt", b"one").unwrap(); // the same bytes: kept
+        let error = folder.write_new("a.txt", b"two").unwrap_err().to_string();
+        assert!(error.contains("`a.txt`"), "{error}");
+        assert_eq!(std::fs::read(dir.join("a.txt")).unwrap(), b"one");
+        let (_, recorded) = RunFolder::open(&dir).unwrap();
+        assert_eq!(recorded, config);
+        assert!(!folder.is_finished());
+        std::fs::remove_dir_all(&dir).unwrap();
+        let error = RunFolder::open(&dir).unwrap_err().to_string();
+        assert!(error.contains("not a gaitlab learn run folder"), "{error}");
+    }
+
+    #[test]
+    fn real_specs_parse() {
+        assert_eq!(
+            RealSpec::parse("reality:worn-servos"),
+            Ok(RealSpec::Reality("worn-servos".into()))
+        );
+        assert_eq!(
+            RealSpec::parse("serial:/dev/ttyUSB0"),
+            Ok(RealSpec::Serial("/dev/ttyUSB0".into()))
+        );
+        assert_eq!(RealSpec::parse("operator"), Ok(RealSpec::Operator));
+        assert!(RealSpec::parse("serial:").is_err());
+        assert!(RealSpec::parse("robot").is_err());
+        assert_eq!(RealSpec::Serial("/p".into()).to_string(), "serial:/p");
+    }
+}

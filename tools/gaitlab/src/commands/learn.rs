@@ -1,0 +1,588 @@
+//! `gaitlab learn walk|kick [--config FILE] [--real reality:NAME|serial:PORT|operator]
+//! [--seed N] [--out DIR] [--resume DIR] [--print-config]`: the main job.
+//! Learns a gait with Table I (simulated generations interleaved with a few
+//! real trials and a correction of the simulated fitness) into a run
+//! folder, and resumes a run that was killed.
+//!
+//! The real trials come from a reality profile (the default:
+//! `reality:worn-servos`), a robot over the serial protocol ([`SerialRobot`]
+//! here, where the protocol client is), or an operator at the keyboard
+//! ([`OperatorEvaluator`]). The library does the rest
+//! ([`gaitlab_host::run`]).
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use fuzzy_nostd::Behaviour;
+use gaitlab_host::HostError;
+use gaitlab_host::evaluator::{Candidate, Evaluation, Evaluator, SimEvaluator, TrialRecord};
+use gaitlab_host::interleave::{EvaluationEvent, Observer, Role};
+use gaitlab_host::journal::{Entry, Journal};
+use gaitlab_host::operator::OperatorEvaluator;
+use gaitlab_host::run::{self, RealSpec, ResultContext, RunConfig, RunFolder, files, param_file};
+use gaitlab_sim::{Environment, Settings, Simulator};
+use indicatif::{ProgressBar, ProgressStyle};
+use onboard_protocol::host::Client;
+use onboard_protocol::{TrialEnd, TrialReport};
+use serialport::SerialPort;
+
+use crate::emulated::robot_fitness;
+use crate::{args, output};
+
+/// Arguments of `gaitlab learn`.
+#[derive(Debug, clap::Args)]
+#[command(
+    after_help = "With no options: the built-in defaults (the paper's robot \
+    experiment: population 20, h = 5, 4 real evaluations of the best 10, 420 simulated and \
+    40 real trials) with --real reality:worn-servos, into runs/learn-BEHAVIOUR-TIMESTAMP. \
+    `--print-config` prints every configuration key with its documentation. A run killed at \
+    any moment (Ctrl-C, kill -9) continues with `--resume DIR`."
+)]
+pub struct Args {
+    /// The behaviour: walk or kick.
+    #[arg(value_parser = args::behaviour())]
+    pub behaviour: Behaviour,
+    /// A run configuration (TOML; every key optional, unknown keys refused).
+    /// [default: the built-in defaults, see --print-config]
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+    /// Where the real trials run: reality:NAME (a reality profile standing
+    /// in for the robot: worn-servos, slippery-floor, heavy-battery or a
+    /// profile file), serial:PORT (a robot, or `gaitlab robot emulate`, over
+    /// the serial link; walking only) or operator (you run each trial and
+    /// type what you measured). Overrides the config's `real`.
+    /// [default: reality:worn-servos]
+    #[arg(long, value_name = "EVALUATOR")]
+    pub real: Option<String>,
+    /// The run seed (overrides the config's `seed`). [default: 0]
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// The run folder to create (new or empty; nothing is overwritten).
+    /// [default: runs/learn-BEHAVIOUR-YYYYMMDD-HHMMSS]
+    #[arg(long, value_name = "DIR", conflicts_with = "resume")]
+    pub out: Option<PathBuf>,
+    /// Continue the killed run in DIR: trials in its journal are not run
+    /// again, and the result is the one an uninterrupted run gives. Options
+    /// given with it must agree with the run's config.toml (a serial port
+    /// may change).
+    #[arg(long, value_name = "DIR")]
+    pub resume: Option<PathBuf>,
+    /// Print the effective configuration, every key documented, and exit.
+    #[arg(long)]
+    pub print_config: bool,
+}
+
+/// Runs `gaitlab learn`.
+pub fn run(args: &Args) -> Result<()> {
+    let behaviour = args.behaviour;
+    let requested = requested_config(args)?;
+    if args.print_config {
+        return output::stdout(&requested.to_toml()).context("cannot write to standard output");
+    }
+    let command = command_line();
+    match &args.resume {
+        None => {
+            let real = requested.real_spec()?;
+            refuse_unsupported(behaviour, &real)?;
+            let dir = match &args.out {
+                Some(dir) => dir.clone(),
+                None => Path::new("runs").join(format!(
+                    "learn-{}-{}",
+                    behaviour.name(),
+                    super::experiment::timestamp()
+                )),
+            };
+            // Everything is checked (and a robot reached) before the
+            // folder is created.
+            let mut evaluators = Evaluators::build(&requested, behaviour, &real, &dir, 0)?;
+            let (folder, mut journal) = RunFolder::create(&dir, &requested)?;
+            learn(
+                &folder,
+                &requested,
+                behaviour,
+                &mut evaluators,
+                &mut journal,
+                &[],
+                &command,
+            )
+        }
+        Some(dir) => {
+            let (folder, recorded) = RunFolder::open(dir)?;
+            recorded.check_identity(behaviour)?;
+            let mut session = recorded.clone();
+            if let Some((key, was, now)) = recorded.mismatch(&requested) {
+                let port_only = key == "real"
+                    && matches!(
+                        (recorded.real_spec()?, requested.real_spec()?),
+                        (RealSpec::Serial(_), RealSpec::Serial(_))
+                    );
+                if !port_only {
+                    return Err(HostError::RunMismatch {
+                        key,
+                        recorded: was,
+                        requested: now,
+                        hint: format!(
+                            "resume with the options of the run (its {}), or start a new run \
+                             with --out",
+                            files::CONFIG
+                        ),
+                    }
+                    .into());
+                }
+                session.real = requested.real.clone();
+            }
+            if folder.is_finished() {
+                let text = format!(
+                    "the run in {} is finished: see {}\n",
+                    dir.display(),
+                    folder.path(files::SUMMARY).display()
+                );
+                return output::stdout(&text).context("cannot write to standard output");
+            }
+            let real = session.real_spec()?;
+            refuse_unsupported(behaviour, &real)?;
+            let journal_path = folder.path(files::JOURNAL);
+            let (mut journal, entries) = if journal_path.exists() {
+                Journal::resume(&journal_path)?
+            } else {
+                // Killed between writing config.toml and creating the journal.
+                (Journal::create(&journal_path)?, Vec::new())
+            };
+            let done = entries.iter().filter(|e| e.role == Role::Real).count();
+            let mut evaluators = Evaluators::build(&session, behaviour, &real, dir, done)?;
+            eprintln!(
+                "resuming {}: {} journaled trials ({done} real) are not run again",
+                dir.display(),
+                entries.len()
+            );
+            learn(
+                &folder,
+                &recorded,
+                behaviour,
+                &mut evaluators,
+                &mut journal,
+                &entries,
+                &command,
+            )
+        }
+    }
+}
+
+/// The configuration the options ask for: the file's (or the defaults),
+/// with `--seed` and `--real` applied, for the behaviour.
+fn requested_config(args: &Args) -> Result<RunConfig> {
+    let mut config = match &args.config {
+        Some(path) => RunConfig::read(path)?,
+        None => match &args.resume {
+            // Resuming without --config asks for the run's own config.
+            Some(dir) => RunFolder::open(dir)?.1,
+            None => RunConfig::default(),
+        },
+    };
+    if let Some(seed) = args.seed {
+        config.seed = seed;
+    }
+    if let Some(real) = &args.real {
+        RealSpec::parse(real).map_err(|message| anyhow::anyhow!("--real: {message}"))?;
+        config.real = real.clone();
+    }
+    Ok(config.for_behaviour(args.behaviour)?)
+}
+
+fn refuse_unsupported(behaviour: Behaviour, real: &RealSpec) -> Result<()> {
+    if behaviour == Behaviour::Kick && matches!(real, RealSpec::Serial(_)) {
+        bail!(
+            "cannot learn kicking with a robot over serial yet: a kick's fitness needs the \
+             time of the goal, which the robot does not report; use --real operator (you \
+             type the time) or --real reality:NAME"
+        );
+    }
+    Ok(())
+}
+
+fn command_line() -> String {
+    let mut words: Vec<String> = std::env::args().skip(1).collect();
+    words.insert(0, "gaitlab".to_owned());
+    words.join(" ")
+}
+
+/// The simulation and the real evaluator of a run, and the progress bar
+/// they report to.
+struct Evaluators {
+    sim: SimEvaluator,
+    real: Box<dyn Evaluator>,
+    bar: ProgressBar,
+}
+
+impl Evaluators {
+    /// Builds them; `done` real trials are already in the journal.
+    fn build(
+        config: &RunConfig,
+        behaviour: Behaviour,
+        real: &RealSpec,
+        dir: &Path,
+        done: usize,
+    ) -> Result<Evaluators> {
+        let simulator = Simulator::robovie_m()?;
+        let environment = Environment::named(&config.simulation)
+            .with_context(|| format!("the config's `simulation` = {:?}", config.simulation))?;
+        simulator.check(&environment)?;
+        let total =
+            (config.rounds * config.h + 1) * config.population + config.rounds * config.real_count;
+        let bar = ProgressBar::new(total as u64);
+        bar.set_style(
+            ProgressStyle::with_template(
+                "{prefix} [{bar:30}] {pos}/{len} trials, {elapsed} (eta {eta}) {msg}",
+            )
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
+        );
+        bar.set_prefix(format!("learn {}", behaviour.name()));
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        let real: Box<dyn Evaluator> = match real {
+            RealSpec::Reality(name) => {
+                let profile = Environment::named(name)
+                    .with_context(|| format!("the real evaluator `reality:{name}`"))?;
+                simulator.check(&profile)?;
+                // A few trials at a time (one per core), each few journaled
+                // as they finish, as a robot's would be one by one.
+                Box::new(
+                    SimEvaluator::new(simulator.clone(), profile, behaviour)
+                        .with_batch_limit(Some(cores)),
+                )
+            }
+            RealSpec::Serial(port) => Box::new(SerialRobot::open(
+                port,
+                behaviour,
+                config.slot,
+                bar.clone(),
+            )?),
+            RealSpec::Operator => {
+                if !std::io::stdin().is_terminal() {
+                    eprintln!("note: --real operator reads the measurements from standard input");
+                }
+                let total = config.rounds * config.real_count;
+                Box::new(Suspended {
+                    inner: OperatorEvaluator::new(
+                        behaviour,
+                        std::io::stdin().lock(),
+                        std::io::stderr(),
+                        &dir.join("trials"),
+                        done,
+                        total,
+                    ),
+                    bar: bar.clone(),
+                })
+            }
+        };
+        Ok(Evaluators {
+            sim: SimEvaluator::new(simulator, environment, behaviour),
+            real,
+            bar,
+        })
+    }
+}
+
+/// Runs the learner, then writes the results and prints the headline.
+fn learn(
+    folder: &RunFolder,
+    config: &RunConfig,
+    behaviour: Behaviour,
+    evaluators: &mut Evaluators,
+    journal: &mut Journal,
+    entries: &[Entry],
+    command: &str,
+) -> Result<()> {
+    let start = Instant::now();
+    let labels = (evaluators.sim.label(), evaluators.real.label());
+    eprintln!(
+        "learning {} into {}: simulation {}, real trials on {} (Ctrl-C or a kill can be \
+         resumed with --resume {})",
+        behaviour.name(),
+        folder.dir().display(),
+        labels.0,
+        labels.1,
+        folder.dir().display()
+    );
+    let mut progress = Progress::new(evaluators.bar.clone(), config.rounds);
+    let result = run::execute(
+        config,
+        behaviour,
+        &mut evaluators.sim,
+        evaluators.real.as_mut(),
+        journal,
+        entries,
+        &mut progress,
+    );
+    evaluators.bar.finish_and_clear();
+    let (outcome, replayed) = result?;
+    let context = ResultContext {
+        behaviour,
+        config,
+        evaluators: labels,
+        command,
+        replayed,
+    };
+    let headline = run::write_results(folder, &outcome, &context)?;
+    let unit = match behaviour {
+        Behaviour::Walk => "mm",
+        Behaviour::Kick => "ms",
+    };
+    let dir = folder.dir().display();
+    let opt = |v: Option<f64>| v.map_or("not measured".to_owned(), |v| format!("{v:.1} {unit}"));
+    let mut text = format!(
+        "best corrected fitness F_C {:.1} {unit} ({dir}/{}; its real fitness: {})\n\
+         best real fitness F_R {} ({dir}/{})\n",
+        headline.best_corrected,
+        files::BEST,
+        opt(headline.returned_real),
+        opt(headline.best_real),
+        files::BEST_REAL,
+    );
+    if let Some(advice) = headline.advice() {
+        text += &format!("note: {advice}\n");
+    }
+    if let Some((round, _)) = outcome.divergence {
+        text += &format!(
+            "warning: the correction diverged after real evaluation {} (see summary.md)\n",
+            round + 1
+        );
+    }
+    text += &format!(
+        "{} simulated and {} real trials in {:.1} s{}\n\
+         upload: gaitlab robot --port PORT upload --slot 0 {dir}/{}\n\
+         summary: {dir}/{}\n",
+        outcome.sim_trials,
+        outcome.real_trials,
+        start.elapsed().as_secs_f64(),
+        if replayed.simulated + replayed.real > 0 {
+            format!(
+                " ({} simulated and {} real from the journal)",
+                replayed.simulated, replayed.real
+            )
+        } else {
+            String::new()
+        },
+        files::BEST,
+        files::SUMMARY
+    );
+    output::stdout(&text).context("cannot write to standard output")
+}
+
+/// The progress bar as an observer: one step per trial, the best real
+/// fitness so far as its message, and a line per real evaluation.
+struct Progress {
+    bar: ProgressBar,
+    rounds: usize,
+    round: usize,
+    best_sim: f64,
+    best_real: f64,
+    last_real_iteration: Option<usize>,
+}
+
+impl Progress {
+    fn new(bar: ProgressBar, rounds: usize) -> Self {
+        Progress {
+            bar,
+            rounds,
+            round: 0,
+            best_sim: f64::NEG_INFINITY,
+            best_real: f64::NEG_INFINITY,
+            last_real_iteration: None,
+        }
+    }
+
+    fn message(&self) -> String {
+        let show = |v: f64| {
+            if v.is_finite() {
+                format!("{v:.0}")
+            } else {
+                "-".to_owned()
+            }
+        };
+        format!(
+            "real evaluations {}/{}, best F_S {}, best F_R {}",
+            self.round,
+            self.rounds,
+            show(self.best_sim),
+            show(self.best_real)
+        )
+    }
+}
+
+impl Observer for Progress {
+    fn evaluated(&mut self, events: &[EvaluationEvent<'_>]) -> Result<(), HostError> {
+        for e in events {
+            let f = e.evaluation.fitness;
+            match e.role {
+                Role::Simulated if !e.evaluation.fell => self.best_sim = self.best_sim.max(f),
+                Role::Real => {
+                    if self.last_real_iteration != Some(e.iteration) {
+                        self.last_real_iteration = Some(e.iteration);
+                        self.round += 1;
+                    }
+                    if !e.evaluation.fell {
+                        self.best_real = self.best_real.max(f);
+                    }
+                }
+                Role::Simulated => {}
+            }
+        }
+        self.bar.inc(events.len() as u64);
+        self.bar.set_message(self.message());
+        Ok(())
+    }
+}
+
+/// An evaluator that talks to the terminal: the progress bar is hidden
+/// while it runs.
+struct Suspended<E> {
+    inner: E,
+    bar: ProgressBar,
+}
+
+impl<E: Evaluator> Evaluator for Suspended<E> {
+    fn label(&self) -> String {
+        self.inner.label()
+    }
+
+    fn evaluate(&mut self, batch: &[Candidate<'_>]) -> Result<Vec<Evaluation>, HostError> {
+        let Suspended { inner, bar } = self;
+        bar.suspend(|| inner.evaluate(batch))
+    }
+
+    fn batch_limit(&self) -> Option<usize> {
+        self.inner.batch_limit()
+    }
+}
+
+/// A robot over the serial protocol as a real evaluator: each candidate is
+/// uploaded into one motion-table slot and run there for a trial's length
+/// (20 s of walking); its fitness is `x_e - |y_e|` in mm from the tracker's
+/// end position (0 after a fall). One trial at a time, each journaled
+/// before the next starts. If this process dies during a trial, the
+/// robot's watchdog stops it, and `--resume` runs that trial again.
+pub struct SerialRobot {
+    port: String,
+    client: Client<Box<dyn SerialPort>>,
+    behaviour: Behaviour,
+    slot: u8,
+    wire_seconds: f32,
+    bar: ProgressBar,
+}
+
+impl SerialRobot {
+    /// Opens `port` (115200 baud), checks the handshake (protocol version
+    /// and schemas) and that `slot` exists, and stops any running trial.
+    pub fn open(port: &str, behaviour: Behaviour, slot: u8, bar: ProgressBar) -> Result<Self> {
+        let mut client = onboard_protocol::host::open(port, 115_200)
+            .with_context(|| format!("the real evaluator `serial:{port}`"))?;
+        let info = client
+            .info()
+            .with_context(|| format!("the robot on {port} refused the handshake"))?;
+        if slot >= info.slots {
+            bail!(
+                "the config's `slot` = {slot} does not exist: the robot on {port} has slots 0 to {}",
+                info.slots.saturating_sub(1)
+            );
+        }
+        // A trial left running by a killed run (until the robot's watchdog
+        // ends it) would refuse the first upload: stop it.
+        client
+            .stop()
+            .with_context(|| format!("cannot stop the robot on {port}"))?;
+        let settings = Settings::default();
+        let seconds = match behaviour {
+            Behaviour::Walk => settings.walk_seconds,
+            Behaviour::Kick => settings.kick_seconds,
+        };
+        let (_, wire_seconds) = super::robot::trial_length(seconds, &info)?;
+        Ok(SerialRobot {
+            port: port.to_owned(),
+            client,
+            behaviour,
+            slot,
+            wire_seconds,
+            bar,
+        })
+    }
+
+    fn failed(&self, message: String) -> HostError {
+        HostError::Evaluator {
+            evaluator: self.label(),
+            message,
+        }
+    }
+
+    fn one(&mut self, candidate: &Candidate<'_>) -> Result<Evaluation, HostError> {
+        let params = param_file(self.behaviour, candidate.x)?;
+        self.client
+            .upload(self.slot, self.behaviour, params.values())
+            .map_err(|e| self.failed(format!("upload into slot {}: {e}", self.slot)))?;
+        let bar = self.bar.clone();
+        let report: TrialReport = self
+            .client
+            .run(self.slot, self.wire_seconds, |t| {
+                bar.set_message(format!("robot: tick {}", t.tick));
+            })
+            .map_err(|e| HostError::Evaluator {
+                evaluator: format!("serial:{}", self.port),
+                message: format!("trial from slot {}: {e}", self.slot),
+            })?;
+        match report.end {
+            TrialEnd::Completed | TrialEnd::Fell => {}
+            TrialEnd::Stopped | TrialEnd::Watchdog => {
+                return Err(self.failed(format!(
+                    "trial {} was stopped before its end ({:?}); the run can be resumed with \
+                     --resume",
+                    report.trial, report.end
+                )));
+            }
+        }
+        let fell = report.fallen();
+        let Some(fitness) = robot_fitness(self.behaviour, fell, report.end_position) else {
+            return Err(self.failed(
+                "the robot reported no end position (it has no tracker): measure the \
+                 trials yourself with --real operator"
+                    .to_owned(),
+            ));
+        };
+        let [x, y] = report
+            .end_position
+            .map(|p| p.map(|v| f64::from(v) * 1000.0))
+            .unwrap_or_default();
+        let seconds = (f64::from(report.ticks) * f64::from(self.period_us()) * 1e-6) as f32;
+        Ok(Evaluation {
+            fitness,
+            fell,
+            record: TrialRecord {
+                x_mm: Some(x),
+                y_mm: Some(y),
+                fell_at_s: fell.then_some(seconds),
+                duration_s: Some(seconds),
+                ..TrialRecord::default()
+            },
+        })
+    }
+
+    /// The robot's control period (from the handshake).
+    fn period_us(&self) -> u32 {
+        self.client.robot().map_or(10_000, |i| i.period_us)
+    }
+}
+
+impl Evaluator for SerialRobot {
+    fn label(&self) -> String {
+        format!("serial:{}", self.port)
+    }
+
+    fn evaluate(&mut self, batch: &[Candidate<'_>]) -> Result<Vec<Evaluation>, HostError> {
+        batch.iter().map(|c| self.one(c)).collect()
+    }
+
+    fn batch_limit(&self) -> Option<usize> {
+        Some(1)
+    }
+}
