@@ -166,7 +166,7 @@ impl Default for RunConfig {
             sigma: 0.4,
             model: ModelKind::default().name().to_owned(),
             simulation: "nominal".to_owned(),
-            real: "reality:worn-servos".to_owned(),
+            real: "reality:heavy-battery".to_owned(),
             slot: 0,
             crossover_fraction: 0.7,
             eligibility: 0.5,
@@ -1003,7 +1003,7 @@ mod tests {
     fn defaults_are_the_papers_robot_experiment_and_round_trip() {
         let c = RunConfig::default();
         assert_eq!((c.population, c.h, c.rounds, c.real_count), (20, 5, 4, 10));
-        assert_eq!(c.real, "reality:worn-servos");
+        assert_eq!(c.real, "reality:heavy-battery");
         let full = c.clone().for_behaviour(Behaviour::Walk).unwrap();
         let back = RunConfig::parse(&full.to_toml(), "config.toml").unwrap();
         assert_eq!(back, full);

@@ -1,6 +1,6 @@
 //! `gaitlab learn` end to end, each run its own process as a user runs it,
 //! on a tiny configuration (population 4, h = 1, 2 real evaluations of 2:
-//! 12 simulated and 4 real trials on the `worn-servos` reality profile):
+//! 12 simulated and 4 real trials on the `heavy-battery` reality profile):
 //! the run folder and its files, the same seed giving the same run, resume
 //! after `kill -9` reaching the uninterrupted result without running a real
 //! trial twice, and the refusals (bad configuration keys, a non-empty
@@ -130,7 +130,7 @@ fn a_run_writes_its_folder_and_the_same_seed_gives_the_same_run() {
     ParamFile::read_as(Behaviour::Walk, &a.join("best-real.toml")).unwrap();
     let effective = RunConfig::read(&a.join("config.toml")).unwrap();
     assert_eq!((effective.population, effective.seed), (4, 3));
-    assert_eq!(effective.real, "reality:worn-servos");
+    assert_eq!(effective.real, "reality:heavy-battery");
     let summary = std::fs::read_to_string(a.join("summary.md")).unwrap();
     assert!(summary.contains("best real fitness F_R"), "{summary}");
     assert!(
@@ -351,7 +351,7 @@ fn the_default_configuration_is_printed_documented() {
     );
     assert!(text.contains("# Kernel width"), "{text}");
     let help = ok(&["learn", "--help"]);
-    assert!(help.contains("reality:worn-servos"), "{help}");
+    assert!(help.contains("reality:heavy-battery"), "{help}");
 }
 
 /// A running `gaitlab robot emulate --fast`; killed when dropped.

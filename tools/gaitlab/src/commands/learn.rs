@@ -36,7 +36,7 @@ use crate::{args, output};
 #[command(
     after_help = "With no options: the built-in defaults (the paper's robot \
     experiment: population 20, h = 5, 4 real evaluations of the best 10, 420 simulated and \
-    40 real trials) with --real reality:worn-servos, into runs/learn-BEHAVIOUR-TIMESTAMP. \
+    40 real trials) with --real reality:heavy-battery, into runs/learn-BEHAVIOUR-TIMESTAMP. \
     `--print-config` prints every configuration key with its documentation. A run killed at \
     any moment (Ctrl-C, kill -9) continues with `--resume DIR`."
 )]
@@ -53,7 +53,7 @@ pub struct Args {
     /// profile file), serial:PORT (a robot, or `gaitlab robot emulate`, over
     /// the serial link; walking only) or operator (you run each trial and
     /// type what you measured). Overrides the config's `real`.
-    /// [default: reality:worn-servos]
+    /// [default: reality:heavy-battery]
     #[arg(long, value_name = "EVALUATOR")]
     pub real: Option<String>,
     /// The run seed (overrides the config's `seed`). [default: 0]
