@@ -22,6 +22,12 @@ pub enum Step {
     /// For every workspace package whose library is `#![no_std]`:
     /// `cargo build -p NAME --target ROBOT_TARGET --no-default-features`.
     NoStdBuilds,
+    /// `cargo` with these arguments, run inside `firmware/` (its own
+    /// workspace, whose `.cargo/config.toml` sets the robot target).
+    FirmwareCargo(&'static [&'static str]),
+    /// The firmware's golden checks in QEMU (installing QEMU if missing):
+    /// what `cargo xtask golden` runs after the golden tests.
+    FirmwareGolden,
 }
 
 /// Everything CI runs, in this order; `.ci/run` runs `cargo xtask ci`, which
@@ -40,6 +46,9 @@ pub const CI: &[Step] = &[
     ]),
     Step::Cargo(&["test", "--workspace"]),
     Step::NoStdBuilds,
+    Step::FirmwareCargo(&["fmt", "--check"]),
+    Step::FirmwareCargo(&["clippy", "--all-targets", "--", "-D", "warnings"]),
+    Step::FirmwareGolden,
 ];
 
 /// A step of [`CI`] made concrete (the no_std builds expanded per package).
@@ -48,6 +57,10 @@ enum Action {
     EnsureRobotTarget,
     /// Run `cargo` with these arguments.
     Cargo(Vec<String>),
+    /// Run `cargo` with these arguments inside `firmware/`.
+    FirmwareCargo(Vec<String>),
+    /// See [`Step::FirmwareGolden`].
+    FirmwareGolden,
 }
 
 /// A concrete step and its one-line name, as printed in the header and summary.
@@ -133,6 +146,18 @@ fn plan(root: &Path) -> Result<Vec<Planned>> {
                     plan.push(cargo_step(no_std_build_args(&name)));
                 }
             }
+            Step::FirmwareCargo(args) => plan.push(Planned {
+                label: format!(
+                    "(cd {} && cargo {})",
+                    crate::firmware::FIRMWARE_DIR,
+                    args.join(" ")
+                ),
+                action: Action::FirmwareCargo(args.iter().map(|a| a.to_string()).collect()),
+            }),
+            Step::FirmwareGolden => plan.push(Planned {
+                label: "firmware golden checks in QEMU mps2-an386".to_string(),
+                action: Action::FirmwareGolden,
+            }),
         }
     }
     Ok(plan)
@@ -182,13 +207,19 @@ fn execute(root: &Path, step: &Planned) -> Result<()> {
             command.args(args).env_remove(crate::BLESS_ENV);
             crate::run(command, &step.label)
         }
+        Action::FirmwareCargo(args) => {
+            let mut command = crate::cargo(&root.join(crate::firmware::FIRMWARE_DIR));
+            command.args(args);
+            crate::run(command, &step.label)
+        }
+        Action::FirmwareGolden => crate::firmware::golden(root),
     }
 }
 
 /// Checks `rustup target list --installed` for [`ROBOT_TARGET`] and runs
 /// `rustup target add` if it is missing; on any failure, says which command the
 /// user must run.
-fn ensure_robot_target(root: &Path) -> Result<()> {
+pub fn ensure_robot_target(root: &Path) -> Result<()> {
     let fix = format!("rustup target add {ROBOT_TARGET}");
     let rustup = |args: &[&str]| {
         let mut command = Command::new("rustup");
@@ -262,7 +293,7 @@ mod tests {
             ]
         );
         assert!(matches!(CI.first(), Some(Step::EnsureRobotTarget)));
-        assert!(matches!(CI.last(), Some(Step::NoStdBuilds)));
+        assert!(matches!(CI.last(), Some(Step::FirmwareGolden)));
     }
 
     /// The robot build is one debug build without default features.

@@ -3,7 +3,10 @@
 //! - `cargo xtask ci` runs exactly what CI runs (`.ci/run` calls nothing else);
 //!   the list of steps is the table [`ci::CI`].
 //! - `cargo xtask golden [--bless]` runs the golden-file tests, and with
-//!   `--bless` lets them rewrite their files.
+//!   `--bless` lets them rewrite their files; then the firmware's golden
+//!   checks in QEMU ([`firmware`]; only those with `--firmware`).
+//! - `cargo xtask bench firmware`: the firmware's flash, RAM and
+//!   instructions per tick in QEMU.
 //! - `cargo xtask bench [NAME]` runs one benchmark of [`BENCHES`], or lists them.
 //!
 //! Everything is driven through `std::process::Command`; every command runs
@@ -12,6 +15,7 @@
 #![forbid(unsafe_code)]
 
 mod ci;
+mod firmware;
 mod workspace;
 
 use std::ffi::OsString;
@@ -47,6 +51,11 @@ const BENCHES: &[Bench] = &[
         target: "fuzzy",
     },
     Bench {
+        name: "learner",
+        package: "gaitlab-host",
+        target: "learner",
+    },
+    Bench {
         name: "sim",
         package: "gaitlab-sim",
         target: "sim",
@@ -74,14 +83,19 @@ enum Task {
     ///
     /// Ensures the rustup target thumbv7em-none-eabihf, then runs
     /// `cargo fmt --all --check`, `cargo clippy --workspace --all-targets -- -D warnings`,
-    /// `cargo test --workspace`, and builds every `#![no_std]` workspace package for
-    /// thumbv7em-none-eabihf with `--no-default-features`.
+    /// `cargo test --workspace`, builds every `#![no_std]` workspace package for
+    /// thumbv7em-none-eabihf with `--no-default-features`, then checks firmware/
+    /// (`cargo fmt --check`, `cargo clippy`) and runs its golden checks in QEMU.
     Ci,
-    /// Run the golden-file tests (`cargo test --workspace golden`).
+    /// Run the golden-file tests (`cargo test --workspace golden`), then the
+    /// firmware's golden checks in QEMU (installing qemu-system-arm if missing).
     Golden {
         /// Let the tests rewrite their golden files (sets GAITLAB_BLESS=1), then show `git diff --stat`.
         #[arg(long)]
         bless: bool,
+        /// Only the firmware's golden checks in QEMU, not the workspace's golden tests.
+        #[arg(long, conflicts_with = "bless")]
+        firmware: bool,
     },
     /// Run a benchmark with `cargo bench`; without a name, list the benchmarks.
     Bench {
@@ -99,7 +113,7 @@ fn main() -> ExitCode {
     let root = workspace_root();
     let result = match Cli::parse().task {
         Task::Ci => ci::run(&root),
-        Task::Golden { bless } => golden(&root, bless),
+        Task::Golden { bless, firmware } => golden(&root, bless, firmware),
         Task::Bench { name, harness_args } => bench(&root, name.as_deref(), &harness_args),
     };
     match result {
@@ -141,8 +155,11 @@ fn run(mut command: Command, shown: &str) -> Result<()> {
     Ok(())
 }
 
-/// `cargo xtask golden [--bless]`.
-fn golden(root: &Path, bless: bool) -> Result<()> {
+/// `cargo xtask golden [--bless | --firmware]`.
+fn golden(root: &Path, bless: bool, firmware_only: bool) -> Result<()> {
+    if firmware_only {
+        return firmware::golden(root);
+    }
     let mut test = cargo(root);
     test.args(["test", "--workspace", GOLDEN_FILTER]);
     let shown = if bless {
@@ -166,7 +183,7 @@ fn golden(root: &Path, bless: bool) -> Result<()> {
              read this diff before committing (new golden files are untracked: see `git status`)."
         );
     }
-    Ok(())
+    firmware::golden(root)
 }
 
 /// `cargo xtask bench [NAME] [-- ARGS]`.
@@ -179,8 +196,15 @@ fn bench(root: &Path, name: Option<&str>, harness_args: &[String]) -> Result<()>
                 b.name, b.package, b.target
             );
         }
+        println!(
+            "  {:<10} flash, static RAM and instructions per tick of firmware/ in QEMU",
+            firmware::BENCH_NAME
+        );
         return Ok(());
     };
+    if name == firmware::BENCH_NAME {
+        return firmware::bench(root);
+    }
     let Some(b) = BENCHES.iter().find(|b| b.name == name) else {
         let known: Vec<_> = BENCHES.iter().map(|b| b.name).collect();
         bail!("unknown benchmark `{name}`; known: {}", known.join(", "));
@@ -224,9 +248,10 @@ mod tests {
         Cli::command().debug_assert();
     }
 
-    /// No benchmark name is listed twice.
+    /// No benchmark name is listed twice (the firmware's included).
     #[test]
     fn bench_names_are_unique() {
+        assert!(BENCHES.iter().all(|b| b.name != firmware::BENCH_NAME));
         for (i, a) in BENCHES.iter().enumerate() {
             assert!(
                 BENCHES[i + 1..].iter().all(|b| b.name != a.name),
