@@ -68,12 +68,11 @@ pub struct Oscillator {
 }
 
 impl Oscillator {
-    /// `J_b(time_s)`. The phase is reduced to one period before the sine, so
-    /// precision does not decay over a long trial. NaN time gives NaN.
+    /// `J_b(time_s)`. The sine takes its argument in turns and reduces it to
+    /// the nearest quarter turn exactly, so precision does not decay over a
+    /// long trial. NaN time gives NaN.
     pub fn angle(&self, time_s: f32) -> f32 {
-        let cycles = self.frequency * time_s;
-        let phase = cycles - math::floor(cycles);
-        self.amplitude * math::sin(core::f32::consts::TAU * phase)
+        self.amplitude * math::sin_turns(self.frequency * time_s)
     }
 }
 

@@ -6,10 +6,38 @@
 //! the platform's maths library. Never use `mul_add`: fused and unfused
 //! results differ between targets.
 
-/// Sine of `x` in radians.
-#[inline]
-pub(crate) fn sin(x: f32) -> f32 {
-    libm::sinf(x)
+/// `sin(2 pi turns)`, in f32 arithmetic only.
+///
+/// `libm::sinf` works in f64, which the Cortex-M4F emulates in software
+/// (1278 instructions a call there); this is about 30. The argument is
+/// reduced to the nearest quarter turn by exact f32 subtractions, and the
+/// sine on `[-pi/2, pi/2]` is its Taylor polynomial to degree 11 (truncation
+/// error below 6e-8), evaluated by Horner's rule with plain multiplies and
+/// adds. `tests/controllers.rs` checks it against libm to 3e-7. NaN and
+/// infinities give NaN.
+pub(crate) fn sin_turns(turns: f32) -> f32 {
+    // r in [-0.5, 0.5] turns; then fold into [-0.25, 0.25] by the symmetry
+    // sin(pi - a) = sin(a). Each subtraction is exact (Sterbenz).
+    let r = turns - floor(turns + 0.5);
+    let r = if r > 0.25 {
+        0.5 - r
+    } else if r < -0.25 {
+        -0.5 - r
+    } else {
+        r
+    };
+    let x = core::f32::consts::TAU * r;
+    let x2 = x * x;
+    const C3: f32 = -1.0 / 6.0;
+    const C5: f32 = 1.0 / 120.0;
+    const C7: f32 = -1.0 / 5040.0;
+    const C9: f32 = 1.0 / 362_880.0;
+    const C11: f32 = -1.0 / 39_916_800.0;
+    let p = C9 + x2 * C11;
+    let p = C7 + x2 * p;
+    let p = C5 + x2 * p;
+    let p = C3 + x2 * p;
+    x + x * (x2 * p)
 }
 
 /// `e^x`.

@@ -339,3 +339,21 @@ fn kicking_swings_the_leg_through_when_the_body_is_left() {
     assert!(min_hip < 0.5 * p.hip_windup, "min hip {min_hip}");
     assert!(knee_when_back > 0.1, "knee {knee_when_back}");
 }
+
+#[test]
+fn the_oscillator_is_a_sine_to_f32_precision() {
+    // J_b(t) = A sin(2 pi omega t), against f64 maths, over many periods.
+    let oscillator = fuzzy_nostd::Oscillator {
+        amplitude: 1.0,
+        frequency: 1.0,
+    };
+    let mut worst = 0.0f64;
+    for i in 0..=200_000 {
+        let t = i as f32 * 1.0e-4 - 7.3;
+        let exact = (std::f64::consts::TAU * f64::from(t)).sin();
+        worst = worst.max((f64::from(oscillator.angle(t)) - exact).abs());
+    }
+    assert!(worst < 3e-7, "largest error {worst:e}");
+    assert!(oscillator.angle(f32::NAN).is_nan());
+    assert!(oscillator.angle(f32::INFINITY).is_nan());
+}
