@@ -3,7 +3,7 @@
 //! Every call goes to the pure-Rust `libm` crate built with soft floats, so
 //! that the host and the Cortex-M4F compute the same bits. Never use the
 //! `f32` inherent methods (`sin`, `exp`, ...) here: with `std` they resolve to
-//! the platform's maths library. Never use `mul_add`: fused and unfused
+//! the platform's maths library. Never use fused multiply-add: fused and unfused
 //! results differ between targets.
 
 /// `sin(2 pi turns)`, in f32 arithmetic only.
