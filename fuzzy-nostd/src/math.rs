@@ -1,7 +1,9 @@
 //! The only door to transcendental functions in this crate.
 //!
-//! Every call goes to the pure-Rust `libm` crate built with soft floats, so
-//! that the host and the Cortex-M4F compute the same bits. Never use the
+//! Every call goes to the pure-Rust `libm` crate built with soft floats, or,
+//! for the oscillator's sine, to the f32-only [`sin_turns`] below (libm's
+//! `sinf` works in f64, which the Cortex-M4F emulates), so that the host and
+//! the Cortex-M4F compute the same bits. Never use the
 //! `f32` inherent methods (`sin`, `exp`, ...) here: with `std` they resolve to
 //! the platform's maths library. Never use fused multiply-add: fused and unfused
 //! results differ between targets.
