@@ -213,7 +213,7 @@ macro_rules! parameter_set {
         #[derive(Debug, Clone, Copy, PartialEq)]
         pub struct $name {
             $(
-                #[doc = concat!($doc, " [", $unit, "]")]
+                #[doc = concat!($doc, ", in ", $unit, ".")]
                 pub $field: f32,
             )+
         }
