@@ -415,3 +415,30 @@ fn a_silent_or_mismatched_robot_gets_a_clear_error() {
     stop.store(true, std::sync::atomic::Ordering::Relaxed);
     server.join().unwrap();
 }
+
+/// `gaitlab trial --hil`: the controller on the robot side of the serial
+/// link, in lockstep with the simulated body, gives the in-process trial bit
+/// for bit (the JSON includes the final-state digest).
+#[test]
+fn a_hardware_in_the_loop_trial_is_the_in_process_trial() {
+    let dir = scratch("robot-hil");
+    let link = dir.join("robot");
+    let emulator = Emulator::start(&link, &[]);
+    let port = link.to_str().unwrap();
+    for (behaviour, profile, seed) in [("walk", "heavy-battery", "2"), ("kick", "nominal", "0")] {
+        let options = [
+            "trial",
+            behaviour,
+            "--profile",
+            profile,
+            "--seed",
+            seed,
+            "--json",
+        ];
+        let in_process = ok(&options);
+        let mut hil = options.to_vec();
+        hil.extend(["--hil", port]);
+        assert_eq!(ok(&hil), in_process, "{behaviour} on {profile}");
+    }
+    drop(emulator);
+}

@@ -1,6 +1,7 @@
 //! `gaitlab trial walk|kick [--params FILE] [--profile NAME] [--seed N]
-//! [--trace FILE] [--json]`: one trial in the simulation or on a reality
-//! profile.
+//! [--trace FILE] [--json] [--hil PORT]`: one trial in the simulation or on a
+//! reality profile; with `--hil`, the controller runs on the robot's
+//! firmware (or an emulated robot) in lockstep with the simulated body.
 
 use std::io::BufWriter;
 use std::path::PathBuf;
@@ -35,6 +36,13 @@ pub struct Args {
     /// Print one JSON object instead of a sentence.
     #[arg(long)]
     pub json: bool,
+    /// Hardware in the loop: the controller runs on the robot at PORT (the
+    /// firmware, in QEMU or on a board, or `gaitlab robot emulate`); each
+    /// control tick the simulation sends the accelerometer reading and
+    /// applies the joint targets that come back. The result equals the
+    /// in-process trial's bit for bit when the robot computes what the host does.
+    #[arg(long, value_name = "PORT")]
+    pub hil: Option<String>,
 }
 
 /// Runs `gaitlab trial`.
@@ -49,7 +57,17 @@ pub fn run(args: &Args) -> Result<()> {
     simulator.check(&environment)?;
 
     let mut trace = args.trace.as_ref().map(|_| Trace::default());
-    let result = simulator.run_traced(&gait, &environment, args.seed, trace.as_mut());
+    let result = match &args.hil {
+        Some(port) => hil_trial(
+            port,
+            &simulator,
+            &environment,
+            args,
+            &values,
+            trace.as_mut(),
+        )?,
+        None => simulator.run_traced(&gait, &environment, args.seed, trace.as_mut()),
+    };
     if let (Some(path), Some(trace)) = (&args.trace, &trace) {
         let file = std::fs::File::create(path)
             .with_context(|| format!("cannot create the trace file `{}`", path.display()))?;
@@ -65,6 +83,74 @@ pub fn run(args: &Args) -> Result<()> {
     };
     output::stdout(&text).context("cannot write to standard output")?;
     Ok(())
+}
+
+/// The slot a hardware-in-the-loop trial uses: the last one, so that the
+/// gaits a user keeps in the first slots are left alone.
+fn hil_slot(slots: u8) -> u8 {
+    slots.saturating_sub(1)
+}
+
+/// A trial with the controller on the robot at `port`, in lockstep with the
+/// simulated body.
+fn hil_trial(
+    port: &str,
+    simulator: &Simulator,
+    environment: &Environment,
+    args: &Args,
+    values: &[f32],
+    mut trace: Option<&mut Trace>,
+) -> Result<TrialResult> {
+    let mut client = onboard_protocol::host::open(port, 115_200)?;
+    let info = client.info()?;
+    let settings = simulator.settings();
+    let period_us = 1_000_000 / settings.control_hz.max(1);
+    if info.period_us != period_us {
+        anyhow::bail!(
+            "the robot at {port} ticks every {} us, the simulation every {period_us} us: \
+             a lockstep trial would step the controller on another clock",
+            info.period_us
+        );
+    }
+    let slot = hil_slot(info.slots);
+    client
+        .upload(slot, args.behaviour, values)
+        .with_context(|| format!("uploading the parameters to slot {slot} of {port}"))?;
+    let seconds = match args.behaviour {
+        Behaviour::Walk => settings.walk_seconds,
+        Behaviour::Kick => settings.kick_seconds,
+    };
+    let mut session = simulator.start(args.behaviour, environment, args.seed);
+    client
+        .hil_begin(slot, seconds)
+        .with_context(|| format!("starting the lockstep trial on {port}"))?;
+    while !session.is_over() {
+        let tick = session.next_tick();
+        let sensors = onboard_protocol::Sensors {
+            accel: session.accelerometer(),
+        };
+        let step = client
+            .hil_step(sensors)
+            .with_context(|| format!("lockstep tick {tick} on {port}"))?;
+        anyhow::ensure!(
+            step.tick == tick,
+            "the robot at {port} answered tick {} for the simulation's tick {tick}",
+            step.tick
+        );
+        let row = session.apply(&step.targets);
+        if let Some(trace) = trace.as_deref_mut() {
+            trace.rows.push(row);
+        }
+        if !step.running && !session.is_over() {
+            anyhow::bail!(
+                "the robot at {port} ended the trial after tick {tick}; the simulation had not"
+            );
+        }
+    }
+    if client.heartbeat()?.is_some() {
+        client.stop()?;
+    }
+    Ok(session.finish())
 }
 
 /// One JSON object; no wall-clock time, so equal trials print equal objects.
