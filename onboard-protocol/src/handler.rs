@@ -66,6 +66,15 @@ pub trait Body {
     }
 }
 
+/// A control period of `period_us` microseconds in seconds: the `dt` the
+/// robot steps its controller with. A quotient of two exact numbers, so the
+/// f32 nearest the true period (for 12 500 us the same bits as the
+/// simulation's `1.0 / 80.0`); a host that reproduces the robot's outputs
+/// must use this, not its own formula.
+pub fn period_seconds(period_us: u32) -> f32 {
+    period_us as f32 / 1_000_000.0
+}
+
 /// The handler's fixed settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HandlerConfig {
@@ -99,11 +108,9 @@ impl HandlerConfig {
         fall_ticks: 5,
     };
 
-    /// The control period in seconds.
+    /// The control period in seconds (see [`period_seconds`]).
     pub fn dt_s(&self) -> f32 {
-        // A quotient of two exact numbers, so the f32 nearest the true period:
-        // the same bits as the simulation's `1.0 / control_hz`.
-        self.period_us as f32 / 1_000_000.0
+        period_seconds(self.period_us)
     }
 }
 

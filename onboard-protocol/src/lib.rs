@@ -70,7 +70,7 @@ pub mod wire;
 
 pub use error::Error;
 pub use frame::{Frame, FrameReader, RawFrame};
-pub use handler::{Body, Fed, Handler, HandlerConfig, Tick};
+pub use handler::{Body, Fed, Handler, HandlerConfig, Tick, period_seconds};
 pub use table::{MotionTable, SlotEntry, params_hash};
 pub use wire::{
     ErrorCode, FirmwareVersion, Hash64, Info, Request, Response, SchemaInfo, Sensors, SlotSummary,

@@ -69,6 +69,13 @@ impl Default for Settings {
 }
 
 impl Settings {
+    /// The control period in whole microseconds (rounded), as a robot's
+    /// timer and the protocol's handshake count it.
+    pub fn control_period_us(&self) -> u32 {
+        let hz = self.control_hz.max(1);
+        (1_000_000 + hz / 2) / hz
+    }
+
     /// Physics steps per control tick.
     pub fn substeps(&self) -> u32 {
         (self.physics_hz / self.control_hz.max(1)).max(1)

@@ -67,7 +67,7 @@ impl SimulatedBody {
     /// The control period of the simulated trials, in µs (rounded to whole
     /// microseconds, as a handler's period is).
     pub fn period_us(&self) -> u32 {
-        (1e6 / f64::from(self.simulator.settings().control_hz)).round() as u32
+        self.simulator.settings().control_period_us()
     }
 
     /// The running simulated trial's behaviour and seed, if one runs.

@@ -260,7 +260,7 @@ fn link_checks(stream: UnixStream) -> Result<LinkFigures> {
             report.end
         );
     }
-    let dt = info.period_us as f32 * 1e-6;
+    let dt = onboard_protocol::period_seconds(info.period_us);
     let host = host_targets(*behaviour, values, dt, report.ticks)?;
     if telemetry.len() < report.ticks as usize {
         bail!(
@@ -493,7 +493,7 @@ fn hil_check(client: &mut Client<UnixStream>, info: &onboard_protocol::Info) -> 
     let simulator = Simulator::robovie_m().context("loading the simulated robot")?;
     let environment = Environment::nominal();
     let settings = simulator.settings();
-    let sim_period_us = (1e6 / f64::from(settings.control_hz.max(1))).round() as u32;
+    let sim_period_us = settings.control_period_us();
     if info.period_us != sim_period_us {
         bail!(
             "the firmware ticks every {} us, the simulation every {sim_period_us} us \

@@ -104,7 +104,7 @@ fn hil_trial(
     let mut client = onboard_protocol::host::open(port, 115_200)?;
     let info = client.info()?;
     let settings = simulator.settings();
-    let period_us = 1_000_000 / settings.control_hz.max(1);
+    let period_us = settings.control_period_us();
     if info.period_us != period_us {
         anyhow::bail!(
             "the robot at {port} ticks every {} us, the simulation every {period_us} us: \
