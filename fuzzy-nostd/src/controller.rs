@@ -29,9 +29,10 @@
 //! the robot's motion but never throw a joint.
 
 use crate::Error;
-use crate::engine::InputVariable;
+use crate::engine::{Defuzzifier, InputVariable, OutputVariable};
 use crate::joints::{JointSet, JointTargets};
 use crate::math;
+use crate::norm::SNorm;
 use crate::term::Term;
 
 /// A behaviour's controller: a pure step function over its own state.
@@ -96,6 +97,18 @@ pub(crate) fn targets_from(
         targets.set(joint, angle);
     }
     targets
+}
+
+/// A control variable's output: a zero-order Takagi-Sugeno weighted average
+/// of the rule targets (term `i` is the target of the rule on input set `i`),
+/// its activation the strongest rule (`Maximum`, the gain model's `s`).
+pub(crate) fn target_output(targets: [f32; 3]) -> Result<OutputVariable<3>, Error> {
+    let mut output = OutputVariable::new(-1.6, 1.6, Defuzzifier::WeightedAverage);
+    output.aggregation = Some(SNorm::Maximum);
+    for value in targets {
+        output.add_term(Term::Constant { value })?;
+    }
+    Ok(output)
 }
 
 /// The three sets of a symmetric input over `[-range, range]`, in term order:

@@ -29,12 +29,12 @@
 //! Every other joint holds the upright standing pose (0).
 
 use crate::Error;
-use crate::controller::{Controller, Oscillator, approach, symmetric_sets, targets_from};
-use crate::engine::{Antecedent, Defuzzifier, Engine, Inference, Operators, OutputVariable, Rule};
+use crate::controller::{
+    Controller, Oscillator, approach, symmetric_sets, target_output, targets_from,
+};
+use crate::engine::{Antecedent, Engine, Inference, Operators, Rule};
 use crate::joints::{Joint, JointSet, JointTargets};
-use crate::norm::SNorm;
 use crate::schema::parameter_set;
-use crate::term::Term;
 
 parameter_set! {
     /// The tunable parameters of the kicking controller.
@@ -148,12 +148,7 @@ impl KickController {
             [p.arm_straight, p.arm_forward, p.arm_back],
         ];
         for terms in targets {
-            let mut output = OutputVariable::new(-1.6, 1.6, Defuzzifier::WeightedAverage);
-            output.aggregation = Some(SNorm::Maximum);
-            for value in terms {
-                output.add_term(Term::Constant { value })?;
-            }
-            engine.add_output(output)?;
+            engine.add_output(target_output(terms)?)?;
         }
         for set in [MIDDLE, POSITIVE, NEGATIVE] {
             engine.add_rule(Rule::new(Antecedent::is(BODY, set), HIP as u8, set))?;

@@ -26,12 +26,12 @@
 //! Every other joint holds the upright standing pose (0).
 
 use crate::Error;
-use crate::controller::{Controller, Oscillator, approach, symmetric_sets, targets_from};
-use crate::engine::{Antecedent, Defuzzifier, Engine, Inference, Operators, OutputVariable, Rule};
+use crate::controller::{
+    Controller, Oscillator, approach, symmetric_sets, target_output, targets_from,
+};
+use crate::engine::{Antecedent, Engine, Inference, Operators, Rule};
 use crate::joints::{Joint, JointSet, JointTargets};
-use crate::norm::SNorm;
 use crate::schema::parameter_set;
-use crate::term::Term;
 
 parameter_set! {
     /// The tunable parameters of the walking controller.
@@ -128,13 +128,7 @@ impl WalkController {
             p.side_ramp,
         )?)?;
         for variable in VARIABLES {
-            let [center, left, right] = rule_targets(p, variable);
-            let mut output = OutputVariable::new(-1.6, 1.6, Defuzzifier::WeightedAverage);
-            output.aggregation = Some(SNorm::Maximum);
-            for target in [center, left, right] {
-                output.add_term(Term::Constant { value: target })?;
-            }
-            engine.add_output(output)?;
+            engine.add_output(target_output(rule_targets(p, variable))?)?;
         }
         for set in [CENTER, LEFT, RIGHT] {
             for variable in VARIABLES {
