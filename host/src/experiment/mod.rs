@@ -1,15 +1,21 @@
 //! The paper's experiments, as library functions that the `gaitlab
 //! experiment` command (and tests, with small budgets) run.
 //!
+//! - [`comparison`]: the learners compared and the paper's table (best
+//!   real fitness, speed-up over real-only, sim-only overfitting gap);
 //! - [`one_d`]: the 1-D example of section III (Fig. 2 and 3): interleaved
 //!   learning with each correction model against the real-only and sim-only
 //!   baselines over many seeds.
+//! - [`robot`]: the robot experiment of section V (Fig. 7 and its table)
+//!   on a reality profile, over many seeds;
 //! - [`plot`]: PNG line plots without text (no font is shipped): each
 //!   image comes with a CSV of its data and a legend in the run's
 //!   `README.md`.
 
+pub mod comparison;
 pub mod one_d;
 pub mod plot;
+pub mod robot;
 
 /// Mean and sample standard deviation (0 for fewer than two values).
 pub fn mean_sd(values: &[f64]) -> (f64, f64) {

@@ -40,13 +40,13 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
-use super::mean_sd;
+use super::comparison::{self, Method, MethodResult};
 use super::plot::{self, Panel, Series};
 use crate::HostError;
 use crate::correction::ModelKind;
 use crate::evaluator::FnEvaluator;
 use crate::ga::{GaConfig, Initialisation};
-use crate::interleave::{self, InterleaveConfig, NoObserver, Outcome};
+use crate::interleave::{InterleaveConfig, NoObserver, Outcome};
 use crate::space::SearchSpace;
 
 /// The real fitness `F_R` of the example.
@@ -168,46 +168,6 @@ impl OneDConfig {
     }
 }
 
-/// Which learner a row of the comparison is.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "snake_case", tag = "kind", content = "model")]
-pub enum Method {
-    /// Table I with this correction model.
-    Interleaved(ModelKind),
-    /// A GA on `F_R` alone with the same real budget.
-    RealOnly,
-    /// A GA on `F_S` alone, its best measured once for real.
-    SimOnly,
-}
-
-impl Method {
-    /// The row's name.
-    pub fn name(self) -> String {
-        match self {
-            Method::Interleaved(m) => format!("interleaved ({})", m.name()),
-            Method::RealOnly => "real-only GA".to_owned(),
-            Method::SimOnly => "sim-only GA".to_owned(),
-        }
-    }
-}
-
-/// One method's results over every seed.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct MethodResult {
-    /// The method.
-    pub method: Method,
-    /// Per seed: the best `F_R` measured within the real budget.
-    pub best_real: Vec<f64>,
-    /// Per seed: `F_R` of the returned individual (`X*`).
-    pub returned_real: Vec<f64>,
-    /// Seeds whose correction diverged.
-    pub diverged: usize,
-    /// Real trials per run.
-    pub real_trials: usize,
-    /// Simulated trials per run.
-    pub sim_trials: usize,
-}
-
 /// The comparison over seeds.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Comparison {
@@ -234,54 +194,27 @@ fn evaluators(
 pub fn run_method(config: &OneDConfig, method: Method, seed: u64) -> Result<Outcome, HostError> {
     let space = config.space()?;
     let (mut sim, mut real) = evaluators(&space);
-    let model = match method {
-        Method::Interleaved(m) => m,
-        _ => ModelKind::default(),
-    };
-    let c = config.interleave(model, seed)?;
-    let start = space.default_unit();
-    match method {
-        Method::Interleaved(_) => {
-            interleave::interleaved(&c, start, &mut sim, &mut real, &mut NoObserver)
-        }
-        Method::RealOnly => interleave::real_only(&c, start, &mut real, &mut NoObserver),
-        Method::SimOnly => interleave::sim_only(&c, start, &mut sim, &mut real, &mut NoObserver),
-    }
-}
-
-/// `F_R` at a unit point of the example's space.
-fn real_at(space: &SearchSpace, x: &[f64]) -> f64 {
-    f_real(space.to_values(x)[0])
+    let c = config.interleave(ModelKind::default(), seed)?;
+    method.run(
+        &c,
+        space.default_unit(),
+        &mut sim,
+        &mut real,
+        &mut NoObserver,
+    )
 }
 
 /// Runs every method on every seed.
 pub fn compare(config: &OneDConfig) -> Result<Comparison, HostError> {
     config.validate()?;
     let space = config.space()?;
-    let methods: Vec<Method> = config
-        .models
-        .iter()
-        .map(|&m| Method::Interleaved(m))
-        .chain([Method::RealOnly, Method::SimOnly])
-        .collect();
     let mut results = Vec::new();
-    for method in methods {
-        let mut r = MethodResult {
-            method,
-            best_real: Vec::new(),
-            returned_real: Vec::new(),
-            diverged: 0,
-            real_trials: 0,
-            sim_trials: 0,
-        };
+    for method in Method::all(&config.models) {
+        let mut r = MethodResult::new(method);
         for seed in config.first_seed..config.first_seed + config.seeds {
             let out = run_method(config, method, seed)?;
-            r.best_real
-                .push(out.best_real.as_ref().map_or(f64::NAN, |b| b.fitness));
-            r.returned_real.push(real_at(&space, &out.returned.x));
-            r.diverged += usize::from(out.divergence.is_some());
-            r.real_trials = out.real_trials;
-            r.sim_trials = out.sim_trials;
+            let x = space.to_values(&out.returned.x)[0];
+            r.push(seed, &out, f_real(x), f_sim(x));
         }
         results.push(r);
     }
@@ -292,51 +225,9 @@ pub fn compare(config: &OneDConfig) -> Result<Comparison, HostError> {
 }
 
 impl Comparison {
-    fn find(&self, method: Method) -> Option<&MethodResult> {
-        self.methods.iter().find(|m| m.method == method)
-    }
-
-    /// The comparison as a Markdown table: per method the real and simulated
-    /// trials of one run, the best `F_R` measured within the budget and `F_R`
-    /// of the returned `X*` (mean ± sd over seeds), the ratio of the
-    /// best-measured means to sim-only's and real-only's, the seeds on which
-    /// it did at least as well as real-only, and diverged runs.
+    /// The comparison as a Markdown table ([`comparison::table`]).
     pub fn table(&self) -> String {
-        let sim_only = self.find(Method::SimOnly).map(|m| mean_sd(&m.best_real).0);
-        let real_only = self.find(Method::RealOnly);
-        let mut out = String::new();
-        out.push_str(
-            "| method | real trials | sim trials | best F_R measured | F_R(X*) | vs sim-only | vs real-only | seeds >= real-only | diverged |\n\
-             |---|---:|---:|---:|---:|---:|---:|---:|---:|\n",
-        );
-        for m in &self.methods {
-            let (b, bs) = mean_sd(&m.best_real);
-            let (r, rs) = mean_sd(&m.returned_real);
-            let ratio = |base: Option<f64>| match base {
-                Some(base) if base.abs() > 1e-12 => format!("{:.2}x", b / base),
-                _ => "-".to_owned(),
-            };
-            let wins = real_only.map_or("-".to_owned(), |ro| {
-                let n = m
-                    .best_real
-                    .iter()
-                    .zip(&ro.best_real)
-                    .filter(|&(a, b)| *a >= *b - 1e-9)
-                    .count();
-                format!("{n}/{}", m.best_real.len())
-            });
-            let _ = writeln!(
-                out,
-                "| {} | {} | {} | {b:.2} ± {bs:.2} | {r:.2} ± {rs:.2} | {} | {} | {wins} | {} |",
-                m.method.name(),
-                m.real_trials,
-                m.sim_trials,
-                ratio(sim_only),
-                ratio(real_only.map(|m| mean_sd(&m.best_real).0)),
-                m.diverged,
-            );
-        }
-        out
+        comparison::table(&self.methods, "")
     }
 }
 
@@ -591,7 +482,10 @@ mod tests {
         config.models = vec![ModelKind::Sequential, ModelKind::Interpolating];
         let comparison = compare(&config).unwrap();
         assert_eq!(comparison.methods.len(), 4);
-        let mean = |m: Method| mean_sd(&comparison.find(m).unwrap().best_real).0;
+        let mean = |method: Method| {
+            let row = comparison.methods.iter().find(|m| m.method == method);
+            super::super::mean_sd(&row.unwrap().best_real).0
+        };
         assert!(mean(Method::Interleaved(ModelKind::Interpolating)) > mean(Method::SimOnly));
         let table = comparison.table();
         assert!(table.contains("real-only GA") && table.contains("interleaved (sequential)"));

@@ -1,12 +1,22 @@
 //! `gaitlab experiment one-d [--seeds N] [--first-seed S] [--model M]...
-//! [--sigma S] [--h H] [--rounds R] [--real-count K] [--start X] [--out DIR]`:
-//! the paper's experiments, with tables and plots.
+//! [--sigma S] [--h H] [--rounds R] [--real-count K] [--start X] [--out DIR]`
+//! and `gaitlab experiment walk|kick [--config FILE] [--real reality:NAME]
+//! [--seeds N] [--first-seed S] [--model M]... [--out DIR]`: the paper's
+//! experiments, with tables and plots.
 
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
+use fuzzy_nostd::Behaviour;
+use gaitlab_host::HostError;
 use gaitlab_host::correction::ModelKind;
+use gaitlab_host::evaluator::SimEvaluator;
 use gaitlab_host::experiment::one_d::{self, OneDConfig};
+use gaitlab_host::experiment::robot::{self, RobotConfig};
+use gaitlab_host::interleave::{EvaluationEvent, Observer};
+use gaitlab_host::run::{RealSpec, RunConfig};
+use gaitlab_sim::{Environment, Simulator};
+use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::output;
 
@@ -24,6 +34,48 @@ pub enum Experiment {
     /// The paper's 1-D example (Fig. 2 and 3): interleaved learning with each
     /// correction model against a real-only and a sim-only GA, over many seeds.
     OneD(OneDArgs),
+    /// The paper's robot experiment (section V, Fig. 7): interleaved
+    /// learning of walking against a real-only and a sim-only GA with the
+    /// same 40 real trials, on a reality profile, over many seeds.
+    Walk(RobotArgs),
+    /// The same experiment for kicking.
+    Kick(RobotArgs),
+}
+
+/// Arguments of `gaitlab experiment walk|kick`; the defaults are the
+/// paper's budget (those of `gaitlab learn`).
+#[derive(Debug, clap::Args)]
+#[command(
+    after_help = "Each seed runs every interleaved model, the real-only GA and the \
+    sim-only GA: about 1,900 trials (2 minutes on 2 cores) with the defaults. The table \
+    (best real fitness, speed-up over real-only, the F_S - F_R gap at the returned \
+    individual), figures and data go to the output folder."
+)]
+pub struct RobotArgs {
+    /// The learner's constants: a `gaitlab learn` configuration file (its
+    /// `seed` and `model` are replaced by --first-seed/--seeds and --model).
+    /// [default: the built-in defaults]
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+    /// The reality profile standing in for the robot: reality:NAME
+    /// (worn-servos, slippery-floor, heavy-battery or a profile file).
+    /// Overrides the config's `real`. [default: reality:heavy-battery]
+    #[arg(long, value_name = "EVALUATOR")]
+    pub real: Option<String>,
+    /// Number of seeds (runs per method).
+    #[arg(long, default_value_t = 10)]
+    pub seeds: u64,
+    /// The first run seed.
+    #[arg(long, default_value_t = 0)]
+    pub first_seed: u64,
+    /// Correction models to compare (repeatable): paper, sequential,
+    /// interpolating. [default: all]
+    #[arg(long = "model", value_name = "MODEL", value_parser = model())]
+    pub models: Vec<ModelKind>,
+    /// The folder to write into (created; must be new or empty).
+    /// [default: runs/experiment-BEHAVIOUR-YYYYMMDD-HHMMSS]
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
 }
 
 /// Arguments of `gaitlab experiment one-d`; the defaults are the paper's.
@@ -83,6 +135,93 @@ fn model() -> impl clap::builder::TypedValueParser<Value = ModelKind> {
 pub fn run(args: &Args) -> Result<()> {
     match &args.experiment {
         Experiment::OneD(a) => one_d(a),
+        Experiment::Walk(a) => robot_experiment(Behaviour::Walk, a),
+        Experiment::Kick(a) => robot_experiment(Behaviour::Kick, a),
+    }
+}
+
+fn robot_experiment(behaviour: Behaviour, args: &RobotArgs) -> Result<()> {
+    let mut learner = match &args.config {
+        Some(path) => RunConfig::read(path)?,
+        None => RunConfig::default(),
+    };
+    if let Some(real) = &args.real {
+        learner.real = real.clone();
+    }
+    let config = RobotConfig {
+        behaviour,
+        learner,
+        models: if args.models.is_empty() {
+            ModelKind::ALL.to_vec()
+        } else {
+            args.models.clone()
+        },
+        first_seed: args.first_seed,
+        seeds: args.seeds,
+    };
+    // Check everything before creating anything.
+    config.validate()?;
+    let profile = match config.learner.real_spec()? {
+        RealSpec::Reality(name) => Environment::named(&name)
+            .with_context(|| format!("the real evaluator `reality:{name}`"))?,
+        other => bail!(
+            "`{other}`: the experiment runs about {} real trials per seed, so it takes a \
+             reality profile (--real reality:NAME); learn on the robot with `gaitlab learn`",
+            config.trials_per_seed()?.1
+        ),
+    };
+    let simulator = Simulator::robovie_m()?;
+    let environment = Environment::named(&config.learner.simulation).with_context(|| {
+        format!(
+            "the config's `simulation` = {:?}",
+            config.learner.simulation
+        )
+    })?;
+    simulator.check(&environment)?;
+    simulator.check(&profile)?;
+    let dir = match &args.out {
+        Some(dir) => dir.clone(),
+        None => Path::new("runs").join(format!("experiment-{}-{}", behaviour.name(), timestamp())),
+    };
+    prepare(&dir)?;
+
+    let (sim_trials, real_trials) = config.trials_per_seed()?;
+    let total = (sim_trials + real_trials) as u64 * config.seeds;
+    let bar = ProgressBar::new(total);
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{prefix} [{bar:30}] {pos}/{len} trials, {elapsed} (eta {eta})",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .progress_chars("=> "),
+    );
+    bar.set_prefix(format!("experiment {}", behaviour.name()));
+    let mut sim = SimEvaluator::new(simulator.clone(), environment, behaviour);
+    let mut real = SimEvaluator::new(simulator, profile, behaviour);
+    let comparison = robot::compare(
+        &config,
+        &mut sim,
+        &mut real,
+        &mut Counter { bar: bar.clone() },
+    )?;
+    bar.finish_and_clear();
+    let command: Vec<String> = std::env::args().collect();
+    robot::write(&comparison, &dir, &command.join(" "))?;
+    let mut text = comparison.table();
+    text.push_str(&format!("\nwrote {}\n", dir.display()));
+    output::stdout(&text).context("cannot write to standard output")?;
+    Ok(())
+}
+
+/// Counts the experiment's trials on a progress bar.
+struct Counter {
+    bar: ProgressBar,
+}
+
+impl Observer for Counter {
+    fn evaluated(&mut self, events: &[EvaluationEvent<'_>]) -> Result<(), HostError> {
+        self.bar.inc(events.len() as u64);
+        Ok(())
     }
 }
 

@@ -1,0 +1,362 @@
+//! What every experiment compares: the learners ([`Method`]), their results
+//! over seeds ([`MethodResult`]), and the table that puts them side by side
+//! ([`table`]).
+//!
+//! The columns are the paper's: the best real fitness found within the real
+//! budget, the speed-up over the real-only GA (the ratio of those means;
+//! the paper's 512 / 130 = 3.94), and the sim-only overfitting gap
+//! (`F_S(X*) - F_R(X*)`: the paper's 668 - 488 mm).
+
+use std::fmt::Write as _;
+
+use serde::Serialize;
+
+use super::mean_sd;
+use crate::HostError;
+use crate::correction::ModelKind;
+use crate::evaluator::Evaluator;
+use crate::interleave::{self, InterleaveConfig, Observer, Outcome};
+
+/// Which learner a row of a comparison is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case", tag = "kind", content = "model")]
+pub enum Method {
+    /// Table I with this correction model.
+    Interleaved(ModelKind),
+    /// A GA on `F_R` alone with the same real budget.
+    RealOnly,
+    /// A GA on `F_S` alone, its best measured once for real.
+    SimOnly,
+}
+
+impl Method {
+    /// The row's name.
+    pub fn name(self) -> String {
+        match self {
+            Method::Interleaved(m) => format!("interleaved ({})", m.name()),
+            Method::RealOnly => "real-only GA".to_owned(),
+            Method::SimOnly => "sim-only GA".to_owned(),
+        }
+    }
+
+    /// The rows of a comparison of `models`: each interleaved model, then
+    /// the two baselines.
+    pub fn all(models: &[ModelKind]) -> Vec<Method> {
+        models
+            .iter()
+            .map(|&m| Method::Interleaved(m))
+            .chain([Method::RealOnly, Method::SimOnly])
+            .collect()
+    }
+
+    /// Runs this learner with `config` (whose `model` an interleaved
+    /// method replaces by its own) from `start`.
+    pub fn run(
+        self,
+        config: &InterleaveConfig,
+        start: Vec<f64>,
+        sim: &mut dyn Evaluator,
+        real: &mut dyn Evaluator,
+        observer: &mut dyn Observer,
+    ) -> Result<Outcome, HostError> {
+        match self {
+            Method::Interleaved(model) => {
+                let config = InterleaveConfig {
+                    model,
+                    ..config.clone()
+                };
+                interleave::interleaved(&config, start, sim, real, observer)
+            }
+            Method::RealOnly => interleave::real_only(config, start, real, observer),
+            Method::SimOnly => interleave::sim_only(config, start, sim, real, observer),
+        }
+    }
+}
+
+/// One method's results over every seed (each vector has one entry per
+/// seed, in seed order).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MethodResult {
+    /// The method.
+    pub method: Method,
+    /// The seeds run.
+    pub seeds: Vec<u64>,
+    /// The best `F_R` measured within the real budget (`NaN` when every
+    /// real trial fell).
+    pub best_real: Vec<f64>,
+    /// `F_R` of the returned individual `X*`.
+    pub returned_real: Vec<f64>,
+    /// `F_S` of the returned individual `X*`.
+    pub returned_sim: Vec<f64>,
+    /// The best `F_R` measured so far after each real trial, in the order
+    /// the trials ran.
+    pub real_curves: Vec<Vec<f64>>,
+    /// The best fitness the learner saw at each iteration (`F_C`, `F_R` or
+    /// `F_S`: see [`crate::interleave::IterationRecord::best`]).
+    pub learner_curves: Vec<Vec<f64>>,
+    /// Seeds whose correction diverged.
+    pub diverged: usize,
+    /// Real trials per run.
+    pub real_trials: usize,
+    /// Simulated trials per run.
+    pub sim_trials: usize,
+}
+
+impl MethodResult {
+    /// An empty result of `method`.
+    pub fn new(method: Method) -> Self {
+        MethodResult {
+            method,
+            seeds: Vec::new(),
+            best_real: Vec::new(),
+            returned_real: Vec::new(),
+            returned_sim: Vec::new(),
+            real_curves: Vec::new(),
+            learner_curves: Vec::new(),
+            diverged: 0,
+            real_trials: 0,
+            sim_trials: 0,
+        }
+    }
+
+    /// Adds the run of `seed`, whose returned `X*` measured `returned_real`
+    /// for real and `returned_sim` in simulation.
+    pub fn push(&mut self, seed: u64, outcome: &Outcome, returned_real: f64, returned_sim: f64) {
+        self.seeds.push(seed);
+        self.best_real
+            .push(outcome.best_real.as_ref().map_or(f64::NAN, |b| b.fitness));
+        self.returned_real.push(returned_real);
+        self.returned_sim.push(returned_sim);
+        self.real_curves.push(real_curve(outcome));
+        self.learner_curves
+            .push(outcome.history.iter().map(|r| r.best.fitness).collect());
+        self.diverged += usize::from(outcome.divergence.is_some());
+        self.real_trials = outcome.real_trials;
+        self.sim_trials = outcome.sim_trials;
+    }
+
+    /// The mean over seeds of [`MethodResult::real_curves`]: the best real
+    /// fitness found after `k + 1` real trials (a fall counts as its
+    /// fitness, 0).
+    pub fn mean_real_curve(&self) -> Vec<f64> {
+        mean_curve(&self.real_curves)
+    }
+
+    /// The mean over seeds of [`MethodResult::learner_curves`].
+    pub fn mean_learner_curve(&self) -> Vec<f64> {
+        mean_curve(&self.learner_curves)
+    }
+}
+
+/// The best real fitness so far after each real trial of a run. A sim-only
+/// run's one real trial is its `best_real`.
+fn real_curve(outcome: &Outcome) -> Vec<f64> {
+    let measured: Vec<f64> = outcome
+        .history
+        .iter()
+        .flat_map(|r| r.real.iter().map(|p| p.real))
+        .chain(
+            outcome
+                .best_real
+                .iter()
+                .filter(|_| outcome.history.iter().all(|r| r.real.is_empty()))
+                .map(|b| b.fitness),
+        )
+        .collect();
+    measured
+        .iter()
+        .scan(f64::NEG_INFINITY, |best, &v| {
+            *best = best.max(v);
+            Some(*best)
+        })
+        .collect()
+}
+
+/// The element-wise mean of curves, as long as the shortest.
+fn mean_curve(curves: &[Vec<f64>]) -> Vec<f64> {
+    let len = curves.iter().map(Vec::len).min().unwrap_or(0);
+    (0..len)
+        .map(|k| {
+            let column: Vec<f64> = curves.iter().map(|c| c[k]).collect();
+            mean_sd(&column).0
+        })
+        .collect()
+}
+
+/// The results as a Markdown table: per method the real and simulated
+/// trials of one run; the best `F_R` measured within the budget, `F_R` and
+/// `F_S` of the returned `X*` and the gap `F_S(X*) - F_R(X*)` (mean ± sd
+/// over seeds); the ratio of the best-measured means to sim-only's and to
+/// real-only's (the speed-up); the seeds on which it did at least as well
+/// as real-only; and runs whose correction diverged. `unit` follows each
+/// fitness (`mm` for walking, empty for the 1-D example).
+pub fn table(methods: &[MethodResult], unit: &str) -> String {
+    let find = |method| methods.iter().find(|m| m.method == method);
+    let sim_only = find(Method::SimOnly).map(|m| mean_sd(&m.best_real).0);
+    let real_only = find(Method::RealOnly);
+    let unit = if unit.is_empty() {
+        String::new()
+    } else {
+        format!(" [{unit}]")
+    };
+    let mut out = format!(
+        "| method | real trials | sim trials | best F_R measured{unit} | F_R(X*){unit} | \
+         F_S(X*){unit} | gap F_S - F_R at X*{unit} | vs sim-only | vs real-only | \
+         seeds >= real-only | diverged |\n\
+         |---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n"
+    );
+    let cell = |values: &[f64]| {
+        let (mean, sd) = mean_sd(values);
+        format!("{mean:.2} ± {sd:.2}")
+    };
+    for m in methods {
+        let best = mean_sd(&m.best_real).0;
+        let ratio = |base: Option<f64>| match base {
+            Some(base) if base.abs() > 1e-12 => format!("{:.2}x", best / base),
+            _ => "-".to_owned(),
+        };
+        let wins = real_only.map_or("-".to_owned(), |ro| {
+            let n = m
+                .best_real
+                .iter()
+                .zip(&ro.best_real)
+                .filter(|&(a, b)| *a >= *b - 1e-9)
+                .count();
+            format!("{n}/{}", m.best_real.len())
+        });
+        let gap: Vec<f64> = m
+            .returned_sim
+            .iter()
+            .zip(&m.returned_real)
+            .map(|(s, r)| s - r)
+            .collect();
+        let _ = writeln!(
+            out,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {wins} | {} |",
+            m.method.name(),
+            m.real_trials,
+            m.sim_trials,
+            cell(&m.best_real),
+            cell(&m.returned_real),
+            cell(&m.returned_sim),
+            cell(&gap),
+            ratio(sim_only),
+            ratio(real_only.map(|m| mean_sd(&m.best_real).0)),
+            m.diverged,
+        );
+    }
+    out
+}
+
+/// The per-seed best real fitness of every method, as a Markdown table
+/// (one row per seed), to show the spread behind the means.
+pub fn per_seed_table(methods: &[MethodResult]) -> String {
+    let mut out = String::from("| seed |");
+    for m in methods {
+        let _ = write!(out, " {} |", m.method.name());
+    }
+    out.push_str("\n|---:|");
+    out.push_str(&"---:|".repeat(methods.len()));
+    out.push('\n');
+    let seeds = methods.first().map_or(&[][..], |m| &m.seeds[..]);
+    for (k, seed) in seeds.iter().enumerate() {
+        let _ = write!(out, "| {seed} |");
+        for m in methods {
+            let _ = write!(
+                out,
+                " {:.1} |",
+                m.best_real.get(k).copied().unwrap_or(f64::NAN)
+            );
+        }
+        out.push('\n');
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::interleave::{Best, IterationRecord, RealPoint};
+
+    fn outcome(real: &[&[f64]]) -> Outcome {
+        let history = real
+            .iter()
+            .enumerate()
+            .map(|(i, values)| IterationRecord {
+                iteration: i,
+                generation: i,
+                best: Best {
+                    x: vec![0.5],
+                    fitness: i as f64,
+                },
+                real: values
+                    .iter()
+                    .map(|&v| RealPoint {
+                        x: vec![0.5],
+                        corrected: v,
+                        real: v,
+                        fell: v == 0.0,
+                    })
+                    .collect(),
+                health: None,
+            })
+            .collect();
+        Outcome {
+            returned: Best {
+                x: vec![0.5],
+                fitness: 1.0,
+            },
+            best_real: Some(Best {
+                x: vec![0.5],
+                fitness: 9.0,
+            }),
+            history,
+            sim_trials: 0,
+            real_trials: real.iter().map(|r| r.len()).sum(),
+            divergence: None,
+            correction: ModelKind::Paper.build(0.5),
+        }
+    }
+
+    #[test]
+    fn the_real_curve_is_the_best_so_far_in_trial_order() {
+        let out = outcome(&[&[3.0, 0.0], &[], &[2.0, 7.0]]);
+        assert_eq!(real_curve(&out), vec![3.0, 3.0, 3.0, 7.0]);
+        // A run with no real trial in its history (sim-only): its one
+        // measurement.
+        let sim_only = outcome(&[&[], &[]]);
+        assert_eq!(real_curve(&sim_only), vec![9.0]);
+    }
+
+    #[test]
+    fn the_table_shows_speed_up_and_gap() {
+        let mut interleaved = MethodResult::new(Method::Interleaved(ModelKind::Interpolating));
+        let mut real_only = MethodResult::new(Method::RealOnly);
+        let mut sim_only = MethodResult::new(Method::SimOnly);
+        for seed in 0..2 {
+            let mut out = outcome(&[&[100.0]]);
+            out.best_real.as_mut().unwrap().fitness = 400.0;
+            interleaved.push(seed, &out, 380.0, 420.0);
+            out.best_real.as_mut().unwrap().fitness = 100.0;
+            real_only.push(seed, &out, 100.0, 150.0);
+            out.best_real.as_mut().unwrap().fitness = 200.0;
+            sim_only.push(seed, &out, 200.0, 650.0);
+        }
+        let methods = [interleaved, real_only, sim_only];
+        let text = table(&methods, "mm");
+        let row = |name: &str| {
+            let start = format!("| {name}");
+            text.lines()
+                .find(|l| l.starts_with(&start))
+                .unwrap()
+                .to_owned()
+        };
+        assert!(row("interleaved").contains("| 4.00x |"), "{text}");
+        assert!(row("interleaved").contains("| 2/2 |"), "{text}");
+        assert!(row("sim-only").contains("| 450.00 ± 0.00 |"), "{text}");
+        assert!(text.contains("best F_R measured [mm]"), "{text}");
+        let seeds = per_seed_table(&methods);
+        assert_eq!(seeds.lines().count(), 4, "{seeds}");
+        assert!(seeds.contains("| 1 | 400.0 | 100.0 | 200.0 |"), "{seeds}");
+    }
+}

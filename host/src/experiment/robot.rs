@@ -1,0 +1,448 @@
+//! The paper's robot experiment (section V, Fig. 7 and its table): the
+//! interleaved learner against a real-only GA and a sim-only GA with the
+//! same real budget, on the robot or a reality profile standing in for it,
+//! over many seeds.
+//!
+//! The paper's budget (the defaults of [`RunConfig`]): interleaved, 4
+//! rounds of 5 simulated generations of 20 and a real evaluation of the
+//! best 10 (40 real trials; the paper counts 24 iterations, 480 simulated
+//! trials: each round's real step scores its population in simulation too,
+//! so here `(4 · 5 + 1) · 20 = 420` simulated trials are run, the last
+//! population's scores being reused); real-only, 4 generations of 10, every
+//! trial real; sim-only, 21 simulated generations of 20, its best by `F_S`
+//! then measured once for real.
+//!
+//! After every run the returned `X*` is measured once more, for real and in
+//! simulation (outside the budget, seeds of their own), which gives the
+//! overfitting gap `F_S(X*) - F_R(X*)` of every method, not only sim-only.
+//! The paper reports one run: 512 mm interleaved, 130 mm real-only
+//! (speed-up 3.94), sim-only 668 mm in simulation and 488 mm for real.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use fuzzy_nostd::Behaviour;
+use serde::Serialize;
+
+use super::comparison::{self, Method, MethodResult};
+use super::plot::{self, Panel, Series};
+use crate::HostError;
+use crate::correction::ModelKind;
+use crate::evaluator::{Candidate, Evaluator};
+use crate::interleave::{EvaluationEvent, Observer, Role};
+use crate::run::RunConfig;
+use crate::seed::{Stream, trial_seed};
+use crate::space::SearchSpace;
+
+/// The seed word of the extra trials that measure a run's `X*` (the
+/// learner's own batches use generation and round numbers, and sim-only's
+/// final real trial `u64::MAX`).
+const RETURNED: u64 = u64::MAX - 1;
+
+/// How the robot experiment is run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobotConfig {
+    /// What is learned.
+    pub behaviour: Behaviour,
+    /// The learner's constants, as `gaitlab learn` reads them; `seed` and
+    /// `model` are replaced by each run's.
+    pub learner: RunConfig,
+    /// The correction models compared (one interleaved row each).
+    pub models: Vec<ModelKind>,
+    /// The first run seed.
+    pub first_seed: u64,
+    /// Number of seeds.
+    pub seeds: u64,
+}
+
+impl RobotConfig {
+    /// The paper's experiment for `behaviour`: its budget, every correction
+    /// model, 10 seeds.
+    pub fn paper(behaviour: Behaviour) -> Self {
+        RobotConfig {
+            behaviour,
+            learner: RunConfig::default(),
+            models: ModelKind::ALL.to_vec(),
+            first_seed: 0,
+            seeds: 10,
+        }
+    }
+
+    /// Checks every value, naming the offending key.
+    pub fn validate(&self) -> Result<(), HostError> {
+        let bad = |key, message: &str| {
+            Err(HostError::InvalidConfig {
+                key,
+                message: message.to_owned(),
+            })
+        };
+        if self.seeds == 0 {
+            return bad("seeds", "must be at least 1");
+        }
+        if self.models.is_empty() {
+            return bad("models", "name at least one correction model");
+        }
+        self.learner.check_identity(self.behaviour)?;
+        self.learner.validate()
+    }
+
+    /// Trials one seed costs, all methods together: `(simulated, real)`,
+    /// counting the two that measure each run's `X*`.
+    pub fn trials_per_seed(&self) -> Result<(usize, usize), HostError> {
+        let space = SearchSpace::from_schema(&self.behaviour.schema());
+        let c = self.learner.interleave_config(&space)?;
+        // Interleaved runs and sim-only breed the same generations; the
+        // interleaved runs and real-only spend the real budget, sim-only one
+        // trial.
+        let sim_run = (c.simulated_generations() + 1) * c.ga.population;
+        let models = self.models.len();
+        let runs = models + 2;
+        Ok((
+            (models + 1) * sim_run + runs,
+            (models + 1) * c.real_budget() + 1 + runs,
+        ))
+    }
+}
+
+/// The experiment's results.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RobotComparison {
+    /// The behaviour's name.
+    pub behaviour: &'static str,
+    /// The simulation's label (`sim:nominal`).
+    pub simulation: String,
+    /// The real evaluator's label (`reality:heavy-battery`).
+    pub real: String,
+    /// The learner's constants (as a `gaitlab learn` configuration file).
+    pub learner: String,
+    /// One entry per method: the interleaved models, then real-only, then
+    /// sim-only.
+    pub methods: Vec<MethodResult>,
+}
+
+impl RobotComparison {
+    /// The paper's table ([`comparison::table`]), fitness in mm per trial.
+    pub fn table(&self) -> String {
+        comparison::table(&self.methods, self.unit())
+    }
+
+    fn unit(&self) -> &'static str {
+        match Behaviour::from_name(self.behaviour) {
+            Some(Behaviour::Kick) => "mm·s",
+            _ => "mm",
+        }
+    }
+}
+
+/// Measures a run's returned `x` once with `evaluator` (a seed of its own),
+/// showing the trial to `observer` as the learner's are.
+fn measure(
+    evaluator: &mut dyn Evaluator,
+    role: Role,
+    run: u64,
+    x: &[f64],
+    observer: &mut dyn Observer,
+) -> Result<f64, HostError> {
+    let stream = match role {
+        Role::Simulated => Stream::Simulated,
+        Role::Real => Stream::Real,
+    };
+    let seed = trial_seed(run, stream, RETURNED, 0);
+    let label = evaluator.label();
+    let got = evaluator.evaluate(&[Candidate { x, seed }])?;
+    let evaluation = got.first().ok_or_else(|| HostError::Evaluator {
+        evaluator: label.clone(),
+        message: "returned no result for one candidate".to_owned(),
+    })?;
+    observer.evaluated(&[EvaluationEvent {
+        role,
+        evaluator: &label,
+        iteration: usize::MAX,
+        generation: usize::MAX,
+        individual: 0,
+        x,
+        seed,
+        evaluation,
+    }])?;
+    Ok(evaluation.fitness)
+}
+
+/// Runs every method on every seed with `sim` (`F_S`) and `real` (`F_R`);
+/// `observer` sees every evaluation (progress).
+pub fn compare(
+    config: &RobotConfig,
+    sim: &mut dyn Evaluator,
+    real: &mut dyn Evaluator,
+    observer: &mut dyn Observer,
+) -> Result<RobotComparison, HostError> {
+    config.validate()?;
+    let space = SearchSpace::from_schema(&config.behaviour.schema());
+    let methods = Method::all(&config.models);
+    let mut results: Vec<MethodResult> = methods.iter().map(|&m| MethodResult::new(m)).collect();
+    for seed in config.first_seed..config.first_seed + config.seeds {
+        let learner = RunConfig {
+            seed,
+            ..config.learner.clone()
+        }
+        .interleave_config(&space)?;
+        for (method, result) in methods.iter().zip(&mut results) {
+            let out = method.run(&learner, space.default_unit(), sim, real, observer)?;
+            let x = &out.returned.x;
+            let returned_real = measure(real, Role::Real, seed, x, observer)?;
+            let returned_sim = measure(sim, Role::Simulated, seed, x, observer)?;
+            result.push(seed, &out, returned_real, returned_sim);
+        }
+    }
+    Ok(RobotComparison {
+        behaviour: config.behaviour.name(),
+        simulation: sim.label(),
+        real: real.label(),
+        learner: config.learner.to_toml(),
+        methods: results,
+    })
+}
+
+const RED: (u8, u8, u8) = (220, 30, 30);
+const ORANGE: (u8, u8, u8) = (240, 140, 0);
+const MAGENTA: (u8, u8, u8) = (170, 40, 170);
+const BLUE: (u8, u8, u8) = (30, 60, 220);
+const GREEN: (u8, u8, u8) = (20, 160, 40);
+
+fn colour(method: Method) -> (u8, u8, u8) {
+    match method {
+        Method::Interleaved(ModelKind::Interpolating) => RED,
+        Method::Interleaved(ModelKind::Sequential) => ORANGE,
+        Method::Interleaved(ModelKind::Paper) => MAGENTA,
+        Method::RealOnly => BLUE,
+        Method::SimOnly => GREEN,
+    }
+}
+
+fn write_text(dir: &Path, name: &str, text: &str) -> Result<PathBuf, HostError> {
+    let path = dir.join(name);
+    std::fs::write(&path, text).map_err(|source| HostError::Io {
+        action: "write experiment file",
+        path: path.clone(),
+        source,
+    })?;
+    Ok(path)
+}
+
+/// Writes the figures of `comparison` into `dir`: `fig7.png` (best real
+/// fitness found against real trials spent, mean over seeds) and
+/// `learning.png` (the learners' own best fitness per iteration), each with
+/// its CSV.
+fn write_figures(comparison: &RobotComparison, dir: &Path) -> Result<Vec<PathBuf>, HostError> {
+    let mut files = Vec::new();
+    let budget = comparison
+        .methods
+        .iter()
+        .map(|m| m.real_trials)
+        .max()
+        .unwrap_or(1);
+
+    let mut csv = String::from("method,real_trials,best_real_so_far_mean\n");
+    let mut series = Vec::new();
+    for m in &comparison.methods {
+        let curve = m.mean_real_curve();
+        for (k, v) in curve.iter().enumerate() {
+            let _ = writeln!(csv, "{},{},{v}", m.method.name(), k + 1);
+        }
+        // Sim-only spends one real trial: drawn as a level across the budget.
+        let points: Vec<(f64, f64)> = if m.method == Method::SimOnly {
+            let level = curve.first().copied().unwrap_or(f64::NAN);
+            vec![(1.0, level), (budget as f64, level)]
+        } else {
+            curve
+                .iter()
+                .enumerate()
+                .map(|(k, &v)| ((k + 1) as f64, v))
+                .collect()
+        };
+        series.push(Series {
+            points,
+            colour: colour(m.method),
+            width: if m.method == Method::Interleaved(ModelKind::default()) {
+                4
+            } else {
+                2
+            },
+            dots: false,
+        });
+    }
+    files.push(write_text(dir, "fig7.csv", &csv)?);
+    let png = dir.join("fig7.png");
+    plot::draw(&png, 900, 500, &[Panel { series }])?;
+    files.push(png);
+
+    let mut csv = String::from("method,iteration,best_learner_fitness_mean\n");
+    let mut series = Vec::new();
+    for m in comparison
+        .methods
+        .iter()
+        .filter(|m| matches!(m.method, Method::Interleaved(_)))
+    {
+        let curve = m.mean_learner_curve();
+        for (i, v) in curve.iter().enumerate() {
+            let _ = writeln!(csv, "{},{i},{v}", m.method.name());
+        }
+        series.push(Series {
+            points: curve
+                .iter()
+                .enumerate()
+                .map(|(i, &v)| (i as f64, v))
+                .collect(),
+            colour: colour(m.method),
+            width: 2,
+            dots: false,
+        });
+    }
+    files.push(write_text(dir, "learning.csv", &csv)?);
+    let png = dir.join("learning.png");
+    plot::draw(&png, 900, 500, &[Panel { series }])?;
+    files.push(png);
+    Ok(files)
+}
+
+/// Writes `comparison` into `dir` (which must exist): `table.md`,
+/// `comparison.json`, the figures, and a `README.md` with the tables, the
+/// legend, the paper's figures beside ours, and `command`, the command line
+/// that made them. Returns the files written.
+pub fn write(
+    comparison: &RobotComparison,
+    dir: &Path,
+    command: &str,
+) -> Result<Vec<PathBuf>, HostError> {
+    let mut files = write_figures(comparison, dir)?;
+    let table = comparison.table();
+    let per_seed = comparison::per_seed_table(&comparison.methods);
+    files.push(write_text(dir, "table.md", &table)?);
+    // Plain structs, enums and numbers (NaN becomes null): cannot fail.
+    let json = serde_json::to_string_pretty(comparison).expect("a comparison serialises");
+    files.push(write_text(dir, "comparison.json", &json)?);
+    let seeds = comparison.methods.first().map_or(0, |m| m.seeds.len());
+    let readme = format!(
+        "# Robot experiment (paper, section V): {behaviour}\n\n\
+         Made by `{command}`.\n\n\
+         Simulation `{sim}`, real trials on `{real}`, {seeds} seeds; fitness in {unit} per trial \
+         (walking: forward minus sideways distance in a 20 s trial; 0 after a fall). \
+         F_R(X*) and F_S(X*) measure each run's returned individual once more after the run.\n\n\
+         {table}\n\
+         The paper (one run): interleaved 512 mm, real-only 130 mm (speed-up 3.94), \
+         sim-only 668 mm in simulation and 488 mm for real (gap 180 mm).\n\n\
+         Best F_R measured within the budget, per seed:\n\n{per_seed}\n\
+         Figures (no text in the images):\n\n\
+         - `fig7.png` (Fig. 7): x = real trials spent, y = best real fitness found so far, mean \
+         over seeds; interleaved with the interpolating correction bold red, sequential orange, \
+         paper magenta; real-only blue; sim-only's one measurement green (a level). \
+         Data: `fig7.csv`.\n\
+         - `learning.png`: x = iteration, y = the interleaved learner's best F_C, mean over \
+         seeds, same colours. Data: `learning.csv`.\n\n\
+         The learner's constants (a `gaitlab learn --config` file; seed and model vary):\n\n\
+         ```toml\n{learner}```\n",
+        behaviour = comparison.behaviour,
+        sim = comparison.simulation,
+        real = comparison.real,
+        unit = comparison.unit(),
+        learner = comparison.learner,
+    );
+    files.push(write_text(dir, "README.md", &readme)?);
+    Ok(files)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::evaluator::FnEvaluator;
+    use crate::interleave::NoObserver;
+
+    /// A small experiment on plain functions of the walking parameters:
+    /// reality prefers the defaults shifted, the simulation the opposite.
+    fn small() -> (RobotConfig, impl Evaluator, impl Evaluator) {
+        let mut config = RobotConfig::paper(Behaviour::Walk);
+        config.learner.h = 2;
+        config.learner.rounds = 2;
+        config.learner.population = 8;
+        config.learner.real_count = 4;
+        config.seeds = 2;
+        config.models = vec![ModelKind::Interpolating];
+        let space = SearchSpace::from_schema(&Behaviour::Walk.schema());
+        let (s, r) = (space.clone(), space.clone());
+        let sim = FnEvaluator::new("fn:sim", space.clone(), move |v: &[f64]| {
+            let u = s.to_unit(v);
+            100.0 - u.iter().map(|x| (x - 0.2).powi(2)).sum::<f64>() * 100.0
+        });
+        let real = FnEvaluator::new("fn:real", space, move |v: &[f64]| {
+            let u = r.to_unit(v);
+            100.0 - u.iter().map(|x| (x - 0.6).powi(2)).sum::<f64>() * 100.0
+        });
+        (config, sim, real)
+    }
+
+    #[test]
+    fn every_method_runs_every_seed_within_the_budget() {
+        let (config, mut sim, mut real) = small();
+        let comparison = compare(&config, &mut sim, &mut real, &mut NoObserver).unwrap();
+        assert_eq!(comparison.methods.len(), 3);
+        let (sim_trials, real_trials) = config.trials_per_seed().unwrap();
+        let spent: (usize, usize) = comparison
+            .methods
+            .iter()
+            .map(|m| (m.sim_trials + 1, m.real_trials + 1))
+            .fold((0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
+        assert_eq!(spent, (sim_trials, real_trials));
+        for m in &comparison.methods {
+            assert_eq!(m.seeds, vec![0, 1]);
+            assert!(m.best_real.iter().all(|v| v.is_finite()), "{m:?}");
+        }
+        // Interleaved and real-only spend 2 rounds of 4 real trials.
+        assert_eq!(comparison.methods[0].real_trials, 4 * 2);
+        assert_eq!(comparison.methods[1].real_trials, 4 * 2);
+        assert_eq!(comparison.methods[2].real_trials, 1);
+        assert_eq!(comparison.methods[0].mean_real_curve().len(), 8);
+        let table = comparison.table();
+        assert!(table.contains("interleaved (interpolating)"), "{table}");
+        assert!(table.contains("[mm]"), "{table}");
+    }
+
+    #[test]
+    fn sim_only_overfits_where_the_simulation_is_wrong() {
+        let (config, mut sim, mut real) = small();
+        let comparison = compare(&config, &mut sim, &mut real, &mut NoObserver).unwrap();
+        let sim_only = &comparison.methods[2];
+        for (s, r) in sim_only.returned_sim.iter().zip(&sim_only.returned_real) {
+            assert!(s > r, "F_S(X*) = {s} should exceed F_R(X*) = {r}");
+        }
+    }
+
+    #[test]
+    fn bad_configs_name_their_key() {
+        let (mut config, mut sim, mut real) = small();
+        config.seeds = 0;
+        let error = compare(&config, &mut sim, &mut real, &mut NoObserver).unwrap_err();
+        assert!(error.to_string().contains("seeds"), "{error}");
+        config.seeds = 1;
+        config.learner.h = 0;
+        let error = compare(&config, &mut sim, &mut real, &mut NoObserver).unwrap_err();
+        assert!(error.to_string().contains("`h`"), "{error}");
+        config.learner.h = 2;
+        config.learner.behaviour = Some("kick".to_owned());
+        let error = compare(&config, &mut sim, &mut real, &mut NoObserver).unwrap_err();
+        assert!(error.to_string().contains("kick"), "{error}");
+    }
+
+    #[test]
+    fn results_and_figures_are_written() {
+        let (config, mut sim, mut real) = small();
+        let comparison = compare(&config, &mut sim, &mut real, &mut NoObserver).unwrap();
+        let dir = std::env::temp_dir().join(format!("gaitlab-robot-exp-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let files = write(&comparison, &dir, "gaitlab experiment walk").unwrap();
+        for f in &files {
+            assert!(std::fs::metadata(f).unwrap().len() > 50, "{}", f.display());
+        }
+        let readme = std::fs::read_to_string(dir.join("README.md")).unwrap();
+        assert!(readme.contains("gaitlab experiment walk") && readme.contains("| seed |"));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
