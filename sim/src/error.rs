@@ -44,6 +44,21 @@ pub enum SimError {
     },
     /// A parameter set was refused by the controller's schema.
     Params(fuzzy_nostd::Error),
+    /// The robot of a lockstep trial did not answer as the protocol says.
+    #[cfg(feature = "hil")]
+    Robot {
+        /// What the host was doing.
+        action: String,
+        /// The protocol's error.
+        source: onboard_protocol::Error,
+    },
+    /// A lockstep trial left lockstep (another clock, another tick, an
+    /// early end, or a tick its observer refused).
+    #[cfg(feature = "hil")]
+    Lockstep {
+        /// What happened.
+        message: String,
+    },
 }
 
 impl fmt::Display for SimError {
@@ -62,6 +77,10 @@ impl fmt::Display for SimError {
             ),
             SimError::Settings { message } => write!(f, "trial settings: {message}"),
             SimError::Params(e) => write!(f, "parameter set refused: {e}"),
+            #[cfg(feature = "hil")]
+            SimError::Robot { action, source } => write!(f, "{action}: {source}"),
+            #[cfg(feature = "hil")]
+            SimError::Lockstep { message } => write!(f, "lockstep trial: {message}"),
         }
     }
 }
@@ -71,6 +90,8 @@ impl std::error::Error for SimError {
         match self {
             SimError::Io { source, .. } => Some(source),
             SimError::Params(e) => Some(e),
+            #[cfg(feature = "hil")]
+            SimError::Robot { source, .. } => Some(source),
             _ => None,
         }
     }

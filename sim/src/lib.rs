@@ -19,6 +19,8 @@
 
 mod batch;
 mod error;
+#[cfg(feature = "hil")]
+pub mod hil;
 pub mod profile;
 pub mod robot;
 pub mod servo;

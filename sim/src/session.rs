@@ -49,7 +49,7 @@ impl Session {
             Behaviour::Walk => settings.walk_seconds,
             Behaviour::Kick => settings.kick_seconds,
         };
-        let physics_dt = 1.0 / settings.physics_hz as f32;
+        let physics_dt = settings.physics_period_s();
         let substeps = settings.substeps();
         let start = scene.world.bodies[scene.robot.root].translation();
         Session {
@@ -57,7 +57,7 @@ impl Session {
             behaviour,
             accelerometer_noise: normal(environment.sensor.accelerometer),
             tracker_noise: normal(environment.sensor.tracker_mm),
-            control_dt: substeps as f32 * physics_dt,
+            control_dt: settings.control_period_s(),
             physics_dt,
             substeps,
             seconds,
@@ -163,6 +163,16 @@ impl Session {
             {
                 self.goal_at_s = Some(self.now);
             }
+        }
+    }
+
+    /// Records that the robot's own fall detector ended the trial now (a
+    /// lockstep trial: the firmware watches its accelerometer and stops a
+    /// trial that tilts over, which this simulation's pose check may see
+    /// only later). A trial already over keeps how it ended.
+    pub fn robot_fell(&mut self) {
+        if !self.is_over() {
+            self.fell_at_s = Some(self.now);
         }
     }
 

@@ -76,6 +76,17 @@ impl Settings {
         (1_000_000 + hz / 2) / hz
     }
 
+    /// The physics step, in s.
+    pub fn physics_period_s(&self) -> f32 {
+        1.0 / self.physics_hz.max(1) as f32
+    }
+
+    /// The control period the simulated controller is stepped with, in s:
+    /// [`Settings::substeps`] physics steps.
+    pub fn control_period_s(&self) -> f32 {
+        self.substeps() as f32 * self.physics_period_s()
+    }
+
     /// Physics steps per control tick.
     pub fn substeps(&self) -> u32 {
         (self.physics_hz / self.control_hz.max(1)).max(1)

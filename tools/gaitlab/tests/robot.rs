@@ -440,5 +440,28 @@ fn a_hardware_in_the_loop_trial_is_the_in_process_trial() {
         hil.extend(["--hil", port]);
         assert_eq!(ok(&hil), in_process, "{behaviour} on {profile}");
     }
+    // A kick that tips over on the heavy robot: the robot's own fall
+    // detector (its accelerometer over the limit for 5 ticks) stops the
+    // lockstep trial before the simulation's pose check sees the fall, and
+    // the trial reports a fall at that tick.
+    let options = [
+        "trial",
+        "kick",
+        "--profile",
+        "heavy-battery",
+        "--seed",
+        "3",
+        "--json",
+    ];
+    let fell_at = |json: &str| -> f64 {
+        let value: serde_json::Value = serde_json::from_str(json).unwrap();
+        assert_eq!(value["fell"], true, "{json}");
+        value["fell_at_s"].as_f64().unwrap()
+    };
+    let in_process = fell_at(&ok(&options));
+    let mut hil = options.to_vec();
+    hil.extend(["--hil", port]);
+    let on_robot = fell_at(&ok(&hil));
+    assert!(on_robot < in_process, "robot {on_robot} s, simulation {in_process} s");
     drop(emulator);
 }

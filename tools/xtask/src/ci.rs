@@ -212,7 +212,7 @@ fn execute(root: &Path, step: &Planned) -> Result<()> {
             command.args(args);
             crate::run(command, &step.label)
         }
-        Action::FirmwareGolden => crate::firmware::golden(root),
+        Action::FirmwareGolden => crate::firmware::golden(root, crate::firmware::Scale::Ci),
     }
 }
 

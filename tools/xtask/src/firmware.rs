@@ -16,11 +16,14 @@
 //!   `onboard_protocol::host::Client` the host checks the handshake (protocol
 //!   and schema versions), uploads parameter sets, reads each back
 //!   byte-identical with the host's hash, sends noise that it must drop and
-//!   count, runs a short trial whose telemetry (every tick) equals the host's
-//!   controller outputs bit for bit, and uploads over a lossy line (bytes
-//!   dropped and damaged each way) after which the table holds only sets
-//!   sent in full (a short run of the protocol's lossy-link test, against
-//!   the firmware's real UART).
+//!   count, sends damaged copies of valid upload frames none of which may
+//!   change the table, runs a short trial whose telemetry (every tick)
+//!   equals the host's controller outputs bit for bit, and uploads and runs
+//!   trials over a lossy line (bytes dropped and damaged each way) after
+//!   which the table holds only sets sent in full and no trial ran twice:
+//!   the protocol's robustness and lossy-link tests against the firmware's
+//!   real UART, a short run in CI and their full counts with
+//!   `cargo xtask golden --firmware --soak` ([`Scale`]).
 //!   Then golden check 2 over the same link ([`hil_check`]): the default
 //!   walking trial in the Rapier world with the firmware's controller in the
 //!   loop ends in exactly the final-state digest of the same trial run
@@ -33,6 +36,7 @@
 //! exists); otherwise the error gives the exact install command.
 
 use std::io::{ErrorKind, Read};
+use std::ops::ControlFlow;
 use std::os::unix::net::UnixStream;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -42,7 +46,6 @@ use anyhow::{Context, Result, anyhow, bail};
 use fuzzy_nostd::{Behaviour, Controller, Joint, KickController, KickParams};
 use fuzzy_nostd::{WalkController, WalkParams};
 use gaitlab_sim::{Environment, Gait, Simulator};
-use onboard_protocol::Sensors;
 use onboard_protocol::host::Client;
 
 use crate::ci::ROBOT_TARGET;
@@ -76,11 +79,55 @@ const RAM_TARGET: u64 = 16 * 1024;
 const WALK_TICK_TARGET: f64 = 5_000.0;
 
 /// `cargo xtask golden`'s firmware part: golden checks 1, 3 and 2.
-pub fn golden(root: &Path) -> Result<()> {
+pub fn golden(root: &Path, scale: Scale) -> Result<()> {
     crate::ci::ensure_robot_target(root)?;
     ensure_qemu()?;
     outputs(root)?;
-    link(root)
+    link(root, scale)
+}
+
+/// How hard [`link`] tries the firmware's UART: CI's short run, or the
+/// protocol issue's full counts (`cargo xtask golden --firmware --soak`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Scale {
+    /// A short run, for every CI run.
+    Ci,
+    /// The counts of the protocol's own lossy-link tests (minutes).
+    Soak,
+}
+
+impl Scale {
+    /// Bytes of noise sent at once.
+    fn noise_bytes(self) -> usize {
+        match self {
+            Scale::Ci => 4096,
+            Scale::Soak => 65_536,
+        }
+    }
+
+    /// Damaged copies of valid upload frames.
+    fn damaged_frames(self) -> u32 {
+        match self {
+            Scale::Ci => 200,
+            Scale::Soak => 5000,
+        }
+    }
+
+    /// Uploads over the lossy line.
+    fn lossy_uploads(self) -> u32 {
+        match self {
+            Scale::Ci => 40,
+            Scale::Soak => 1000,
+        }
+    }
+
+    /// Short trials over the lossy line.
+    fn lossy_trials(self) -> u32 {
+        match self {
+            Scale::Ci => 3,
+            Scale::Soak => 20,
+        }
+    }
 }
 
 /// Golden check 1: the controllers' output bits, firmware against host.
@@ -144,7 +191,7 @@ pub fn outputs(root: &Path) -> Result<()> {
 /// back byte-identical, with the host's hash, and a trial's telemetry is the
 /// host's controller output; then golden check 2 ([`hil_check`]) over the
 /// same link.
-pub fn link(root: &Path) -> Result<()> {
+pub fn link(root: &Path, scale: Scale) -> Result<()> {
     let elf = build(root, "gaitlab-firmware")?;
     println!(
         "==> golden checks 3 and 2: the robot firmware on its UART (QEMU, Unix socket): \
@@ -152,17 +199,27 @@ pub fn link(root: &Path) -> Result<()> {
     );
     let start = Instant::now();
     let robot = QemuRobot::start(&elf)?;
-    let result = link_checks(robot.stream.try_clone()?);
+    let result = link_checks(robot.stream.try_clone()?, scale);
     let log = robot.stop();
     let figures = result.with_context(|| {
         format!("golden check 3 or 2 failed; the firmware's semihosting log:\n{log}")
     })?;
     println!(
         "    ok: {} parameter sets uploaded, read back byte-identical with the host's hashes; \
-         4 KiB of noise dropped and counted; {} of {} uploads verified over a lossy line \
-         (0.3% of bytes dropped, 0.1% damaged, each way; {} retries), the table holding only sets sent in \
-         full; {} ticks of telemetry equal the host's controller outputs",
-        figures.sets, figures.lossy.0, figures.lossy.1, figures.lossy.2, figures.telemetry
+         {} bytes of noise dropped and counted; {} damaged upload frames (bit flipped, cut, \
+         byte lost or repeated) all refused, the table unchanged; {} of {} uploads verified \
+         over a lossy line (0.3% of bytes dropped, 0.1% damaged, each way; {} retries), the \
+         table holding only sets sent in full; {} of {} trials over it reported, none started \
+         twice; {} ticks of telemetry equal the host's controller outputs",
+        figures.sets,
+        scale.noise_bytes(),
+        scale.damaged_frames(),
+        figures.lossy.verified,
+        scale.lossy_uploads(),
+        figures.lossy.retries,
+        figures.lossy.reports,
+        scale.lossy_trials(),
+        figures.telemetry
     );
     println!(
         "    ok (check 2): the default walking trial with the firmware in the loop ({} lockstep \
@@ -176,7 +233,7 @@ pub fn link(root: &Path) -> Result<()> {
 
 /// The checks of [`link`] over a connected socket, then check 2
 /// ([`hil_check`]).
-fn link_checks(stream: UnixStream) -> Result<LinkFigures> {
+fn link_checks(stream: UnixStream, scale: Scale) -> Result<LinkFigures> {
     stream.set_read_timeout(Some(Duration::from_millis(20)))?;
     let mut client = Client::new(stream).with_telemetry_every(1);
     let info = client.info().context("handshake with the firmware")?;
@@ -236,16 +293,20 @@ fn link_checks(stream: UnixStream) -> Result<LinkFigures> {
     // drops and counts it and answers the next request.
     let before = client.robot_stats().context("stats")?;
     let mut noise = golden::SplitMix64::for_set(Behaviour::Walk, u32::MAX);
-    let garbage: Vec<u8> = (0..4096).map(|_| (noise.next_u64() >> 56) as u8).collect();
-    std::io::Write::write_all(client.get_mut(), &garbage)?;
-    let after = client.robot_stats().context("stats after 4 KiB of noise")?;
-    let dropped = |s: &onboard_protocol::Stats| {
-        u64::from(s.corrupt) + u64::from(s.oversize) + u64::from(s.unknown)
-    };
+    let garbage: Vec<u8> = (0..scale.noise_bytes())
+        .map(|_| (noise.next_u64() >> 56) as u8)
+        .collect();
+    for chunk in garbage.chunks(4096) {
+        std::io::Write::write_all(client.get_mut(), chunk)?;
+        // A round trip: the firmware has read the chunk.
+        client.robot_stats().context("stats during the noise")?;
+    }
+    let after = client.robot_stats().context("stats after the noise")?;
     if dropped(&after) <= dropped(&before) {
-        bail!("4 KiB of noise left the firmware's drop counters unchanged: {after:?}");
+        bail!("the noise left the firmware's drop counters unchanged: {after:?}");
     }
     client.info().context("handshake after the noise")?;
+    damaged_frames(&mut client, &info, scale.damaged_frames())?;
     // A one-second trial of the first set, telemetry every tick.
     let Some((slot, behaviour, values)) = uploaded.first() else {
         bail!("the firmware has no slot");
@@ -279,7 +340,7 @@ fn link_checks(stream: UnixStream) -> Result<LinkFigures> {
         }
     }
     // Then a lossy line (this overwrites the slots).
-    let lossy = lossy_uploads(client.get_ref().try_clone()?)?;
+    let lossy = lossy_line(client.get_ref().try_clone()?, scale)?;
     client.info().context("handshake after the lossy line")?;
     for slot in 0..info.slots {
         let entry = client.download(slot);
@@ -299,11 +360,11 @@ fn link_checks(stream: UnixStream) -> Result<LinkFigures> {
         }
     }
 
-    let hil = hil_check(&mut client, &info)?;
+    let hil = hil_check(&mut client)?;
     Ok(LinkFigures {
         sets,
         telemetry: telemetry.len(),
-        lossy: (lossy.verified, lossy.sent.len(), lossy.retries),
+        lossy,
         hil,
     })
 }
@@ -313,7 +374,76 @@ fn value_bits(values: &[f32]) -> Vec<u32> {
     values.iter().map(|v| v.to_bits()).collect()
 }
 
-/// What [`lossy_uploads`] sent and how many uploads were verified.
+/// Frames the firmware dropped, by every counter that drops one.
+fn dropped(s: &onboard_protocol::Stats) -> u64 {
+    u64::from(s.corrupt) + u64::from(s.oversize) + u64::from(s.unknown)
+}
+
+/// Sends `count` damaged copies of valid upload frames (one bit flipped,
+/// the frame cut short, a byte lost or a byte repeated; seeded), each with
+/// its delimiter: the firmware must take none of them for an upload (the
+/// table lists the same sets after), count each as dropped, and still
+/// answer. The protocol's robustness proptests, against the real UART.
+fn damaged_frames(
+    client: &mut Client<UnixStream>,
+    info: &onboard_protocol::Info,
+    count: u32,
+) -> Result<()> {
+    use onboard_protocol::{Request, Values, frame};
+    let listed = client.list().context("list before the damaged frames")?;
+    let before = client
+        .robot_stats()
+        .context("stats before the damaged frames")?;
+    let mut rng = golden::SplitMix64::for_set(Behaviour::Kick, 0xf00d);
+    let mut below = |n: usize| (rng.next_u64() % n.max(1) as u64) as usize;
+    for i in 0..count {
+        let behaviour = Behaviour::ALL[i as usize % 2];
+        let mut values = [0.0f32; golden::MAX_PARAMS];
+        let n = golden::params(behaviour, 2000 + i, &mut values);
+        let request = Request::Upload {
+            slot: (i % u32::from(info.slots.max(1))) as u8,
+            behaviour,
+            values: Values::from_slice(&values[..n]).map_err(|_| anyhow!("too many values"))?,
+            hash: onboard_protocol::params_hash(behaviour, &values[..n]),
+            commit: true,
+        };
+        let mut wire = [0u8; onboard_protocol::MAX_FRAME];
+        let len = frame::encode(0x7000 + (i % 0x1000) as u16, &request, &mut wire)
+            .map_err(|e| anyhow!("encoding an upload frame: {e}"))?;
+        // The frame without its delimiter, damaged, then delimited again.
+        let mut bytes = wire[..len - 1].to_vec();
+        let at = below(bytes.len());
+        match i % 4 {
+            0 => bytes[at] ^= 1 << below(8),
+            1 => bytes.truncate(at.max(1)),
+            2 => {
+                bytes.remove(at);
+            }
+            _ => bytes.insert(at, bytes[at]),
+        }
+        bytes.push(0);
+        std::io::Write::write_all(client.get_mut(), &bytes)?;
+        if i % 50 == 49 {
+            client
+                .robot_stats()
+                .context("stats during the damaged frames")?;
+        }
+    }
+    let after = client
+        .robot_stats()
+        .context("stats after the damaged frames")?;
+    let refused = dropped(&after) - dropped(&before);
+    if refused < u64::from(count) {
+        bail!("{count} damaged frames, but the firmware counted only {refused} dropped: {after:?}");
+    }
+    let now = client.list().context("list after the damaged frames")?;
+    if now != listed {
+        bail!("damaged frames changed the motion table: {listed:?} became {now:?}");
+    }
+    Ok(())
+}
+
+/// What [`lossy_line`] sent and what came through.
 struct Lossy {
     /// Every set sent: slot, behaviour, value bits.
     sent: Vec<(u8, Behaviour, Vec<u32>)>,
@@ -321,13 +451,17 @@ struct Lossy {
     verified: usize,
     /// Requests the client had to send again.
     retries: u64,
+    /// Trials that ended with their report.
+    reports: usize,
 }
 
-/// Uploads over the firmware's UART through a line that drops 0.3% and
-/// flips a bit in 0.1% of the bytes each way (seeded): every upload ends
-/// verified or with `NoReply`, and most are verified.
-fn lossy_uploads(stream: UnixStream) -> Result<Lossy> {
-    const UPLOADS: u32 = 40;
+/// Uploads, then short trials, over the firmware's UART through a line
+/// that drops 0.3% and flips a bit in 0.1% of the bytes each way (seeded):
+/// every upload ends verified or with `NoReply`, and most are verified;
+/// every trial ends with its report or `NoReply`, most report, and no trial
+/// is started twice by a retried request.
+fn lossy_line(stream: UnixStream, scale: Scale) -> Result<Lossy> {
+    let uploads = scale.lossy_uploads();
     let line = LossyLine {
         inner: stream,
         up: golden::SplitMix64::for_set(Behaviour::Walk, 0xdead),
@@ -344,8 +478,9 @@ fn lossy_uploads(stream: UnixStream) -> Result<Lossy> {
         sent: Vec::new(),
         verified: 0,
         retries: 0,
+        reports: 0,
     };
-    for i in 0..UPLOADS {
+    for i in 0..uploads {
         let behaviour = Behaviour::ALL[i as usize % 2];
         let slot = (i % u32::from(info.slots.max(1))) as u8;
         let mut values = [0.0f32; golden::MAX_PARAMS];
@@ -363,8 +498,44 @@ fn lossy_uploads(stream: UnixStream) -> Result<Lossy> {
     }
     if lossy.verified * 10 < lossy.sent.len() * 9 {
         bail!(
-            "lossy line: only {} of {UPLOADS} uploads verified ({:?})",
+            "lossy line: only {} of {uploads} uploads verified ({:?})",
             lossy.verified,
+            client.link_stats()
+        );
+    }
+    // Trials of the default walk, uploaded to slot 0 (retried: the line
+    // loses requests).
+    let (slot, values) = (0, WalkParams::DEFAULT.to_array());
+    lossy
+        .sent
+        .push((slot, Behaviour::Walk, value_bits(&values)));
+    let mut tries = 0;
+    while let Err(e) = client.upload(slot, Behaviour::Walk, &values) {
+        tries += 1;
+        if tries == 10 {
+            return Err(e).context("lossy line: uploading the walk to run");
+        }
+    }
+    let trials = scale.lossy_trials();
+    let mut ids = Vec::new();
+    for k in 0..trials {
+        match client.run(slot, 0.25, |_| {}) {
+            Ok(report) => ids.push(report.trial),
+            Err(onboard_protocol::Error::NoReply { .. }) => {}
+            Err(e) => return Err(e).context(format!("lossy line: trial {k} from slot {slot}")),
+        }
+    }
+    lossy.reports = ids.len();
+    let mut unique = ids.clone();
+    unique.sort_unstable();
+    unique.dedup();
+    if unique.len() != ids.len() {
+        bail!("lossy line: a trial was reported twice: trial numbers {ids:?}");
+    }
+    if lossy.reports * 10 < trials as usize * 6 {
+        bail!(
+            "lossy line: only {} of {trials} trials reported ({:?})",
+            lossy.reports,
             client.link_stats()
         );
     }
@@ -427,8 +598,8 @@ struct LinkFigures {
     sets: usize,
     /// Telemetry ticks compared with the host's outputs.
     telemetry: usize,
-    /// Uploads verified over the lossy line, of those sent, and retries.
-    lossy: (usize, usize, u64),
+    /// What went over the lossy line.
+    lossy: Lossy,
     /// The HIL trial's ticks and final-state digest.
     hil: (u32, u64),
 }
@@ -489,69 +660,44 @@ fn first_joint_difference(
 /// in the loop (lockstep over the UART: the host sends each tick's
 /// accelerometer reading, applies the targets that come back) ends in
 /// exactly the final-state digest of the same trial run in-process.
-fn hil_check(client: &mut Client<UnixStream>, info: &onboard_protocol::Info) -> Result<(u32, u64)> {
+fn hil_check(client: &mut Client<UnixStream>) -> Result<(u32, u64)> {
     let simulator = Simulator::robovie_m().context("loading the simulated robot")?;
     let environment = Environment::nominal();
     let settings = simulator.settings();
-    let sim_period_us = settings.control_period_us();
-    if info.period_us != sim_period_us {
-        bail!(
-            "the firmware ticks every {} us, the simulation every {sim_period_us} us \
-             (control_hz {}): a lockstep trial would step the controller on another clock",
-            info.period_us,
-            settings.control_hz
-        );
-    }
     let values = WalkParams::DEFAULT.to_array();
     let seed = 0;
     let gait = Gait::from_values(Behaviour::Walk, &values)?;
     let expected = simulator.run(&gait, &environment, seed);
 
-    let slot = info.slots.saturating_sub(1);
-    client
-        .upload(slot, Behaviour::Walk, &values)
-        .context("upload for the HIL trial")?;
-    let mut session = simulator.start(Behaviour::Walk, &environment, seed);
-    let dt = session.control_period();
+    let dt = settings.control_period_s();
     let planned = (settings.walk_seconds * settings.control_hz as f32).round() as u32;
     let host = host_targets(Behaviour::Walk, &values, dt, planned)?;
-    client
-        .hil_begin(slot, settings.walk_seconds)
-        .context("starting the HIL trial")?;
     let mut ticks = 0;
-    while !session.is_over() {
-        let tick = session.next_tick();
-        let step = client
-            .hil_step(Sensors {
-                accel: session.accelerometer(),
-            })
-            .with_context(|| format!("HIL step {tick}"))?;
-        if step.tick != tick {
-            bail!(
-                "HIL: the firmware answered tick {} for the simulation's tick {tick}",
-                step.tick
-            );
-        }
-        let got = step.targets.as_array().map(golden::canonical_bits);
-        if let Some(expected) = host.get(tick as usize - 1)
-            && let Some(difference) = first_joint_difference(tick, &got, expected)
-        {
-            bail!("HIL trial: the firmware's targets differ from the host's; {difference}");
-        }
-        session.apply(&step.targets);
-        ticks += 1;
-        if !step.running && !session.is_over() {
-            bail!(
-                "HIL: the firmware ended the trial after tick {tick} (its report: {:?}); the \
-                 simulation had not ended it",
-                client.report().ok().flatten()
-            );
-        }
-    }
-    if client.heartbeat()?.is_some() {
-        client.stop()?;
-    }
-    let result = session.finish();
+    let result = gaitlab_sim::hil::lockstep_trial(
+        client,
+        &simulator,
+        &environment,
+        Behaviour::Walk,
+        &values,
+        seed,
+        |step, _| {
+            ticks += 1;
+            let got = step.targets.as_array().map(golden::canonical_bits);
+            match host.get(step.tick as usize - 1) {
+                Some(expected) => match first_joint_difference(step.tick, &got, expected) {
+                    Some(difference) => ControlFlow::Break(format!(
+                        "the firmware's targets differ from the host's; {difference}"
+                    )),
+                    None => ControlFlow::Continue(()),
+                },
+                None => ControlFlow::Break(format!(
+                    "tick {} is past the {planned} the host planned",
+                    step.tick
+                )),
+            }
+        },
+    )
+    .context("HIL trial")?;
     if result.state_digest != expected.state_digest {
         bail!(
             "HIL trial: final-state digest {:#018x} (fitness {:.3}) after {ticks} ticks, the \

@@ -4,7 +4,8 @@
 //!   the list of steps is the table [`ci::CI`].
 //! - `cargo xtask golden [--bless]` runs the golden-file tests, and with
 //!   `--bless` lets them rewrite their files; then the firmware's golden
-//!   checks in QEMU ([`firmware`]; only those with `--firmware`).
+//!   checks in QEMU ([`firmware`]; only those with `--firmware`; with
+//!   `--soak`, the link robustness checks at the protocol tests' full counts).
 //! - `cargo xtask bench firmware`: the firmware's flash, RAM and
 //!   instructions per tick in QEMU.
 //! - `cargo xtask bench [NAME]` runs one benchmark of [`BENCHES`], or lists them.
@@ -96,6 +97,10 @@ enum Task {
         /// Only the firmware's golden checks in QEMU, not the workspace's golden tests.
         #[arg(long, conflicts_with = "bless")]
         firmware: bool,
+        /// Try the firmware's UART with the protocol's full lossy-link and
+        /// damaged-frame counts (minutes) instead of CI's short run.
+        #[arg(long)]
+        soak: bool,
     },
     /// Run a benchmark with `cargo bench`; without a name, list the benchmarks.
     Bench {
@@ -113,7 +118,11 @@ fn main() -> ExitCode {
     let root = workspace_root();
     let result = match Cli::parse().task {
         Task::Ci => ci::run(&root),
-        Task::Golden { bless, firmware } => golden(&root, bless, firmware),
+        Task::Golden {
+            bless,
+            firmware,
+            soak,
+        } => golden(&root, bless, firmware, soak),
         Task::Bench { name, harness_args } => bench(&root, name.as_deref(), &harness_args),
     };
     match result {
@@ -155,10 +164,15 @@ fn run(mut command: Command, shown: &str) -> Result<()> {
     Ok(())
 }
 
-/// `cargo xtask golden [--bless | --firmware]`.
-fn golden(root: &Path, bless: bool, firmware_only: bool) -> Result<()> {
+/// `cargo xtask golden [--bless | --firmware] [--soak]`.
+fn golden(root: &Path, bless: bool, firmware_only: bool, soak: bool) -> Result<()> {
+    let scale = if soak {
+        firmware::Scale::Soak
+    } else {
+        firmware::Scale::Ci
+    };
     if firmware_only {
-        return firmware::golden(root);
+        return firmware::golden(root, scale);
     }
     let mut test = cargo(root);
     test.args(["test", "--workspace", GOLDEN_FILTER]);
@@ -183,7 +197,7 @@ fn golden(root: &Path, bless: bool, firmware_only: bool) -> Result<()> {
              read this diff before committing (new golden files are untracked: see `git status`)."
         );
     }
-    firmware::golden(root)
+    firmware::golden(root, scale)
 }
 
 /// `cargo xtask bench [NAME] [-- ARGS]`.

@@ -4,6 +4,7 @@
 //! firmware (or an emulated robot) in lockstep with the simulated body.
 
 use std::io::BufWriter;
+use std::ops::ControlFlow;
 use std::path::PathBuf;
 
 use anyhow::{Context, Result};
@@ -85,14 +86,8 @@ pub fn run(args: &Args) -> Result<()> {
     Ok(())
 }
 
-/// The slot a hardware-in-the-loop trial uses: the last one, so that the
-/// gaits a user keeps in the first slots are left alone.
-fn hil_slot(slots: u8) -> u8 {
-    slots.saturating_sub(1)
-}
-
 /// A trial with the controller on the robot at `port`, in lockstep with the
-/// simulated body.
+/// simulated body ([`gaitlab_sim::hil`]).
 fn hil_trial(
     port: &str,
     simulator: &Simulator,
@@ -102,55 +97,22 @@ fn hil_trial(
     mut trace: Option<&mut Trace>,
 ) -> Result<TrialResult> {
     let mut client = onboard_protocol::host::open(port, 115_200)?;
-    let info = client.info()?;
-    let settings = simulator.settings();
-    let period_us = settings.control_period_us();
-    if info.period_us != period_us {
-        anyhow::bail!(
-            "the robot at {port} ticks every {} us, the simulation every {period_us} us: \
-             a lockstep trial would step the controller on another clock",
-            info.period_us
-        );
-    }
-    let slot = hil_slot(info.slots);
-    client
-        .upload(slot, args.behaviour, values)
-        .with_context(|| format!("uploading the parameters to slot {slot} of {port}"))?;
-    let seconds = match args.behaviour {
-        Behaviour::Walk => settings.walk_seconds,
-        Behaviour::Kick => settings.kick_seconds,
-    };
-    let mut session = simulator.start(args.behaviour, environment, args.seed);
-    client
-        .hil_begin(slot, seconds)
-        .with_context(|| format!("starting the lockstep trial on {port}"))?;
-    while !session.is_over() {
-        let tick = session.next_tick();
-        let sensors = onboard_protocol::Sensors {
-            accel: session.accelerometer(),
-        };
-        let step = client
-            .hil_step(sensors)
-            .with_context(|| format!("lockstep tick {tick} on {port}"))?;
-        anyhow::ensure!(
-            step.tick == tick,
-            "the robot at {port} answered tick {} for the simulation's tick {tick}",
-            step.tick
-        );
-        let row = session.apply(&step.targets);
-        if let Some(trace) = trace.as_deref_mut() {
-            trace.rows.push(row);
-        }
-        if !step.running && !session.is_over() {
-            anyhow::bail!(
-                "the robot at {port} ended the trial after tick {tick}; the simulation had not"
-            );
-        }
-    }
-    if client.heartbeat()?.is_some() {
-        client.stop()?;
-    }
-    Ok(session.finish())
+    let result = gaitlab_sim::hil::lockstep_trial(
+        &mut client,
+        simulator,
+        environment,
+        args.behaviour,
+        values,
+        args.seed,
+        |_, row| {
+            if let Some(trace) = trace.as_deref_mut() {
+                trace.rows.push(*row);
+            }
+            ControlFlow::Continue(())
+        },
+    )
+    .with_context(|| format!("the hardware-in-the-loop trial on {port}"))?;
+    Ok(result)
 }
 
 /// One JSON object; no wall-clock time, so equal trials print equal objects.
