@@ -24,6 +24,16 @@
 //!   measured twice) is interpolated by kernels whose weights solve
 //!   `(K + λI) w = r`, so that `F_C = F_R` at every measured point up to the
 //!   ridge `λ`.
+//! - [`Interpolating::calibrated`] (`calibrated`): a multi-fidelity model in
+//!   the manner of Kennedy and O'Hagan's (2000) `f_high = ρ f_low + δ`:
+//!   `F_R ≈ ρ F_S + b + g(X)`, with the scale `ρ` and offset `b` fitted to
+//!   the measured pairs by least squares (shrunk towards `ρ = 1`, never
+//!   below 0) and `g` interpolating what is left as above. The kernels
+//!   alone correct only near the points measured: far from them `F_C` is
+//!   `F_S` again, so when the simulation overrates every gait (the walking
+//!   experiment: 400 mm simulated, 40 mm real) the learner keeps running to
+//!   the gaits it has not measured yet. `ρ` and `b` carry what was learned
+//!   to every gait: how far the simulation is to be trusted.
 //!
 //! Every model also records the residuals `F_R - F_S` it was shown, which
 //! lets one rule judge them all: [`Health`].
@@ -49,20 +59,27 @@ pub fn kernel(a: &[f64], b: &[f64], sigma: f64) -> f64 {
 
 /// A correction function `ΔF` that learns from real evaluations.
 pub trait CorrectionModel: Send {
-    /// The model's name (`paper`, `sequential`, `interpolating`).
+    /// The model's name (`paper`, `sequential`, `interpolating`,
+    /// `calibrated`).
     fn name(&self) -> &'static str;
 
-    /// `ΔF(x)` at a point of the unit cube.
-    fn correction(&self, x: &[f64]) -> f64;
+    /// `ΔF` at a point `x` of the unit cube whose simulated fitness is
+    /// `simulated` (only [`Interpolating::calibrated`] uses it).
+    fn correction(&self, x: &[f64], simulated: f64) -> f64;
+
+    /// `F_C = F_S + ΔF` at `x`, whose simulated fitness is `simulated`.
+    fn corrected(&self, x: &[f64], simulated: f64) -> f64 {
+        simulated + self.correction(x, simulated)
+    }
 
     /// Learns from one real evaluation: `points[k]` was measured as
-    /// `real[k]` while its corrected simulated fitness was `corrected[k]`
-    /// (`F_S + ΔF` before this call). The three slices have equal lengths.
+    /// `real[k]`, and its simulated fitness is `simulated[k]`. The three
+    /// slices have equal lengths.
     fn absorb(
         &mut self,
         points: &[Vec<f64>],
         real: &[f64],
-        corrected: &[f64],
+        simulated: &[f64],
     ) -> Result<(), HostError>;
 
     /// The points measured so far and their residuals `F_R - F_S`.
@@ -85,7 +102,8 @@ pub trait CorrectionModel: Send {
         let max_correction = measured
             .points
             .iter()
-            .map(|x| self.correction(x).abs())
+            .zip(&measured.simulated)
+            .map(|(x, &simulated)| self.correction(x, simulated).abs())
             .fold(0.0f64, |m, c| if c.is_nan() { f64::NAN } else { m.max(c) });
         let divergence = if !max_correction.is_finite() {
             Some(Divergence::NonFinite)
@@ -105,42 +123,58 @@ pub trait CorrectionModel: Send {
     }
 }
 
-fn check_lengths(points: &[Vec<f64>], real: &[f64], corrected: &[f64]) -> Result<(), HostError> {
-    if points.len() == real.len() && real.len() == corrected.len() {
+fn check_lengths(points: &[Vec<f64>], real: &[f64], simulated: &[f64]) -> Result<(), HostError> {
+    if points.len() == real.len() && real.len() == simulated.len() {
         Ok(())
     } else {
         Err(HostError::InvalidConfig {
             key: "absorb",
             message: format!(
-                "{} points, {} real and {} corrected values",
+                "{} points, {} real and {} simulated values",
                 points.len(),
                 real.len(),
-                corrected.len()
+                simulated.len()
             ),
         })
     }
 }
 
-/// The points tried for real and their residuals `F_R - F_S`, the latest
-/// measurement of a point replacing earlier ones.
+/// The points tried for real, their simulated fitness and their residuals
+/// `F_R - F_S`, the latest measurement of a point replacing earlier ones.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Measured {
     /// The distinct points, in order of first measurement.
     pub points: Vec<Vec<f64>>,
+    /// `F_S` at each point.
+    pub simulated: Vec<f64>,
     /// `F_R - F_S` at each point (latest measurement).
     pub residuals: Vec<f64>,
 }
 
 impl Measured {
-    /// Records the residual at `x`, replacing an earlier one at the same point.
-    pub fn record(&mut self, x: &[f64], residual: f64) {
+    /// Records that `x`, simulated as `simulated`, measured `real`,
+    /// replacing an earlier measurement of the same point.
+    pub fn record(&mut self, x: &[f64], real: f64, simulated: f64) {
+        let residual = real - simulated;
         match self.points.iter().position(|p| p.as_slice() == x) {
-            Some(i) => self.residuals[i] = residual,
+            Some(i) => {
+                self.simulated[i] = simulated;
+                self.residuals[i] = residual;
+            }
             None => {
                 self.points.push(x.to_vec());
+                self.simulated.push(simulated);
                 self.residuals.push(residual);
             }
         }
+    }
+
+    /// `F_R` at each point.
+    pub fn real(&self) -> impl Iterator<Item = f64> + '_ {
+        self.simulated
+            .iter()
+            .zip(&self.residuals)
+            .map(|(s, r)| s + r)
     }
 }
 
@@ -216,7 +250,7 @@ impl CorrectionModel for PaperKernel {
         "paper"
     }
 
-    fn correction(&self, x: &[f64]) -> f64 {
+    fn correction(&self, x: &[f64], _simulated: f64) -> f64 {
         sum_bumps(&self.bumps, x, self.sigma)
     }
 
@@ -224,23 +258,22 @@ impl CorrectionModel for PaperKernel {
         &mut self,
         points: &[Vec<f64>],
         real: &[f64],
-        corrected: &[f64],
+        simulated: &[f64],
     ) -> Result<(), HostError> {
-        check_lengths(points, real, corrected)?;
-        for ((x, &r), &c) in points.iter().zip(real).zip(corrected) {
-            let simulated = c - self.correction(x);
-            self.measured.record(x, r - simulated);
-        }
+        check_lengths(points, real, simulated)?;
         // δ_k against F_C^i, all before any is added: the paper's Σ.
-        self.bumps.extend(
-            points
-                .iter()
-                .zip(real.iter().zip(corrected))
-                .map(|(x, (&r, &c))| Bump {
-                    centre: x.clone(),
-                    weight: r - c,
-                }),
-        );
+        let deltas: Vec<f64> = points
+            .iter()
+            .zip(real.iter().zip(simulated))
+            .map(|(x, (&r, &s))| r - self.corrected(x, s))
+            .collect();
+        for (((x, &r), &s), delta) in points.iter().zip(real).zip(simulated).zip(deltas) {
+            self.measured.record(x, r, s);
+            self.bumps.push(Bump {
+                centre: x.clone(),
+                weight: delta,
+            });
+        }
         Ok(())
     }
 
@@ -274,7 +307,7 @@ impl CorrectionModel for SequentialKernel {
         "sequential"
     }
 
-    fn correction(&self, x: &[f64]) -> f64 {
+    fn correction(&self, x: &[f64], _simulated: f64) -> f64 {
         sum_bumps(&self.bumps, x, self.sigma)
     }
 
@@ -282,19 +315,16 @@ impl CorrectionModel for SequentialKernel {
         &mut self,
         points: &[Vec<f64>],
         real: &[f64],
-        corrected: &[f64],
+        simulated: &[f64],
     ) -> Result<(), HostError> {
-        check_lengths(points, real, corrected)?;
-        let before = self.bumps.len();
-        for ((x, &r), &c) in points.iter().zip(real).zip(corrected) {
-            let simulated =
-                c - self.correction(x) + sum_bumps(&self.bumps[before..], x, self.sigma);
-            self.measured.record(x, r - simulated);
+        check_lengths(points, real, simulated)?;
+        for ((x, &r), &s) in points.iter().zip(real).zip(simulated) {
+            self.measured.record(x, r, s);
             // F_C(x) now, with this round's earlier kernels included.
-            let now = c + sum_bumps(&self.bumps[before..], x, self.sigma);
+            let delta = r - self.corrected(x, s);
             self.bumps.push(Bump {
                 centre: x.clone(),
-                weight: r - now,
+                weight: delta,
             });
         }
         Ok(())
@@ -306,11 +336,20 @@ impl CorrectionModel for SequentialKernel {
 }
 
 /// The residual `F_R - F_S` at every measured point, interpolated with the
-/// paper's kernel: weights from `(K + λI) w = r`.
+/// paper's kernel: weights from `(K + λI) w = r`; or, [`calibrated`], the
+/// residual of `F_R ≈ ρ F_S + b` (see the module docs).
+///
+/// [`calibrated`]: Interpolating::calibrated
 #[derive(Debug, Clone, PartialEq)]
 pub struct Interpolating {
     sigma: f64,
     ridge: f64,
+    calibrate: bool,
+    /// `ρ`: how much of a simulated difference shows for real (1 unless
+    /// calibrated).
+    scale: f64,
+    /// `b`: the offset of reality from the scaled simulation.
+    offset: f64,
     measured: Measured,
     weights: Vec<f64>,
     fault: Option<Divergence>,
@@ -322,6 +361,11 @@ impl Interpolating {
     /// enough to keep near-duplicate points solvable.
     pub const DEFAULT_RIDGE: f64 = 1e-8;
 
+    /// How strongly a calibration believes the simulation's scale before it
+    /// has data: the least-squares fit of `ρ` is shrunk towards 1 as if this
+    /// many points had shown `ρ = 1` with the measured spread of `F_S`.
+    pub const PRIOR_POINTS: f64 = 1.0;
+
     /// An empty correction with kernel width `sigma` and ridge `ridge`
     /// (relative to the kernel's value 1 at its centre; raise it to the
     /// measurement noise variance over the residual scale squared when real
@@ -330,13 +374,61 @@ impl Interpolating {
         Interpolating {
             sigma,
             ridge,
+            calibrate: false,
+            scale: 1.0,
+            offset: 0.0,
             measured: Measured::default(),
             weights: Vec::new(),
             fault: None,
         }
     }
 
+    /// The multi-fidelity version: `F_C = ρ F_S + b + g(X)`, `ρ >= 0` and
+    /// `b` fitted to the measured points, `g` interpolating the rest.
+    pub fn calibrated(sigma: f64, ridge: f64) -> Self {
+        Interpolating {
+            calibrate: true,
+            ..Interpolating::new(sigma, ridge)
+        }
+    }
+
+    /// The fitted `(ρ, b)`: `(1, 0)` unless calibrated.
+    pub fn calibration(&self) -> (f64, f64) {
+        (self.scale, self.offset)
+    }
+
+    /// Least squares of `F_R` on `F_S` over the measured points, `ρ` shrunk
+    /// towards 1 by [`Interpolating::PRIOR_POINTS`] and kept `>= 0`.
+    fn fit_calibration(&mut self) {
+        let m = &self.measured;
+        let n = m.points.len() as f64;
+        if n == 0.0 {
+            return;
+        }
+        let real: Vec<f64> = m.real().collect();
+        let (s_mean, r_mean) = (
+            m.simulated.iter().sum::<f64>() / n,
+            real.iter().sum::<f64>() / n,
+        );
+        let (mut sxx, mut sxy) = (0.0, 0.0);
+        for (s, r) in m.simulated.iter().zip(&real) {
+            sxx += (s - s_mean) * (s - s_mean);
+            sxy += (s - s_mean) * (r - r_mean);
+        }
+        let prior = Self::PRIOR_POINTS * sxx / n;
+        let scale = if sxx + prior > 0.0 {
+            (sxy + prior) / (sxx + prior)
+        } else {
+            1.0
+        };
+        self.scale = scale.max(0.0);
+        self.offset = r_mean - self.scale * s_mean;
+    }
+
     fn solve(&mut self) {
+        if self.calibrate {
+            self.fit_calibration();
+        }
         let points = &self.measured.points;
         let n = points.len();
         let k = DMatrix::from_fn(n, n, |i, j| {
@@ -347,7 +439,14 @@ impl Interpolating {
             (lo.min(e), hi.max(e))
         });
         let condition = if lo > 0.0 { hi / lo } else { f64::INFINITY };
-        let r = DVector::from_column_slice(&self.measured.residuals);
+        // What the calibration leaves at each point.
+        let left: Vec<f64> = self
+            .measured
+            .real()
+            .zip(&self.measured.simulated)
+            .map(|(r, s)| r - (self.scale * s + self.offset))
+            .collect();
+        let r = DVector::from_vec(left);
         match k.cholesky() {
             Some(cholesky) => {
                 self.weights = cholesky.solve(&r).iter().copied().collect();
@@ -367,32 +466,39 @@ impl Interpolating {
 
 impl CorrectionModel for Interpolating {
     fn name(&self) -> &'static str {
-        "interpolating"
+        if self.calibrate {
+            "calibrated"
+        } else {
+            "interpolating"
+        }
     }
 
-    fn correction(&self, x: &[f64]) -> f64 {
-        self.measured
+    fn correction(&self, x: &[f64], simulated: f64) -> f64 {
+        let bumps: f64 = self
+            .measured
             .points
             .iter()
             .zip(&self.weights)
             .map(|(p, w)| w * kernel(x, p, self.sigma))
-            .sum()
+            .sum();
+        // ρ = 1, b = 0 uncalibrated: ΔF is the kernels alone (and does not
+        // depend on F_S, which may then be anything, even NaN).
+        if self.calibrate {
+            (self.scale - 1.0) * simulated + self.offset + bumps
+        } else {
+            bumps
+        }
     }
 
     fn absorb(
         &mut self,
         points: &[Vec<f64>],
         real: &[f64],
-        corrected: &[f64],
+        simulated: &[f64],
     ) -> Result<(), HostError> {
-        check_lengths(points, real, corrected)?;
-        let residuals: Vec<f64> = points
-            .iter()
-            .zip(real.iter().zip(corrected))
-            .map(|(x, (&r, &c))| r - (c - self.correction(x)))
-            .collect();
-        for (x, residual) in points.iter().zip(residuals) {
-            self.measured.record(x, residual);
+        check_lengths(points, real, simulated)?;
+        for ((x, &r), &s) in points.iter().zip(real).zip(simulated) {
+            self.measured.record(x, r, s);
         }
         self.solve();
         Ok(())
@@ -417,14 +523,17 @@ pub enum ModelKind {
     Sequential,
     /// [`Interpolating`] with [`Interpolating::DEFAULT_RIDGE`].
     Interpolating,
+    /// [`Interpolating::calibrated`] with [`Interpolating::DEFAULT_RIDGE`].
+    Calibrated,
 }
 
 impl ModelKind {
     /// Every model, the paper's first.
-    pub const ALL: [ModelKind; 3] = [
+    pub const ALL: [ModelKind; 4] = [
         ModelKind::Paper,
         ModelKind::Sequential,
         ModelKind::Interpolating,
+        ModelKind::Calibrated,
     ];
 
     /// The model's name, as in configuration files.
@@ -433,6 +542,7 @@ impl ModelKind {
             ModelKind::Paper => "paper",
             ModelKind::Sequential => "sequential",
             ModelKind::Interpolating => "interpolating",
+            ModelKind::Calibrated => "calibrated",
         }
     }
 
@@ -449,6 +559,10 @@ impl ModelKind {
             ModelKind::Interpolating => {
                 Box::new(Interpolating::new(sigma, Interpolating::DEFAULT_RIDGE))
             }
+            ModelKind::Calibrated => Box::new(Interpolating::calibrated(
+                sigma,
+                Interpolating::DEFAULT_RIDGE,
+            )),
         }
     }
 }
@@ -474,16 +588,13 @@ mod tests {
 
     /// One real round on `points`: what the learner does.
     fn round(model: &mut dyn CorrectionModel, points: &[Vec<f64>]) {
-        let corrected: Vec<f64> = points
-            .iter()
-            .map(|x| f_s(x) + model.correction(x))
-            .collect();
+        let simulated: Vec<f64> = points.iter().map(|x| f_s(x)).collect();
         let real: Vec<f64> = points.iter().map(|x| f_r(x)).collect();
-        model.absorb(points, &real, &corrected).unwrap();
+        model.absorb(points, &real, &simulated).unwrap();
     }
 
     fn corrected(model: &dyn CorrectionModel, x: &[f64]) -> f64 {
-        f_s(x) + model.correction(x)
+        model.corrected(x, f_s(x))
     }
 
     fn spread_points() -> Vec<Vec<f64>> {
@@ -535,14 +646,70 @@ mod tests {
     }
 
     #[test]
+    fn calibrated_matches_every_measured_point() {
+        let mut model = Interpolating::calibrated(0.6, Interpolating::DEFAULT_RIDGE);
+        let points = spread_points();
+        round(&mut model, &points[..2]);
+        round(&mut model, &points[2..]);
+        for x in &points {
+            let error = (corrected(&model, x) - f_r(x)).abs();
+            assert!(error < 1e-6, "{x:?}: {error}");
+        }
+        assert_eq!(model.health().divergence, None);
+        assert_eq!(model.name(), "calibrated");
+    }
+
+    /// A simulation that overrates every gait tenfold: the calibration
+    /// carries that to points never measured, the kernels alone do not.
+    #[test]
+    fn calibration_corrects_far_from_the_measured_points() {
+        let real = |x: &[f64]| 0.1 * f_s(x) + 5.0;
+        // 19 points on a grid of the square's left part.
+        let points: Vec<Vec<f64>> = (0..19)
+            .map(|k| vec![0.1 * (k % 5) as f64, 0.2 * (k / 5) as f64])
+            .collect();
+        let simulated: Vec<f64> = points.iter().map(|x| f_s(x)).collect();
+        let measured: Vec<f64> = points.iter().map(|x| real(x)).collect();
+        let mut calibrated = Interpolating::calibrated(0.3, Interpolating::DEFAULT_RIDGE);
+        calibrated.absorb(&points, &measured, &simulated).unwrap();
+        // Shrunk towards 1 by one prior point of 20: (19 · 0.1 + 1) / 20.
+        let (rho, _) = calibrated.calibration();
+        assert!((rho - 0.145).abs() < 1e-9, "{rho}");
+        let mut kernels = Interpolating::new(0.3, Interpolating::DEFAULT_RIDGE);
+        kernels.absorb(&points, &measured, &simulated).unwrap();
+        let far = [1.0, 0.1];
+        let error = |m: &Interpolating| (m.corrected(&far, f_s(&far)) - real(&far)).abs();
+        assert!(
+            error(&calibrated) < 0.2 * error(&kernels),
+            "calibrated off by {}, the kernels alone by {}",
+            error(&calibrated),
+            error(&kernels)
+        );
+    }
+
+    #[test]
+    fn calibration_never_turns_the_simulation_upside_down() {
+        let points = spread_points();
+        let simulated: Vec<f64> = points.iter().map(|x| f_s(x)).collect();
+        let real: Vec<f64> = simulated.iter().map(|s| 3.0 - s).collect();
+        let mut model = Interpolating::calibrated(0.6, Interpolating::DEFAULT_RIDGE);
+        model.absorb(&points, &real, &simulated).unwrap();
+        assert_eq!(model.calibration().0, 0.0);
+        // One point: no spread of F_S to fit a scale to, only the offset.
+        let mut one = Interpolating::calibrated(0.6, Interpolating::DEFAULT_RIDGE);
+        one.absorb(&points[..1], &[2.0], &[10.0]).unwrap();
+        assert_eq!(one.calibration(), (1.0, -8.0));
+    }
+
+    #[test]
     fn interpolating_keeps_the_latest_measurement_of_a_point() {
         let mut model = Interpolating::new(0.6, Interpolating::DEFAULT_RIDGE);
         let x = vec![vec![0.5, 0.5], vec![0.5, 0.5]];
         model.absorb(&x, &[1.0, 3.0], &[0.0, 0.0]).unwrap();
         assert_eq!(model.measured().points.len(), 1);
-        assert!((model.correction(&x[0]) - 3.0).abs() < 1e-6);
-        model.absorb(&x[..1], &[5.0], &[3.0]).unwrap();
-        assert!((model.correction(&x[0]) - 5.0).abs() < 1e-6);
+        assert!((model.correction(&x[0], 0.0) - 3.0).abs() < 1e-6);
+        model.absorb(&x[..1], &[5.0], &[0.0]).unwrap();
+        assert!((model.correction(&x[0], 0.0) - 5.0).abs() < 1e-6);
     }
 
     /// The weakness the issue reports: a converged population (10 points
@@ -582,7 +749,11 @@ mod tests {
 
     #[test]
     fn stable_models_stay_bounded_on_a_converged_population() {
-        for kind in [ModelKind::Sequential, ModelKind::Interpolating] {
+        for kind in [
+            ModelKind::Sequential,
+            ModelKind::Interpolating,
+            ModelKind::Calibrated,
+        ] {
             let mut model = kind.build(0.6);
             let peaks = converged_rounds(model.as_mut());
             assert!(

@@ -317,7 +317,7 @@ fn corrected(
         .zip(sim)
         .map(|(x, e)| Scored {
             x: x.clone(),
-            fitness: e.fitness + model.correction(x),
+            fitness: model.corrected(x, e.fitness),
             fell: e.fell,
         })
         .collect()
@@ -444,7 +444,8 @@ pub fn interleaved(
                 improve(&mut best_real, x, e.fitness);
             }
         }
-        model.absorb(&points, &real_values, &corrected_values)?;
+        let simulated_values: Vec<f64> = order.iter().map(|&k| fs[k].fitness).collect();
+        model.absorb(&points, &real_values, &simulated_values)?;
         let health = model.health();
         if divergence.is_none() {
             divergence = health.divergence.map(|d| (round, d));

@@ -11,8 +11,9 @@
 //!   learner works in;
 //! - [`ga`]: the genetic algorithm of the paper's section IV;
 //! - [`correction`]: the correction function `ΔF` behind a trait: the
-//!   paper's literal kernel sum, a sequential variant and an interpolating
-//!   (solved) one, with divergence detection;
+//!   paper's literal kernel sum, a sequential variant, an interpolating
+//!   (solved) one and a calibrated (multi-fidelity) one, with divergence
+//!   detection;
 //! - [`evaluator`]: what scores candidates (simulation or reality profile,
 //!   a plain function), behind one trait;
 //! - [`interleave`]: Table I (interleaved simulated and real learning) and

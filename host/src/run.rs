@@ -134,7 +134,8 @@ pub struct RunConfig {
     pub real_count: usize,
     /// Kernel width of the correction, in the unit cube.
     pub sigma: f64,
-    /// The correction model: `paper`, `sequential` or `interpolating`.
+    /// The correction model: `paper`, `sequential`, `interpolating` or
+    /// `calibrated`.
     pub model: String,
     /// The simulation's environment (`nominal`, or a profile).
     pub simulation: String,
@@ -439,9 +440,11 @@ impl RunConfig {
                 name: "model",
                 value: quoted(&self.model),
                 doc: "The correction model: \"interpolating\" (the stable default: F_C = F_R \
-                      at every measured point), \"sequential\" (the paper's kernels added one \
-                      at a time) or \"paper\" (Table I literally; diverges on a converged \
-                      population, which the summary reports).",
+                      at every measured point), \"calibrated\" (the same, on top of a fit \
+                      F_R = rho F_S + b that carries the measured gap to gaits not measured), \
+                      \"sequential\" (the paper's kernels added one at a time) or \"paper\" \
+                      (Table I literally; diverges on a converged population, which the \
+                      summary reports).",
             },
             Key {
                 name: "simulation",

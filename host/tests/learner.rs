@@ -102,5 +102,5 @@ fn interleaving_runs_on_the_simulation() {
     // the real evaluation the correction is zero where it was measured.
     let measured = &out.history.last().unwrap().real[0];
     assert!((measured.real - measured.corrected).abs() < 1e-9);
-    assert!(out.correction.correction(&measured.x).abs() < 1e-6);
+    assert!(out.correction.correction(&measured.x, measured.real).abs() < 1e-6);
 }

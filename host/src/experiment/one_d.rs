@@ -263,7 +263,7 @@ pub fn write_figures(
     let xs: Vec<f64> = (0..=800).map(|k| -20.0 + 0.05 * f64::from(k)).collect();
     let delta: Vec<f64> = xs
         .iter()
-        .map(|&x| out.correction.correction(&space.to_unit(&[x])))
+        .map(|&x| out.correction.correction(&space.to_unit(&[x]), f_sim(x)))
         .collect();
     let mut csv = String::from("x,f_real,f_sim,f_corrected,delta_f\n");
     for (&x, &d) in xs.iter().zip(&delta) {

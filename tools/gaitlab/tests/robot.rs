@@ -462,6 +462,9 @@ fn a_hardware_in_the_loop_trial_is_the_in_process_trial() {
     let mut hil = options.to_vec();
     hil.extend(["--hil", port]);
     let on_robot = fell_at(&ok(&hil));
-    assert!(on_robot < in_process, "robot {on_robot} s, simulation {in_process} s");
+    assert!(
+        on_robot < in_process,
+        "robot {on_robot} s, simulation {in_process} s"
+    );
     drop(emulator);
 }
