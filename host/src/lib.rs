@@ -23,6 +23,7 @@
 //! - [`run`]: a learning run's configuration file, its folder and its
 //!   results (`gaitlab learn`), resumable after a kill;
 //! - [`operator`]: real trials measured by a person at the keyboard;
+//! - [`tracker`]: real trials measured by an external command (a tracker);
 //! - [`experiment`]: the paper's experiments (the 1-D example), with tables
 //!   and plots;
 //! - [`HostError`]: the crate's one error type.
@@ -58,6 +59,7 @@ pub mod param_file;
 pub mod run;
 pub mod seed;
 pub mod space;
+pub mod tracker;
 
 pub use error::HostError;
 pub use param_file::ParamFile;

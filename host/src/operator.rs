@@ -115,6 +115,39 @@ pub fn evaluation(behaviour: Behaviour, answer: Answer, trial_seconds: f32) -> E
     }
 }
 
+/// Writes the parameter file of real trial `number` (point `x`) into `dir`
+/// as `trial-NN.toml` (kept if it is already there with the same bytes, as
+/// after a resume) and returns its path.
+pub fn write_trial_params(
+    behaviour: Behaviour,
+    dir: &Path,
+    number: usize,
+    x: &[f64],
+) -> Result<PathBuf, HostError> {
+    let params = crate::run::param_file(behaviour, x)?;
+    std::fs::create_dir_all(dir).map_err(|source| HostError::Io {
+        action: "create trial folder",
+        path: dir.to_owned(),
+        source,
+    })?;
+    let path = dir.join(format!("trial-{number:02}.toml"));
+    let text = params.to_toml();
+    if std::fs::read_to_string(&path).is_ok_and(|old| old == text) {
+        return Ok(path);
+    }
+    params.write(&path)?;
+    Ok(path)
+}
+
+/// How long a trial lasts, in s, with the default settings.
+pub fn trial_seconds(behaviour: Behaviour) -> f32 {
+    let settings = Settings::default();
+    match behaviour {
+        Behaviour::Walk => settings.walk_seconds,
+        Behaviour::Kick => settings.kick_seconds,
+    }
+}
+
 /// Real trials run and measured by a person at the keyboard.
 pub struct OperatorEvaluator<R, W> {
     behaviour: Behaviour,
@@ -139,7 +172,6 @@ impl<R: BufRead, W: Write> OperatorEvaluator<R, W> {
         done: usize,
         total: usize,
     ) -> Self {
-        let settings = Settings::default();
         OperatorEvaluator {
             behaviour,
             input,
@@ -147,10 +179,7 @@ impl<R: BufRead, W: Write> OperatorEvaluator<R, W> {
             dir: dir.to_owned(),
             done,
             total,
-            trial_seconds: match behaviour {
-                Behaviour::Walk => settings.walk_seconds,
-                Behaviour::Kick => settings.kick_seconds,
-            },
+            trial_seconds: trial_seconds(behaviour),
         }
     }
 
@@ -183,28 +212,10 @@ impl<R: BufRead, W: Write> OperatorEvaluator<R, W> {
         Ok(line)
     }
 
-    /// Writes the candidate's parameter file (kept if it is already there
-    /// with the same bytes) and returns its path.
-    fn write_params(&self, number: usize, x: &[f64]) -> Result<PathBuf, HostError> {
-        let params = crate::run::param_file(self.behaviour, x)?;
-        std::fs::create_dir_all(&self.dir).map_err(|source| HostError::Io {
-            action: "create trial folder",
-            path: self.dir.clone(),
-            source,
-        })?;
-        let path = self.dir.join(format!("trial-{number:02}.toml"));
-        let text = params.to_toml();
-        if std::fs::read_to_string(&path).is_ok_and(|old| old == text) {
-            return Ok(path);
-        }
-        params.write(&path)?;
-        Ok(path)
-    }
-
     fn one(&mut self, candidate: &Candidate<'_>) -> Result<Evaluation, HostError> {
         self.done += 1;
         let number = self.done;
-        let path = self.write_params(number, candidate.x)?;
+        let path = write_trial_params(self.behaviour, &self.dir, number, candidate.x)?;
         self.say(&format!(
             "\nreal trial {number} of {}: parameter set {}\n  put it on the robot (gaitlab \
              robot --port PORT upload --slot 0 {}), place the robot on the start mark \

@@ -72,10 +72,13 @@ pub enum RealSpec {
     Serial(String),
     /// `operator`: a person at the keyboard measures each trial.
     Operator,
+    /// `tracker:COMMAND`: an external command measures each trial
+    /// ([`crate::tracker`]).
+    Tracker(String),
 }
 
 impl RealSpec {
-    /// Parses `reality:NAME`, `serial:PORT` or `operator`.
+    /// Parses `reality:NAME`, `serial:PORT`, `operator` or `tracker:COMMAND`.
     pub fn parse(text: &str) -> Result<RealSpec, String> {
         let nonempty = |rest: &str, what: &str| {
             if rest.is_empty() {
@@ -90,11 +93,13 @@ impl RealSpec {
             nonempty(rest, "profile name").map(RealSpec::Reality)
         } else if let Some(rest) = text.strip_prefix("serial:") {
             nonempty(rest, "port").map(RealSpec::Serial)
+        } else if let Some(rest) = text.strip_prefix("tracker:") {
+            nonempty(rest, "command").map(RealSpec::Tracker)
         } else {
             Err(format!(
                 "`{text}` is not a real evaluator: expected reality:NAME \
                  (worn-servos, slippery-floor, heavy-battery or a profile file), \
-                 serial:PORT or operator"
+                 serial:PORT, operator or tracker:COMMAND"
             ))
         }
     }
@@ -106,6 +111,7 @@ impl std::fmt::Display for RealSpec {
             RealSpec::Reality(name) => write!(f, "reality:{name}"),
             RealSpec::Serial(port) => write!(f, "serial:{port}"),
             RealSpec::Operator => f.write_str("operator"),
+            RealSpec::Tracker(command) => write!(f, "tracker:{command}"),
         }
     }
 }
@@ -459,7 +465,11 @@ impl RunConfig {
                       reality profile standing in for the robot: worn-servos, \
                       slippery-floor, heavy-battery or a profile file), \"serial:PORT\" (a \
                       robot or `gaitlab robot emulate` over the serial protocol; walking \
-                      only) or \"operator\" (you measure each trial and type the result).",
+                      only), \"operator\" (you measure each trial and type the result) or \
+                      \"tracker:COMMAND\" (`sh -c COMMAND` per trial, with GAITLAB_PARAMS \
+                      the trial's parameter file and GAITLAB_BEHAVIOUR, GAITLAB_TRIAL, \
+                      GAITLAB_SEED, GAITLAB_SECONDS set; its last output line is the \
+                      measurement: `x y` in mm, a goal time in s or `n`, or `f`).",
             },
             Key {
                 name: "slot",

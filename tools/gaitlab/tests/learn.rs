@@ -417,3 +417,42 @@ fn learning_on_a_robot_over_serial() {
     ParamFile::read_as(Behaviour::Walk, &out.join("best.toml")).unwrap();
     std::fs::remove_dir_all(&root).unwrap();
 }
+
+/// `--real tracker:COMMAND`: a command measures each real trial; what it
+/// prints last is journaled, and its parameter files are kept.
+#[test]
+fn learning_with_an_external_tracker() {
+    let root = scratch("tracker");
+    let config = write(&root.join("tiny.toml"), TINY);
+    let out = root.join("run");
+    let real = "tracker:test -f \"$GAITLAB_PARAMS\" && echo \"$((GAITLAB_TRIAL * 10)) -5\"";
+    let printed = ok(&[
+        "learn".as_ref(),
+        "walk".as_ref(),
+        "--config".as_ref(),
+        config.as_os_str(),
+        "--real".as_ref(),
+        real.as_ref(),
+        "--out".as_ref(),
+        out.as_os_str(),
+    ]);
+    assert!(
+        printed.contains("best real fitness F_R 35.0 mm"),
+        "{printed}"
+    );
+    let reals: Vec<serde_json::Value> = journal(&out)
+        .into_iter()
+        .filter(|l| l["role"] == "real")
+        .collect();
+    let measured: Vec<f64> = reals
+        .iter()
+        .map(|l| l["fitness"].as_f64().unwrap())
+        .collect();
+    assert_eq!(measured, [5.0, 15.0, 25.0, 35.0]);
+    assert!(reals.iter().all(|l| l["evaluator"] == real));
+    for n in 1..=4 {
+        let file = out.join("trials").join(format!("trial-{n:02}.toml"));
+        ParamFile::read_as(Behaviour::Walk, &file).unwrap();
+    }
+    std::fs::remove_dir_all(&root).unwrap();
+}

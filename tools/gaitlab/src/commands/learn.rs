@@ -1,4 +1,4 @@
-//! `gaitlab learn walk|kick [--config FILE] [--real reality:NAME|serial:PORT|operator]
+//! `gaitlab learn walk|kick [--config FILE] [--real reality:NAME|serial:PORT|operator|tracker:COMMAND]
 //! [--seed N] [--out DIR] [--resume DIR] [--print-config]`: the main job.
 //! Learns a gait with Table I (simulated generations interleaved with a few
 //! real trials and a correction of the simulated fitness) into a run
@@ -22,6 +22,7 @@ use gaitlab_host::interleave::{EvaluationEvent, Observer, Role};
 use gaitlab_host::journal::{Entry, Journal};
 use gaitlab_host::operator::OperatorEvaluator;
 use gaitlab_host::run::{self, RealSpec, ResultContext, RunConfig, RunFolder, files, param_file};
+use gaitlab_host::tracker::TrackerEvaluator;
 use gaitlab_sim::{Environment, Settings, Simulator};
 use indicatif::{ProgressBar, ProgressStyle};
 use onboard_protocol::host::Client;
@@ -51,8 +52,10 @@ pub struct Args {
     /// Where the real trials run: reality:NAME (a reality profile standing
     /// in for the robot: worn-servos, slippery-floor, heavy-battery or a
     /// profile file), serial:PORT (a robot, or `gaitlab robot emulate`, over
-    /// the serial link; walking only) or operator (you run each trial and
-    /// type what you measured). Overrides the config's `real`.
+    /// the serial link; walking only), operator (you run each trial and
+    /// type what you measured) or tracker:COMMAND (a command of yours runs
+    /// or measures each trial and prints `x y` in mm, or `f`; see `gaitlab
+    /// learn --print-config`). Overrides the config's `real`.
     /// [default: reality:heavy-battery]
     #[arg(long, value_name = "EVALUATOR")]
     pub real: Option<String>,
@@ -276,6 +279,10 @@ impl Evaluators {
                     bar: bar.clone(),
                 })
             }
+            RealSpec::Tracker(command) => Box::new(Suspended {
+                inner: TrackerEvaluator::new(behaviour, command, &dir.join("trials"), done),
+                bar: bar.clone(),
+            }),
         };
         Ok(Evaluators {
             sim: SimEvaluator::new(simulator, environment, behaviour),
