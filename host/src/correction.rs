@@ -34,6 +34,15 @@
 //!   experiment: 400 mm simulated, 40 mm real) the learner keeps running to
 //!   the gaits it has not measured yet. `ρ` and `b` carry what was learned
 //!   to every gait: how far the simulation is to be trusted.
+//! - [`Interpolating::cautious`] (`cautious`): the interpolating model,
+//!   pessimistic where it knows little. Read as a Gaussian process with the
+//!   paper's kernel, the residual's posterior variance at `X` is
+//!   `s² (1 - k_Xᵀ (K + λI)⁻¹ k_X)` (0 at a measured point, `s²` far from
+//!   all), with `s` the RMS of the measured residuals; `F_C` is lowered by
+//!   `κ` posterior standard deviations (a lower confidence bound, as safe
+//!   Bayesian optimisation uses). A gait the simulation likes but nobody
+//!   has measured then no longer outbids a gait measured good: the learner
+//!   moves on from measured gaits in steps the real trials can follow.
 //!
 //! Every model also records the residuals `F_R - F_S` it was shown, which
 //! lets one rule judge them all: [`Health`].
@@ -345,6 +354,12 @@ pub struct Interpolating {
     sigma: f64,
     ridge: f64,
     calibrate: bool,
+    /// `κ`: posterior standard deviations taken off `F_C` (0: none).
+    caution: f64,
+    /// `s`: the RMS of the residuals the kernels interpolate.
+    residual_scale: f64,
+    /// `(K + λI)⁻¹`, for the posterior variance (only when cautious).
+    inverse: Option<DMatrix<f64>>,
     /// `ρ`: how much of a simulated difference shows for real (1 unless
     /// calibrated).
     scale: f64,
@@ -375,6 +390,9 @@ impl Interpolating {
             sigma,
             ridge,
             calibrate: false,
+            caution: 0.0,
+            residual_scale: 0.0,
+            inverse: None,
             scale: 1.0,
             offset: 0.0,
             measured: Measured::default(),
@@ -390,6 +408,34 @@ impl Interpolating {
             calibrate: true,
             ..Interpolating::new(sigma, ridge)
         }
+    }
+
+    /// The cautious version: `F_C` lowered by `kappa` posterior standard
+    /// deviations of the residual (see the module docs).
+    pub fn cautious(sigma: f64, ridge: f64, kappa: f64) -> Self {
+        Interpolating {
+            caution: kappa,
+            ..Interpolating::new(sigma, ridge)
+        }
+    }
+
+    /// The `κ` [`ModelKind::Cautious`] uses: one standard deviation.
+    pub const DEFAULT_CAUTION: f64 = 1.0;
+
+    /// The residual's posterior standard deviation at `x` over `s` (0 at a
+    /// measured point, 1 far from all); 0 unless cautious.
+    fn uncertainty(&self, x: &[f64]) -> f64 {
+        let Some(inverse) = &self.inverse else {
+            return 0.0;
+        };
+        let k = DVector::from_iterator(
+            self.measured.points.len(),
+            self.measured
+                .points
+                .iter()
+                .map(|p| kernel(x, p, self.sigma)),
+        );
+        (1.0 - k.dot(&(inverse * &k))).max(0.0).sqrt()
     }
 
     /// The fitted `(ρ, b)`: `(1, 0)` unless calibrated.
@@ -446,10 +492,12 @@ impl Interpolating {
             .zip(&self.measured.simulated)
             .map(|(r, s)| r - (self.scale * s + self.offset))
             .collect();
+        self.residual_scale = (left.iter().map(|r| r * r).sum::<f64>() / n.max(1) as f64).sqrt();
         let r = DVector::from_vec(left);
         match k.cholesky() {
             Some(cholesky) => {
                 self.weights = cholesky.solve(&r).iter().copied().collect();
+                self.inverse = (self.caution > 0.0).then(|| cholesky.inverse());
                 self.fault =
                     (condition > MAX_CONDITION).then_some(Divergence::IllConditioned { condition });
             }
@@ -466,10 +514,10 @@ impl Interpolating {
 
 impl CorrectionModel for Interpolating {
     fn name(&self) -> &'static str {
-        if self.calibrate {
-            "calibrated"
-        } else {
-            "interpolating"
+        match (self.calibrate, self.caution > 0.0) {
+            (true, _) => "calibrated",
+            (false, true) => "cautious",
+            (false, false) => "interpolating",
         }
     }
 
@@ -481,12 +529,17 @@ impl CorrectionModel for Interpolating {
             .zip(&self.weights)
             .map(|(p, w)| w * kernel(x, p, self.sigma))
             .sum();
+        let doubt = if self.caution > 0.0 {
+            self.caution * self.residual_scale * self.uncertainty(x)
+        } else {
+            0.0
+        };
         // ρ = 1, b = 0 uncalibrated: ΔF is the kernels alone (and does not
         // depend on F_S, which may then be anything, even NaN).
         if self.calibrate {
-            (self.scale - 1.0) * simulated + self.offset + bumps
+            (self.scale - 1.0) * simulated + self.offset + bumps - doubt
         } else {
-            bumps
+            bumps - doubt
         }
     }
 
@@ -525,15 +578,19 @@ pub enum ModelKind {
     Interpolating,
     /// [`Interpolating::calibrated`] with [`Interpolating::DEFAULT_RIDGE`].
     Calibrated,
+    /// [`Interpolating::cautious`] with [`Interpolating::DEFAULT_RIDGE`] and
+    /// [`Interpolating::DEFAULT_CAUTION`].
+    Cautious,
 }
 
 impl ModelKind {
     /// Every model, the paper's first.
-    pub const ALL: [ModelKind; 4] = [
+    pub const ALL: [ModelKind; 5] = [
         ModelKind::Paper,
         ModelKind::Sequential,
         ModelKind::Interpolating,
         ModelKind::Calibrated,
+        ModelKind::Cautious,
     ];
 
     /// The model's name, as in configuration files.
@@ -543,6 +600,7 @@ impl ModelKind {
             ModelKind::Sequential => "sequential",
             ModelKind::Interpolating => "interpolating",
             ModelKind::Calibrated => "calibrated",
+            ModelKind::Cautious => "cautious",
         }
     }
 
@@ -562,6 +620,11 @@ impl ModelKind {
             ModelKind::Calibrated => Box::new(Interpolating::calibrated(
                 sigma,
                 Interpolating::DEFAULT_RIDGE,
+            )),
+            ModelKind::Cautious => Box::new(Interpolating::cautious(
+                sigma,
+                Interpolating::DEFAULT_RIDGE,
+                Interpolating::DEFAULT_CAUTION,
             )),
         }
     }
@@ -688,6 +751,32 @@ mod tests {
     }
 
     #[test]
+    fn cautious_matches_measured_points_and_doubts_the_rest() {
+        let mut cautious = Interpolating::cautious(0.3, Interpolating::DEFAULT_RIDGE, 1.0);
+        let mut plain = Interpolating::new(0.3, Interpolating::DEFAULT_RIDGE);
+        let points = spread_points();
+        round(&mut cautious, &points);
+        round(&mut plain, &points);
+        assert_eq!(cautious.name(), "cautious");
+        let residuals = &cautious.measured().residuals;
+        let rms = (residuals.iter().map(|r| r * r).sum::<f64>() / 4.0).sqrt();
+        for x in &points {
+            // The ridge leaves a posterior deviation of about sqrt(λ).
+            let error = (corrected(&cautious, x) - f_r(x)).abs();
+            assert!(error < 1e-3 * rms, "{x:?}: {error}");
+        }
+        // Far from every point: the kernels are ~0 and the doubt is one
+        // full residual scale.
+        let far = [40.0, 40.0];
+        let doubt = corrected(&plain, &far) - corrected(&cautious, &far);
+        assert!((doubt - rms).abs() < 1e-9 * rms, "{doubt} vs {rms}");
+        // Between: less than the full doubt.
+        let near = [0.12, 0.22];
+        let doubt = corrected(&plain, &near) - corrected(&cautious, &near);
+        assert!(doubt > 0.0 && doubt < rms, "{doubt} vs {rms}");
+    }
+
+    #[test]
     fn calibration_never_turns_the_simulation_upside_down() {
         let points = spread_points();
         let simulated: Vec<f64> = points.iter().map(|x| f_s(x)).collect();
@@ -753,6 +842,7 @@ mod tests {
             ModelKind::Sequential,
             ModelKind::Interpolating,
             ModelKind::Calibrated,
+            ModelKind::Cautious,
         ] {
             let mut model = kind.build(0.6);
             let peaks = converged_rounds(model.as_mut());

@@ -12,8 +12,8 @@
 //! - [`ga`]: the genetic algorithm of the paper's section IV;
 //! - [`correction`]: the correction function `ΔF` behind a trait: the
 //!   paper's literal kernel sum, a sequential variant, an interpolating
-//!   (solved) one and a calibrated (multi-fidelity) one, with divergence
-//!   detection;
+//!   (solved) one, a calibrated (multi-fidelity) one and a cautious one
+//!   (a lower confidence bound), with divergence detection;
 //! - [`evaluator`]: what scores candidates (simulation or reality profile,
 //!   a plain function), behind one trait;
 //! - [`interleave`]: Table I (interleaved simulated and real learning) and

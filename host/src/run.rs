@@ -140,8 +140,8 @@ pub struct RunConfig {
     pub real_count: usize,
     /// Kernel width of the correction, in the unit cube.
     pub sigma: f64,
-    /// The correction model: `paper`, `sequential`, `interpolating` or
-    /// `calibrated`.
+    /// The correction model: `paper`, `sequential`, `interpolating`,
+    /// `calibrated` or `cautious`.
     pub model: String,
     /// The simulation's environment (`nominal`, or a profile).
     pub simulation: String,
@@ -448,6 +448,8 @@ impl RunConfig {
                 doc: "The correction model: \"interpolating\" (the stable default: F_C = F_R \
                       at every measured point), \"calibrated\" (the same, on top of a fit \
                       F_R = rho F_S + b that carries the measured gap to gaits not measured), \
+                      \"cautious\" (interpolating, lowered by one posterior standard deviation \
+                      where nothing was measured), \
                       \"sequential\" (the paper's kernels added one at a time) or \"paper\" \
                       (Table I literally; diverges on a converged population, which the \
                       summary reports).",

@@ -212,7 +212,8 @@ pub fn table(methods: &[MethodResult], unit: &str) -> String {
     for m in methods {
         let best = mean_sd(&m.best_real).0;
         let ratio = |base: Option<f64>| match base {
-            Some(base) if base.abs() > 1e-12 => format!("{:.2}x", best / base),
+            // A ratio to a baseline that did not walk forwards means nothing.
+            Some(base) if base > 1e-12 => format!("{:.2}x", best / base),
             _ => "-".to_owned(),
         };
         let wins = real_only.map_or("-".to_owned(), |ro| {

@@ -207,6 +207,7 @@ const ORANGE: (u8, u8, u8) = (240, 140, 0);
 const MAGENTA: (u8, u8, u8) = (170, 40, 170);
 const BLUE: (u8, u8, u8) = (30, 60, 220);
 const BLACK: (u8, u8, u8) = (20, 20, 20);
+const CYAN: (u8, u8, u8) = (0, 170, 190);
 const GREEN: (u8, u8, u8) = (20, 160, 40);
 
 fn colour(method: Method) -> (u8, u8, u8) {
@@ -215,6 +216,7 @@ fn colour(method: Method) -> (u8, u8, u8) {
         Method::Interleaved(ModelKind::Sequential) => ORANGE,
         Method::Interleaved(ModelKind::Paper) => MAGENTA,
         Method::Interleaved(ModelKind::Calibrated) => BLACK,
+        Method::Interleaved(ModelKind::Cautious) => CYAN,
         Method::RealOnly => BLUE,
         Method::SimOnly => GREEN,
     }
@@ -336,7 +338,7 @@ pub fn write(
          Figures (no text in the images):\n\n\
          - `fig7.png` (Fig. 7): x = real trials spent, y = best real fitness found so far, mean \
          over seeds; interleaved with the interpolating correction bold red, sequential orange, \
-         paper magenta, calibrated black; real-only blue; sim-only's one measurement green (a level). \
+         paper magenta, calibrated black, cautious cyan; real-only blue; sim-only's one measurement green (a level). \
          Data: `fig7.csv`.\n\
          - `learning.png`: x = iteration, y = the interleaved learner's best F_C, mean over \
          seeds, same colours. Data: `learning.csv`.\n\n\

@@ -69,7 +69,7 @@ pub struct RobotArgs {
     #[arg(long, default_value_t = 0)]
     pub first_seed: u64,
     /// Correction models to compare (repeatable): paper, sequential,
-    /// interpolating, calibrated. [default: all]
+    /// interpolating, calibrated, cautious. [default: all]
     #[arg(long = "model", value_name = "MODEL", value_parser = model())]
     pub models: Vec<ModelKind>,
     /// The folder to write into (created; must be new or empty).
@@ -88,7 +88,7 @@ pub struct OneDArgs {
     #[arg(long, default_value_t = 0)]
     pub first_seed: u64,
     /// Correction models to compare (repeatable): paper, sequential,
-    /// interpolating, calibrated. [default: all; the figures use interpolating when it
+    /// interpolating, calibrated, cautious. [default: all; the figures use interpolating when it
     /// is compared, else the first]
     #[arg(long = "model", value_name = "MODEL", value_parser = model())]
     pub models: Vec<ModelKind>,
