@@ -73,6 +73,18 @@ impl Method {
     }
 }
 
+/// What a finished run's gaits measure, outside its budget.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Afterwards {
+    /// `F_R` of the returned individual `X*`.
+    pub returned_real: f64,
+    /// `F_S` of the returned individual `X*`.
+    pub returned_sim: f64,
+    /// The best gait measured within the budget, measured again (mean of
+    /// fresh trials; `NaN` when no real trial stood).
+    pub best_real_again: f64,
+}
+
 /// One method's results over every seed (each vector has one entry per
 /// seed, in seed order).
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -88,6 +100,8 @@ pub struct MethodResult {
     pub returned_real: Vec<f64>,
     /// `F_S` of the returned individual `X*`.
     pub returned_sim: Vec<f64>,
+    /// The best gait measured, measured again ([`Afterwards::best_real_again`]).
+    pub best_real_again: Vec<f64>,
     /// The best `F_R` measured so far after each real trial, in the order
     /// the trials ran.
     pub real_curves: Vec<Vec<f64>>,
@@ -111,6 +125,7 @@ impl MethodResult {
             best_real: Vec::new(),
             returned_real: Vec::new(),
             returned_sim: Vec::new(),
+            best_real_again: Vec::new(),
             real_curves: Vec::new(),
             learner_curves: Vec::new(),
             diverged: 0,
@@ -119,14 +134,14 @@ impl MethodResult {
         }
     }
 
-    /// Adds the run of `seed`, whose returned `X*` measured `returned_real`
-    /// for real and `returned_sim` in simulation.
-    pub fn push(&mut self, seed: u64, outcome: &Outcome, returned_real: f64, returned_sim: f64) {
+    /// Adds the run of `seed`, whose gaits measured `after` once it was over.
+    pub fn push(&mut self, seed: u64, outcome: &Outcome, after: Afterwards) {
         self.seeds.push(seed);
         self.best_real
             .push(outcome.best_real.as_ref().map_or(f64::NAN, |b| b.fitness));
-        self.returned_real.push(returned_real);
-        self.returned_sim.push(returned_sim);
+        self.returned_real.push(after.returned_real);
+        self.returned_sim.push(after.returned_sim);
+        self.best_real_again.push(after.best_real_again);
         self.real_curves.push(real_curve(outcome));
         self.learner_curves
             .push(outcome.history.iter().map(|r| r.best.fitness).collect());
@@ -184,7 +199,8 @@ fn mean_curve(curves: &[Vec<f64>]) -> Vec<f64> {
 }
 
 /// The results as a Markdown table: per method the real and simulated
-/// trials of one run; the best `F_R` measured within the budget, `F_R` and
+/// trials of one run; the best `F_R` measured within the budget, the same
+/// gait measured again, `F_R` and
 /// `F_S` of the returned `X*` and the gap `F_S(X*) - F_R(X*)` (mean ± sd
 /// over seeds); the ratio of the best-measured means to sim-only's and to
 /// real-only's (the speed-up); the seeds on which it did at least as well
@@ -200,10 +216,10 @@ pub fn table(methods: &[MethodResult], unit: &str) -> String {
         format!(" [{unit}]")
     };
     let mut out = format!(
-        "| method | real trials | sim trials | best F_R measured{unit} | F_R(X*){unit} | \
-         F_S(X*){unit} | gap F_S - F_R at X*{unit} | vs sim-only | vs real-only | \
-         seeds >= real-only | diverged |\n\
-         |---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n"
+        "| method | real trials | sim trials | best F_R measured{unit} | best again{unit} | \
+         F_R(X*){unit} | F_S(X*){unit} | gap F_S - F_R at X*{unit} | vs sim-only | \
+         vs real-only | seeds >= real-only | diverged |\n\
+         |---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n"
     );
     let cell = |values: &[f64]| {
         let (mean, sd) = mean_sd(values);
@@ -233,11 +249,12 @@ pub fn table(methods: &[MethodResult], unit: &str) -> String {
             .collect();
         let _ = writeln!(
             out,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {wins} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {wins} | {} |",
             m.method.name(),
             m.real_trials,
             m.sim_trials,
             cell(&m.best_real),
+            cell(&m.best_real_again),
             cell(&m.returned_real),
             cell(&m.returned_sim),
             cell(&gap),
@@ -337,11 +354,16 @@ mod tests {
         for seed in 0..2 {
             let mut out = outcome(&[&[100.0]]);
             out.best_real.as_mut().unwrap().fitness = 400.0;
-            interleaved.push(seed, &out, 380.0, 420.0);
+            let after = |returned_real, returned_sim| Afterwards {
+                returned_real,
+                returned_sim,
+                best_real_again: 90.0,
+            };
+            interleaved.push(seed, &out, after(380.0, 420.0));
             out.best_real.as_mut().unwrap().fitness = 100.0;
-            real_only.push(seed, &out, 100.0, 150.0);
+            real_only.push(seed, &out, after(100.0, 150.0));
             out.best_real.as_mut().unwrap().fitness = 200.0;
-            sim_only.push(seed, &out, 200.0, 650.0);
+            sim_only.push(seed, &out, after(200.0, 650.0));
         }
         let methods = [interleaved, real_only, sim_only];
         let text = table(&methods, "mm");

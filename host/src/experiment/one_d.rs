@@ -40,7 +40,7 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
-use super::comparison::{self, Method, MethodResult};
+use super::comparison::{self, Afterwards, Method, MethodResult};
 use super::plot::{self, Panel, Series};
 use crate::HostError;
 use crate::correction::ModelKind;
@@ -213,8 +213,19 @@ pub fn compare(config: &OneDConfig) -> Result<Comparison, HostError> {
         let mut r = MethodResult::new(method);
         for seed in config.first_seed..config.first_seed + config.seeds {
             let out = run_method(config, method, seed)?;
-            let x = space.to_values(&out.returned.x)[0];
-            r.push(seed, &out, f_real(x), f_sim(x));
+            let at = |x: &[f64]| space.to_values(x)[0];
+            let x = at(&out.returned.x);
+            // F_R has no noise: measured again, the best is what it was.
+            let best = out
+                .best_real
+                .as_ref()
+                .map_or(f64::NAN, |b| f_real(at(&b.x)));
+            let after = Afterwards {
+                returned_real: f_real(x),
+                returned_sim: f_sim(x),
+                best_real_again: best,
+            };
+            r.push(seed, &out, after);
         }
         results.push(r);
     }

@@ -24,20 +24,25 @@ use std::path::{Path, PathBuf};
 use fuzzy_nostd::Behaviour;
 use serde::Serialize;
 
-use super::comparison::{self, Method, MethodResult};
+use super::comparison::{self, Afterwards, Method, MethodResult};
 use super::plot::{self, Panel, Series};
 use crate::HostError;
 use crate::correction::ModelKind;
 use crate::evaluator::{Candidate, Evaluator};
-use crate::interleave::{EvaluationEvent, Observer, Role};
+use crate::interleave::{EvaluationEvent, Observer, Outcome, Role};
 use crate::run::RunConfig;
 use crate::seed::{Stream, trial_seed};
 use crate::space::SearchSpace;
 
-/// The seed word of the extra trials that measure a run's `X*` (the
-/// learner's own batches use generation and round numbers, and sim-only's
-/// final real trial `u64::MAX`).
+/// The seed word of the extra trials that measure a run's gaits after it
+/// (counting down from here; the learner's own batches use generation and
+/// round numbers, and sim-only's final real trial `u64::MAX`).
 const RETURNED: u64 = u64::MAX - 1;
+
+/// How many times the best gait measured within the budget is measured
+/// again after the run: a best of 40 noisy trials is an optimistic figure,
+/// the mean of fresh trials of the same gait is what a user gets.
+pub const REPEATS: u64 = 5;
 
 /// How the robot experiment is run.
 #[derive(Debug, Clone, PartialEq)]
@@ -87,7 +92,7 @@ impl RobotConfig {
     }
 
     /// Trials one seed costs, all methods together: `(simulated, real)`,
-    /// counting the two that measure each run's `X*`.
+    /// counting those that measure each run's gaits after it.
     pub fn trials_per_seed(&self) -> Result<(usize, usize), HostError> {
         let space = SearchSpace::from_schema(&self.behaviour.schema());
         let c = self.learner.interleave_config(&space)?;
@@ -99,7 +104,7 @@ impl RobotConfig {
         let runs = models + 2;
         Ok((
             (models + 1) * sim_run + runs,
-            (models + 1) * c.real_budget() + 1 + runs,
+            (models + 1) * c.real_budget() + 1 + runs * (1 + REPEATS as usize),
         ))
     }
 }
@@ -134,37 +139,82 @@ impl RobotComparison {
     }
 }
 
-/// Measures a run's returned `x` once with `evaluator` (a seed of its own),
-/// showing the trial to `observer` as the learner's are.
+/// Measures `x` `times` times with `evaluator` (seeds of their own: seed
+/// words `RETURNED - first ..`), showing the trials to `observer` as the
+/// learner's are; returns each fitness.
 fn measure(
     evaluator: &mut dyn Evaluator,
     role: Role,
     run: u64,
     x: &[f64],
+    (first, times): (u64, u64),
     observer: &mut dyn Observer,
-) -> Result<f64, HostError> {
+) -> Result<Vec<f64>, HostError> {
     let stream = match role {
         Role::Simulated => Stream::Simulated,
         Role::Real => Stream::Real,
     };
-    let seed = trial_seed(run, stream, RETURNED, 0);
+    let batch: Vec<Candidate<'_>> = (first..first + times)
+        .map(|k| Candidate {
+            x,
+            seed: trial_seed(run, stream, RETURNED - k, 0),
+        })
+        .collect();
     let label = evaluator.label();
-    let got = evaluator.evaluate(&[Candidate { x, seed }])?;
-    let evaluation = got.first().ok_or_else(|| HostError::Evaluator {
-        evaluator: label.clone(),
-        message: "returned no result for one candidate".to_owned(),
-    })?;
-    observer.evaluated(&[EvaluationEvent {
-        role,
-        evaluator: &label,
-        iteration: usize::MAX,
-        generation: usize::MAX,
-        individual: 0,
-        x,
-        seed,
-        evaluation,
-    }])?;
-    Ok(evaluation.fitness)
+    let got = evaluator.evaluate(&batch)?;
+    if got.len() != batch.len() {
+        return Err(HostError::Evaluator {
+            evaluator: label,
+            message: format!(
+                "returned {} results for {} candidates",
+                got.len(),
+                batch.len()
+            ),
+        });
+    }
+    let events: Vec<EvaluationEvent<'_>> = batch
+        .iter()
+        .zip(&got)
+        .enumerate()
+        .map(|(k, (c, evaluation))| EvaluationEvent {
+            role,
+            evaluator: &label,
+            iteration: usize::MAX,
+            generation: usize::MAX,
+            individual: k,
+            x,
+            seed: c.seed,
+            evaluation,
+        })
+        .collect();
+    observer.evaluated(&events)?;
+    Ok(got.iter().map(|e| e.fitness).collect())
+}
+
+/// What a finished run's gaits measure: its `X*` once each way, its best
+/// measured gait [`REPEATS`] more times for real.
+fn afterwards(
+    sim: &mut dyn Evaluator,
+    real: &mut dyn Evaluator,
+    run: u64,
+    outcome: &Outcome,
+    observer: &mut dyn Observer,
+) -> Result<Afterwards, HostError> {
+    let x = &outcome.returned.x;
+    let returned_real = measure(real, Role::Real, run, x, (0, 1), observer)?[0];
+    let returned_sim = measure(sim, Role::Simulated, run, x, (0, 1), observer)?[0];
+    let best_real_again = match &outcome.best_real {
+        Some(best) => {
+            let again = measure(real, Role::Real, run, &best.x, (1, REPEATS), observer)?;
+            super::mean_sd(&again).0
+        }
+        None => f64::NAN,
+    };
+    Ok(Afterwards {
+        returned_real,
+        returned_sim,
+        best_real_again,
+    })
 }
 
 /// Runs every method on every seed with `sim` (`F_S`) and `real` (`F_R`);
@@ -187,10 +237,8 @@ pub fn compare(
         .interleave_config(&space)?;
         for (method, result) in methods.iter().zip(&mut results) {
             let out = method.run(&learner, space.default_unit(), sim, real, observer)?;
-            let x = &out.returned.x;
-            let returned_real = measure(real, Role::Real, seed, x, observer)?;
-            let returned_sim = measure(sim, Role::Simulated, seed, x, observer)?;
-            result.push(seed, &out, returned_real, returned_sim);
+            let after = afterwards(sim, real, seed, &out, observer)?;
+            result.push(seed, &out, after);
         }
     }
     Ok(RobotComparison {
@@ -330,7 +378,10 @@ pub fn write(
          Made by `{command}`.\n\n\
          Simulation `{sim}`, real trials on `{real}`, {seeds} seeds; fitness in {unit} per trial \
          (walking: forward minus sideways distance in a 20 s trial; 0 after a fall). \
-         F_R(X*) and F_S(X*) measure each run's returned individual once more after the run.\n\n\
+         F_R(X*) and F_S(X*) measure each run's returned individual once more after the run; \
+         \"best again\" is the mean of {repeats} fresh real trials of the best gait measured \
+         within the budget (the one `gaitlab learn` writes as best-real.toml): a best of many noisy \
+         trials flatters, this is what the gait gives.\n\n\
          {table}\n\
          The paper (one run): interleaved 512 mm, real-only 130 mm (speed-up 3.94), \
          sim-only 668 mm in simulation and 488 mm for real (gap 180 mm).\n\n\
@@ -349,6 +400,7 @@ pub fn write(
         real = comparison.real,
         unit = comparison.unit(),
         learner = comparison.learner,
+        repeats = REPEATS,
     );
     files.push(write_text(dir, "README.md", &readme)?);
     Ok(files)
@@ -392,7 +444,7 @@ mod tests {
         let spent: (usize, usize) = comparison
             .methods
             .iter()
-            .map(|m| (m.sim_trials + 1, m.real_trials + 1))
+            .map(|m| (m.sim_trials + 1, m.real_trials + 1 + REPEATS as usize))
             .fold((0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
         assert_eq!(spent, (sim_trials, real_trials));
         for m in &comparison.methods {
