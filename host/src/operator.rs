@@ -139,15 +139,6 @@ pub fn write_trial_params(
     Ok(path)
 }
 
-/// How long a trial lasts, in s, with the default settings.
-pub fn trial_seconds(behaviour: Behaviour) -> f32 {
-    let settings = Settings::default();
-    match behaviour {
-        Behaviour::Walk => settings.walk_seconds,
-        Behaviour::Kick => settings.kick_seconds,
-    }
-}
-
 /// Real trials run and measured by a person at the keyboard.
 pub struct OperatorEvaluator<R, W> {
     behaviour: Behaviour,
@@ -179,7 +170,7 @@ impl<R: BufRead, W: Write> OperatorEvaluator<R, W> {
             dir: dir.to_owned(),
             done,
             total,
-            trial_seconds: trial_seconds(behaviour),
+            trial_seconds: Settings::default().trial_seconds(behaviour),
         }
     }
 

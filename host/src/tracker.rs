@@ -27,10 +27,11 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use fuzzy_nostd::Behaviour;
+use gaitlab_sim::Settings;
 
 use crate::HostError;
 use crate::evaluator::{Candidate, Evaluation, Evaluator};
-use crate::operator::{evaluation, parse_answer, trial_seconds, write_trial_params};
+use crate::operator::{evaluation, parse_answer, write_trial_params};
 
 /// The longest a tracker command may take for one trial.
 pub const TRACKER_TIMEOUT: Duration = Duration::from_secs(600);
@@ -73,7 +74,7 @@ impl TrackerEvaluator {
     fn one(&mut self, candidate: &Candidate<'_>) -> Result<Evaluation, HostError> {
         let number = self.done + 1;
         let path = write_trial_params(self.behaviour, &self.dir, number, candidate.x)?;
-        let seconds = trial_seconds(self.behaviour);
+        let seconds = Settings::default().trial_seconds(self.behaviour);
         let mut child = Command::new("sh")
             .arg("-c")
             .arg(&self.command)

@@ -60,10 +60,7 @@ pub fn lockstep_trial<T: Read + Write>(
     client
         .upload(slot, behaviour, values)
         .map_err(robot(format!("uploading the parameters to slot {slot}")))?;
-    let seconds = match behaviour {
-        Behaviour::Walk => settings.walk_seconds,
-        Behaviour::Kick => settings.kick_seconds,
-    };
+    let seconds = settings.trial_seconds(behaviour);
     let mut session = simulator.start(behaviour, environment, seed);
     client
         .hil_begin(slot, seconds)

@@ -45,10 +45,7 @@ impl Session {
         environment: &Environment,
         settings: Settings,
     ) -> Self {
-        let seconds = match behaviour {
-            Behaviour::Walk => settings.walk_seconds,
-            Behaviour::Kick => settings.kick_seconds,
-        };
+        let seconds = settings.trial_seconds(behaviour);
         let physics_dt = settings.physics_period_s();
         let substeps = settings.substeps();
         let start = scene.world.bodies[scene.robot.root].translation();

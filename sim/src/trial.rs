@@ -76,6 +76,14 @@ impl Settings {
         (1_000_000 + hz / 2) / hz
     }
 
+    /// How long a trial of `behaviour` lasts, in s.
+    pub fn trial_seconds(&self, behaviour: Behaviour) -> f32 {
+        match behaviour {
+            Behaviour::Walk => self.walk_seconds,
+            Behaviour::Kick => self.kick_seconds,
+        }
+    }
+
     /// The physics step, in s.
     pub fn physics_period_s(&self) -> f32 {
         1.0 / self.physics_hz.max(1) as f32

@@ -500,11 +500,7 @@ impl SerialRobot {
         client
             .stop()
             .with_context(|| format!("cannot stop the robot on {port}"))?;
-        let settings = Settings::default();
-        let seconds = match behaviour {
-            Behaviour::Walk => settings.walk_seconds,
-            Behaviour::Kick => settings.kick_seconds,
-        };
+        let seconds = Settings::default().trial_seconds(behaviour);
         let (_, wire_seconds) = super::robot::trial_length(seconds, &info)?;
         Ok(SerialRobot {
             port: port.to_owned(),

@@ -317,11 +317,7 @@ impl Robot {
             .with_context(|| {
                 format!("slot {slot} is empty: put a parameter set there with `gaitlab robot upload --slot {slot} FILE`")
             })?;
-        let settings = Settings::default();
-        let seconds = seconds.unwrap_or(match behaviour {
-            Behaviour::Walk => settings.walk_seconds,
-            Behaviour::Kick => settings.kick_seconds,
-        });
+        let seconds = seconds.unwrap_or(Settings::default().trial_seconds(behaviour));
         let (planned, wire_seconds) = trial_length(seconds, &info)?;
         let period_s = f64::from(info.period_us.max(1)) * 1e-6;
 
