@@ -17,6 +17,21 @@ pub mod one_d;
 pub mod plot;
 pub mod robot;
 
+use std::path::{Path, PathBuf};
+
+use crate::HostError;
+
+/// Writes `text` as `dir/name`; returns the path.
+fn write_text(dir: &Path, name: &str, text: &str) -> Result<PathBuf, HostError> {
+    let path = dir.join(name);
+    std::fs::write(&path, text).map_err(|source| HostError::Io {
+        action: "write experiment file",
+        path: path.clone(),
+        source,
+    })?;
+    Ok(path)
+}
+
 /// Mean and sample standard deviation (0 for fewer than two values).
 pub fn mean_sd(values: &[f64]) -> (f64, f64) {
     let n = values.len() as f64;

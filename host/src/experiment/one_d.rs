@@ -41,7 +41,8 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 
 use super::comparison::{self, Afterwards, Method, MethodResult};
-use super::plot::{self, Panel, Series};
+use super::plot::{self, BLUE, GREEN, GREY, MAGENTA, Panel, RED, Series};
+use super::write_text;
 use crate::HostError;
 use crate::correction::ModelKind;
 use crate::evaluator::FnEvaluator;
@@ -251,12 +252,6 @@ pub struct Report {
     pub files: Vec<PathBuf>,
 }
 
-const RED: (u8, u8, u8) = (220, 30, 30);
-const GREEN: (u8, u8, u8) = (20, 160, 40);
-const BLUE: (u8, u8, u8) = (30, 60, 220);
-const MAGENTA: (u8, u8, u8) = (170, 40, 170);
-const GREY: (u8, u8, u8) = (40, 40, 40);
-
 /// Writes the Fig. 2 and Fig. 3 analogues of one seed's run with `model`
 /// (PNG and CSV) into `dir`; returns the files.
 pub fn write_figures(
@@ -406,16 +401,6 @@ pub fn write_figures(
     plot::draw(&png, 900, 500, &[panel])?;
     files.push(png);
     Ok(files)
-}
-
-fn write_text(dir: &Path, name: &str, text: &str) -> Result<PathBuf, HostError> {
-    let path = dir.join(name);
-    std::fs::write(&path, text).map_err(|source| HostError::Io {
-        action: "write experiment file",
-        path: path.clone(),
-        source,
-    })?;
-    Ok(path)
 }
 
 /// Runs the comparison and writes into `dir` (which must exist and is not

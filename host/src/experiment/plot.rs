@@ -9,6 +9,23 @@ use plotters::prelude::*;
 
 use crate::HostError;
 
+/// The experiments' colours, as RGB (each figure's legend names them).
+pub const RED: (u8, u8, u8) = (220, 30, 30);
+/// Green.
+pub const GREEN: (u8, u8, u8) = (20, 160, 40);
+/// Blue.
+pub const BLUE: (u8, u8, u8) = (30, 60, 220);
+/// Magenta.
+pub const MAGENTA: (u8, u8, u8) = (170, 40, 170);
+/// Orange.
+pub const ORANGE: (u8, u8, u8) = (240, 140, 0);
+/// Cyan.
+pub const CYAN: (u8, u8, u8) = (0, 170, 190);
+/// Grey (points).
+pub const GREY: (u8, u8, u8) = (40, 40, 40);
+/// Near black.
+pub const BLACK: (u8, u8, u8) = (20, 20, 20);
+
 /// One curve or set of points.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Series {
@@ -73,12 +90,15 @@ pub fn draw(path: &Path, width: u32, height: u32, panels: &[Panel]) -> Result<()
             .plotting_area()
             .draw(&Rectangle::new(
                 [(x_lo, y_lo), (x_hi, y_hi)],
-                ShapeStyle::from(&BLACK.mix(0.6)).stroke_width(1),
+                ShapeStyle::from(&plotters::style::colors::BLACK.mix(0.6)).stroke_width(1),
             ))
             .map_err(|e| error(&e))?;
         if y_lo < 0.0 && y_hi > 0.0 {
             chart
-                .draw_series(LineSeries::new([(x_lo, 0.0), (x_hi, 0.0)], BLACK.mix(0.3)))
+                .draw_series(LineSeries::new(
+                    [(x_lo, 0.0), (x_hi, 0.0)],
+                    plotters::style::colors::BLACK.mix(0.3),
+                ))
                 .map_err(|e| error(&e))?;
         }
         for s in &panel.series {

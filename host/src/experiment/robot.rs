@@ -25,7 +25,8 @@ use fuzzy_nostd::Behaviour;
 use serde::Serialize;
 
 use super::comparison::{self, Afterwards, Method, MethodResult};
-use super::plot::{self, Panel, Series};
+use super::plot::{self, BLACK, BLUE, CYAN, GREEN, MAGENTA, ORANGE, Panel, RED, Series};
+use super::write_text;
 use crate::HostError;
 use crate::correction::ModelKind;
 use crate::evaluator::{Candidate, Evaluator};
@@ -250,14 +251,6 @@ pub fn compare(
     })
 }
 
-const RED: (u8, u8, u8) = (220, 30, 30);
-const ORANGE: (u8, u8, u8) = (240, 140, 0);
-const MAGENTA: (u8, u8, u8) = (170, 40, 170);
-const BLUE: (u8, u8, u8) = (30, 60, 220);
-const BLACK: (u8, u8, u8) = (20, 20, 20);
-const CYAN: (u8, u8, u8) = (0, 170, 190);
-const GREEN: (u8, u8, u8) = (20, 160, 40);
-
 fn colour(method: Method) -> (u8, u8, u8) {
     match method {
         Method::Interleaved(ModelKind::Interpolating) => RED,
@@ -268,16 +261,6 @@ fn colour(method: Method) -> (u8, u8, u8) {
         Method::RealOnly => BLUE,
         Method::SimOnly => GREEN,
     }
-}
-
-fn write_text(dir: &Path, name: &str, text: &str) -> Result<PathBuf, HostError> {
-    let path = dir.join(name);
-    std::fs::write(&path, text).map_err(|source| HostError::Io {
-        action: "write experiment file",
-        path: path.clone(),
-        source,
-    })?;
-    Ok(path)
 }
 
 /// Writes the figures of `comparison` into `dir`: `fig7.png` (best real
