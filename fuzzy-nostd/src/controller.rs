@@ -29,7 +29,7 @@
 //! the robot's motion but never throw a joint.
 
 use crate::Error;
-use crate::engine::{Defuzzifier, InputVariable, OutputVariable};
+use crate::engine::{Defuzzifier, InputVariable, OutputVariable, Weighting};
 use crate::joints::{JointSet, JointTargets};
 use crate::math;
 use crate::norm::SNorm;
@@ -103,7 +103,11 @@ pub(crate) fn targets_from(
 /// of the rule targets (term `i` is the target of the rule on input set `i`),
 /// its activation the strongest rule (`Maximum`, the gain model's `s`).
 pub(crate) fn target_output(targets: [f32; 3]) -> Result<OutputVariable<3>, Error> {
-    let mut output = OutputVariable::new(-1.6, 1.6, Defuzzifier::WeightedAverage);
+    let mut output = OutputVariable::new(
+        -1.6,
+        1.6,
+        Defuzzifier::WeightedAverage(Weighting::TakagiSugeno),
+    );
     output.aggregation = Some(SNorm::Maximum);
     for value in targets {
         output.add_term(Term::Constant { value })?;

@@ -33,6 +33,15 @@ pub enum Error {
         /// The output's index.
         output: usize,
     },
+    /// A rule uses an operator its rule block does not have (FLL's `none`):
+    /// `AND` without conjunction, `OR` without disjunction, or a conclusion
+    /// on an output with an integral defuzzifier without implication.
+    MissingOperator {
+        /// Which operator (`"conjunction"`, `"disjunction"`, `"implication"`).
+        operator: &'static str,
+    },
+    /// A rule concludes nothing.
+    MissingConclusion,
     /// `evaluate` was given a slice of the wrong length.
     WrongLength {
         /// Which slice (`"inputs"` or `"outputs"`).
@@ -98,6 +107,11 @@ impl fmt::Display for Error {
                 f,
                 "output {output} has an integral defuzzifier but no aggregation operator"
             ),
+            Error::MissingOperator { operator } => write!(
+                f,
+                "a rule needs a {operator} operator and its rule block has none"
+            ),
+            Error::MissingConclusion => write!(f, "a rule concludes nothing"),
             Error::WrongLength {
                 what,
                 expected,

@@ -9,9 +9,10 @@
 //! `math.rs`).
 //!
 //! It holds:
-//! - [`engine`]: a fixed-capacity fuzzy inference engine (Mamdani with
-//!   centroid defuzzification, zero-order Takagi-Sugeno) with fuzzylite's
-//!   [`term`]s and [`norm`]s;
+//! - [`engine`]: a fixed-capacity fuzzy inference engine (Mamdani,
+//!   Takagi-Sugeno, Tsukamoto and hybrids) with fuzzylite's semantics and its
+//!   [`term`]s, [`norm`]s and [`hedge`]s, enough to run fuzzylite's example
+//!   controllers (read from FLL on the host by the `gaitlab-fll` crate);
 //! - [`walk`] and [`kick`]: the paper's walking and kicking controllers,
 //!   rule bases on that engine, behind the [`Controller`] trait;
 //! - [`schema`]: each controller's tunable parameters with bounds, defaults
@@ -39,6 +40,7 @@
 pub mod controller;
 pub mod engine;
 mod error;
+pub mod hedge;
 pub mod joints;
 pub mod kick;
 mod math;

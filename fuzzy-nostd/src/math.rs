@@ -48,6 +48,24 @@ pub(crate) fn exp(x: f32) -> f32 {
     libm::expf(x)
 }
 
+/// `cos(x)`, `x` in radians (the [`crate::term::Term::Cosine`] term).
+#[inline]
+pub(crate) fn cos(x: f32) -> f32 {
+    libm::cosf(x)
+}
+
+/// The natural logarithm (Tsukamoto's inverse sigmoid).
+#[inline]
+pub(crate) fn ln(x: f32) -> f32 {
+    libm::logf(x)
+}
+
+/// The square root (ellipse and arc terms, some hedges); NaN below 0.
+#[inline]
+pub(crate) fn sqrt(x: f32) -> f32 {
+    libm::sqrtf(x)
+}
+
 /// Largest integer not greater than `x`.
 #[inline]
 pub(crate) fn floor(x: f32) -> f32 {

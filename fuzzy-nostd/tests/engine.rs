@@ -4,6 +4,7 @@
 use fuzzy_nostd::Error;
 use fuzzy_nostd::engine::{
     Antecedent, Defuzzifier, Engine, Inference, InputVariable, Operators, OutputVariable, Rule,
+    Weighting,
 };
 use fuzzy_nostd::term::Term;
 use proptest::prelude::*;
@@ -24,7 +25,11 @@ fn small() -> Small {
     })
     .unwrap();
     engine.add_input(x).unwrap();
-    let mut y = OutputVariable::new(0.0, 1.0, Defuzzifier::WeightedAverage);
+    let mut y = OutputVariable::new(
+        0.0,
+        1.0,
+        Defuzzifier::WeightedAverage(Weighting::TakagiSugeno),
+    );
     y.add_term(Term::Constant { value: 0.25 }).unwrap();
     y.add_term(Term::Constant { value: 0.75 }).unwrap();
     engine.add_output(y).unwrap();

@@ -8,6 +8,7 @@
 
 use fuzzy_nostd::engine::{
     Antecedent, Defuzzifier, Engine, Inference, InputVariable, Operators, OutputVariable, Rule,
+    Weighting,
 };
 use fuzzy_nostd::norm::{SNorm, TNorm};
 use fuzzy_nostd::term::Term;
@@ -227,9 +228,9 @@ fn constants(values: &[f32]) -> Vec<Term> {
 fn fixture_engine(name: &str) -> TestEngine {
     let zadeh = Operators::default();
     let product = Operators {
-        conjunction: TNorm::AlgebraicProduct,
-        disjunction: SNorm::AlgebraicSum,
-        implication: TNorm::AlgebraicProduct,
+        conjunction: Some(TNorm::AlgebraicProduct),
+        disjunction: Some(SNorm::AlgebraicSum),
+        implication: Some(TNorm::AlgebraicProduct),
     };
     match name {
         "ts_minmax" => {
@@ -237,7 +238,7 @@ fn fixture_engine(name: &str) -> TestEngine {
             let z = output(
                 -1.0,
                 2.0,
-                Defuzzifier::WeightedAverage,
+                Defuzzifier::WeightedAverage(Weighting::TakagiSugeno),
                 &constants(&[-1.0, 0.5, 2.0]),
             );
             e.add_output(z).unwrap();
@@ -255,7 +256,7 @@ fn fixture_engine(name: &str) -> TestEngine {
             let mut z = output(
                 -1.0,
                 2.0,
-                Defuzzifier::WeightedSum,
+                Defuzzifier::WeightedSum(Weighting::TakagiSugeno),
                 &constants(&[-1.0, 0.5]),
             );
             z.aggregation = Some(SNorm::Maximum);
