@@ -1,7 +1,8 @@
 //! The only door to transcendental functions in this crate.
 //!
 //! Every call goes to the pure-Rust `libm` crate built with soft floats, or,
-//! for the oscillator's sine, to the f32-only [`sin_turns`] below (libm's
+//! for the oscillator's sine and the cosine term, to the f32-only
+//! [`sin_turns`] below (libm's
 //! `sinf` works in f64, which the Cortex-M4F emulates), so that the host and
 //! the Cortex-M4F compute the same bits. Never use the
 //! `f32` inherent methods (`sin`, `exp`, ...) here: with `std` they resolve to
@@ -48,10 +49,11 @@ pub(crate) fn exp(x: f32) -> f32 {
     libm::expf(x)
 }
 
-/// `cos(x)`, `x` in radians (the [`crate::term::Term::Cosine`] term).
+/// `cos(2 pi turns)`, as [`sin_turns`] a quarter turn later: f32 only, and
+/// about 5 KiB less flash than `libm::cosf` (which works in f64).
 #[inline]
-pub(crate) fn cos(x: f32) -> f32 {
-    libm::cosf(x)
+pub(crate) fn cos_turns(turns: f32) -> f32 {
+    sin_turns(turns + 0.25)
 }
 
 /// The natural logarithm (Tsukamoto's inverse sigmoid).

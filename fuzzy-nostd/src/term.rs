@@ -348,7 +348,8 @@ impl Term {
             Term::Cosine { center, width } => {
                 let within = x >= center - 0.5 * width && x <= center + 0.5 * width;
                 if x.is_finite() && within {
-                    0.5 * (1.0 + math::cos(2.0 / width * core::f32::consts::PI * (x - center)))
+                    // fuzzylite: 0.5 (1 + cos(2 / width * pi * (x - center))).
+                    0.5 * (1.0 + math::cos_turns((x - center) / width))
                 } else {
                     0.0
                 }

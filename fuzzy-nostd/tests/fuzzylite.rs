@@ -10,6 +10,7 @@ use fuzzy_nostd::engine::{
     Antecedent, Defuzzifier, Engine, Inference, InputVariable, Operators, OutputVariable, Rule,
     Weighting,
 };
+use fuzzy_nostd::hedge::Hedge;
 use fuzzy_nostd::norm::{SNorm, TNorm};
 use fuzzy_nostd::term::Term;
 
@@ -83,23 +84,91 @@ fn term(kind: &str, p: &[f32]) -> Term {
         ("Sigmoid", &[inflection, slope]) => Term::Sigmoid { inflection, slope },
         ("Spike", &[center, width]) => Term::Spike { center, width },
         ("Constant", &[value]) => Term::Constant { value },
+        ("ZShape", &[start, end]) => Term::ZShape { start, end },
+        ("SShape", &[start, end]) => Term::SShape { start, end },
+        ("PiShape", &[a, b, c, d]) => Term::PiShape {
+            bottom_left: a,
+            top_left: b,
+            top_right: c,
+            bottom_right: d,
+        },
+        ("Cosine", &[center, width]) => Term::Cosine { center, width },
+        ("Concave", &[inflection, end]) => Term::Concave { inflection, end },
+        ("SemiEllipse", &[start, end]) => Term::SemiEllipse { start, end },
+        ("Arc", &[start, end]) => Term::Arc { start, end },
+        ("Binary", &[start, direction]) => Term::Binary { start, direction },
+        ("GaussianProduct", &[mean_a, standard_deviation_a, mean_b, standard_deviation_b]) => {
+            Term::GaussianProduct {
+                mean_a,
+                standard_deviation_a,
+                mean_b,
+                standard_deviation_b,
+            }
+        }
+        ("SigmoidProduct", &[left, rising, falling, right]) => Term::SigmoidProduct {
+            left,
+            rising,
+            falling,
+            right,
+        },
+        ("SigmoidDifference", &[left, rising, falling, right]) => Term::SigmoidDifference {
+            left,
+            rising,
+            falling,
+            right,
+        },
         _ => panic!("the test does not know the term {kind} {p:?}"),
     }
+}
+
+/// A `term` or `tsukamoto` row: the term and the point after `@`.
+fn term_at(row: &Row<'_>) -> (Term, f32) {
+    let (kind, rest) = row.args.split_first().expect("term kind");
+    let at = rest.iter().position(|w| *w == "@").expect("`@ x`");
+    let params: Vec<f32> = rest[..at].iter().map(|w| number(w)).collect();
+    (term(kind, &params), number(rest[at + 1]))
 }
 
 #[test]
 fn every_term_matches_fuzzylite() {
     let rows = rows("term");
     for row in &rows {
-        let (kind, rest) = row.args.split_first().expect("term kind");
-        let at = rest.iter().position(|w| *w == "@").expect("`@ x`");
-        let params: Vec<f32> = rest[..at].iter().map(|w| number(w)).collect();
-        let x = number(rest[at + 1]);
-        let got = term(kind, &params).membership(x);
-        assert_close(row, got, row.expected[0], 2e-6);
+        let (term, x) = term_at(row);
+        // The cosine is the f32 polynomial of `sin_turns` (error below 3e-7).
+        assert_close(row, term.membership(x), row.expected[0], 2e-6);
     }
-    // 20 shapes, 23 points each, in the fixture.
-    assert_eq!(rows.len(), 20 * 23);
+    // 34 shapes, 23 points each, in the fixture.
+    assert_eq!(rows.len(), 34 * 23);
+}
+
+#[test]
+fn every_tsukamoto_inverse_matches_fuzzylite() {
+    let rows = rows("tsukamoto");
+    for row in &rows {
+        let (term, y) = term_at(row);
+        let expected = row.expected[0];
+        let got = term.tsukamoto(y);
+        if expected.is_infinite() {
+            assert_eq!(got, expected, "fixture line {}", row.line);
+        } else {
+            assert_close(row, got, expected, 2e-6);
+        }
+    }
+    assert_eq!(rows.len(), 8 * 8);
+}
+
+#[test]
+fn every_hedge_matches_fuzzylite() {
+    for row in &rows("hedge") {
+        let [name, x] = row.args[..] else {
+            panic!("bad row {}", row.line)
+        };
+        let hedge = Hedge::ALL
+            .into_iter()
+            .find(|h| h.name() == name.to_lowercase())
+            .expect("a hedge of the fixture");
+        assert_close(row, hedge.apply(number(x)), row.expected[0], 1e-6);
+    }
 }
 
 fn tnorm(name: &str) -> TNorm {

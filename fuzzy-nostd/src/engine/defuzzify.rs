@@ -12,13 +12,17 @@ fn midpoint(minimum: f32, dx: f32, i: u16) -> f32 {
     minimum + (f32::from(i) + 0.5) * dx
 }
 
+/// The fuzzy set an integral defuzzifier samples. A trait object, so that
+/// one copy of the defuzzifiers serves every engine type (flash on the robot).
+type FuzzySet<'a> = &'a dyn Fn(f32) -> f32;
+
 /// The samples `(x, mu(x))` of an integral defuzzifier.
-fn samples(
-    mu: &impl Fn(f32) -> f32,
+fn samples<'a>(
+    mu: FuzzySet<'a>,
     minimum: f32,
     maximum: f32,
     resolution: u16,
-) -> impl Iterator<Item = (f32, f32)> + '_ {
+) -> impl Iterator<Item = (f32, f32)> + 'a {
     let dx = (maximum - minimum) / f32::from(resolution);
     (0..resolution).map(move |i| {
         let x = midpoint(minimum, dx, i);
@@ -28,9 +32,10 @@ fn samples(
 
 /// An integral defuzzifier of the fuzzy set `mu` over `[minimum, maximum]`;
 /// NaN for a weighted defuzzifier (those are not integrals).
+#[inline(never)]
 pub(crate) fn integral(
     defuzzifier: Defuzzifier,
-    mu: impl Fn(f32) -> f32,
+    mu: FuzzySet<'_>,
     minimum: f32,
     maximum: f32,
 ) -> f32 {
@@ -38,22 +43,22 @@ pub(crate) fn integral(
         Defuzzifier::Centroid { resolution } => {
             let mut area = 0.0f32;
             let mut moment = 0.0f32;
-            for (x, y) in samples(&mu, minimum, maximum, resolution) {
+            for (x, y) in samples(mu, minimum, maximum, resolution) {
                 area += y;
                 moment += x * y;
             }
             moment / area
         }
-        Defuzzifier::Bisector { resolution } => bisector(&mu, minimum, maximum, resolution),
+        Defuzzifier::Bisector { resolution } => bisector(mu, minimum, maximum, resolution),
         Defuzzifier::MeanOfMaximum { resolution } => {
-            let (sum, count) = maxima(&mu, minimum, maximum, resolution)
+            let (sum, count) = maxima(mu, minimum, maximum, resolution)
                 .fold((0.0f32, 0u16), |(sum, count), x| (sum + x, count + 1));
             sum / f32::from(count)
         }
-        Defuzzifier::SmallestOfMaximum { resolution } => maxima(&mu, minimum, maximum, resolution)
+        Defuzzifier::SmallestOfMaximum { resolution } => maxima(mu, minimum, maximum, resolution)
             .next()
             .unwrap_or(f32::NAN),
-        Defuzzifier::LargestOfMaximum { resolution } => maxima(&mu, minimum, maximum, resolution)
+        Defuzzifier::LargestOfMaximum { resolution } => maxima(mu, minimum, maximum, resolution)
             .last()
             .unwrap_or(f32::NAN),
         Defuzzifier::WeightedAverage(_) | Defuzzifier::WeightedSum(_) => f32::NAN,
@@ -62,12 +67,12 @@ pub(crate) fn integral(
 
 /// The samples `x` (ascending) where `mu` is highest and above 0; none when
 /// some sample is NaN (numpy's `max` is NaN then, and nothing equals it).
-fn maxima(
-    mu: &impl Fn(f32) -> f32,
+fn maxima<'a>(
+    mu: FuzzySet<'a>,
     minimum: f32,
     maximum: f32,
     resolution: u16,
-) -> impl Iterator<Item = f32> + '_ {
+) -> impl Iterator<Item = f32> + 'a {
     let highest = samples(mu, minimum, maximum, resolution)
         .fold(f32::NEG_INFINITY, |m, (_, y)| nan_max(m, y));
     samples(mu, minimum, maximum, resolution)
@@ -77,7 +82,7 @@ fn maxima(
 
 /// fuzzylite's Bisector: the mean of the samples where the cumulative area
 /// (NaN counted as 0) is nearest to half the total.
-fn bisector(mu: &impl Fn(f32) -> f32, minimum: f32, maximum: f32, resolution: u16) -> f32 {
+fn bisector(mu: FuzzySet<'_>, minimum: f32, maximum: f32, resolution: u16) -> f32 {
     let finite = |y: f32| if y.is_nan() { 0.0 } else { y };
     let total = samples(mu, minimum, maximum, resolution).fold(0.0f32, |a, (_, y)| a + finite(y));
     let distances = || {

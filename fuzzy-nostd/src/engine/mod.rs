@@ -156,16 +156,19 @@ impl<
     /// An empty engine whose first rule block has the given operators
     /// (with `BLOCKS = 0` it has no block, and refuses every rule).
     pub fn new(operators: Operators) -> Self {
-        let mut blocks = Vec::new();
-        let _ = blocks.push(RuleBlock {
-            operators,
-            first_rule: 0,
-        });
+        let mut engine = Self::without_blocks();
+        let _ = engine.add_block(operators);
+        engine
+    }
+
+    /// An empty engine without rule blocks: [`Engine::add_block`] starts
+    /// the first (for readers that meet the operators after the variables).
+    pub const fn without_blocks() -> Self {
         Engine {
             inputs: Vec::new(),
             outputs: Vec::new(),
             rules: Vec::new(),
-            blocks,
+            blocks: Vec::new(),
             pool: Vec::new(),
         }
     }
@@ -528,7 +531,7 @@ impl<
                     }
                     y
                 };
-                defuzzify::integral(integral, mu, variable.minimum, variable.maximum)
+                defuzzify::integral(integral, &mu, variable.minimum, variable.maximum)
             }
         }
     }

@@ -16,6 +16,9 @@
 //! - `gaitlab robot --port PATH info | list | upload | download | erase |
 //!   run | stop`: the robot's motion table over the serial link;
 //!   `gaitlab robot emulate`: a simulated robot behind a pseudo-terminal.
+//! - `gaitlab fuzzy eval FILE.fll` / `gaitlab fuzzy export FILE.fll`: a
+//!   fuzzylite (FLL) controller on fuzzy-nostd's engine, evaluated over rows
+//!   from standard input, or printed back as FLL.
 
 #![forbid(unsafe_code)]
 
@@ -55,6 +58,9 @@ enum Command {
     /// Talk to a robot over its serial link (info, list, upload, download,
     /// erase, run, stop), or emulate one on a pseudo-terminal.
     Robot(commands::robot::Args),
+    /// Run a fuzzylite (FLL) controller on fuzzy-nostd's engine: evaluate it
+    /// on rows of inputs from standard input, or print it back as FLL.
+    Fuzzy(commands::fuzzy::Args),
 }
 
 /// Runs the command; an error is printed as one `error: ...` line with its
@@ -76,6 +82,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Trial(args) => commands::trial::run(&args),
         Command::Experiment(args) => commands::experiment::run(&args),
         Command::Robot(args) => commands::robot::run(&args),
+        Command::Fuzzy(args) => commands::fuzzy::run(&args),
     }
 }
 

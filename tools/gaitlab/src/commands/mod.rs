@@ -1,6 +1,7 @@
 //! The subcommands, one module each: an `Args` struct and a `run` function.
 
 pub mod experiment;
+pub mod fuzzy;
 pub mod learn;
 pub mod params;
 pub mod robot;
