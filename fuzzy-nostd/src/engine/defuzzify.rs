@@ -65,8 +65,16 @@ pub(crate) fn integral(
     }
 }
 
-/// The samples `x` (ascending) where `mu` is highest and above 0; none when
-/// some sample is NaN (numpy's `max` is NaN then, and nothing equals it).
+/// How far below the highest sample a sample still counts as a maximum:
+/// fuzzylite's C++ `Op::isEq` tolerance (`macheps`). pyfuzzylite compares
+/// exactly in f64; in f32, samples that are equal in exact arithmetic (the
+/// two midpoints either side of a symmetric peak) come out a few units in
+/// the last place apart, and exact comparison would keep only one of them.
+const MAXIMUM_TOLERANCE: f32 = 1e-6;
+
+/// The samples `x` (ascending) where `mu` is highest (within
+/// [`MAXIMUM_TOLERANCE`]) and above 0; none when some sample is NaN
+/// (numpy's `max` is NaN then, and nothing equals it).
 fn maxima<'a>(
     mu: FuzzySet<'a>,
     minimum: f32,
@@ -76,7 +84,7 @@ fn maxima<'a>(
     let highest = samples(mu, minimum, maximum, resolution)
         .fold(f32::NEG_INFINITY, |m, (_, y)| nan_max(m, y));
     samples(mu, minimum, maximum, resolution)
-        .filter(move |&(_, y)| y > 0.0 && y == highest)
+        .filter(move |&(_, y)| y > 0.0 && highest - y < MAXIMUM_TOLERANCE)
         .map(|(x, _)| x)
 }
 
