@@ -32,8 +32,14 @@ pub const SNORMS: &[(&str, SNorm)] = &[
     ("UnboundedSum", SNorm::UnboundedSum),
 ];
 
+/// An integral defuzzifier from its resolution.
+pub type IntegralBuilder = fn(u16) -> Defuzzifier;
+
+/// A weighted defuzzifier from its weighting.
+pub type WeightedBuilder = fn(Weighting) -> Defuzzifier;
+
 /// The integral defuzzifiers by FLL name, each from its resolution.
-pub const INTEGRAL_DEFUZZIFIERS: &[(&str, fn(u16) -> Defuzzifier)] = &[
+pub const INTEGRAL_DEFUZZIFIERS: &[(&str, IntegralBuilder)] = &[
     ("Bisector", |resolution| Defuzzifier::Bisector {
         resolution,
     }),
@@ -52,7 +58,7 @@ pub const INTEGRAL_DEFUZZIFIERS: &[(&str, fn(u16) -> Defuzzifier)] = &[
 ];
 
 /// The weighted defuzzifiers by FLL name, each from its weighting.
-pub const WEIGHTED_DEFUZZIFIERS: &[(&str, fn(Weighting) -> Defuzzifier)] = &[
+pub const WEIGHTED_DEFUZZIFIERS: &[(&str, WeightedBuilder)] = &[
     ("WeightedAverage", Defuzzifier::WeightedAverage),
     ("WeightedSum", Defuzzifier::WeightedSum),
 ];

@@ -28,6 +28,9 @@ pub enum Step {
     /// The firmware's golden checks in QEMU (installing QEMU if missing):
     /// what `cargo xtask golden` runs after the golden tests.
     FirmwareGolden,
+    /// `cargo xtask fuzzylite`: fuzzylite's example suite (about 40 s;
+    /// installs pyfuzzylite under `target/` once, offline after that).
+    Fuzzylite,
 }
 
 /// Everything CI runs, in this order; `.ci/run` runs `cargo xtask ci`, which
@@ -45,6 +48,7 @@ pub const CI: &[Step] = &[
         "warnings",
     ]),
     Step::Cargo(&["test", "--workspace"]),
+    Step::Fuzzylite,
     Step::NoStdBuilds,
     Step::FirmwareCargo(&["fmt", "--check"]),
     Step::FirmwareCargo(&["clippy", "--all-targets", "--", "-D", "warnings"]),
@@ -61,6 +65,8 @@ enum Action {
     FirmwareCargo(Vec<String>),
     /// See [`Step::FirmwareGolden`].
     FirmwareGolden,
+    /// See [`Step::Fuzzylite`].
+    Fuzzylite,
 }
 
 /// A concrete step and its one-line name, as printed in the header and summary.
@@ -158,6 +164,10 @@ fn plan(root: &Path) -> Result<Vec<Planned>> {
                 label: "firmware golden checks in QEMU mps2-an386".to_string(),
                 action: Action::FirmwareGolden,
             }),
+            Step::Fuzzylite => plan.push(Planned {
+                label: "fuzzylite's example suite (cargo xtask fuzzylite)".to_string(),
+                action: Action::Fuzzylite,
+            }),
         }
     }
     Ok(plan)
@@ -213,6 +223,7 @@ fn execute(root: &Path, step: &Planned) -> Result<()> {
             crate::run(command, &step.label)
         }
         Action::FirmwareGolden => crate::firmware::golden(root),
+        Action::Fuzzylite => crate::fuzzylite::run(root),
     }
 }
 
@@ -293,6 +304,7 @@ mod tests {
             ]
         );
         assert!(matches!(CI.first(), Some(Step::EnsureRobotTarget)));
+        assert!(CI.iter().any(|s| matches!(s, Step::Fuzzylite)));
         assert!(matches!(CI.last(), Some(Step::FirmwareGolden)));
     }
 

@@ -8,6 +8,8 @@
 //! - `cargo xtask bench firmware`: the firmware's flash, RAM and
 //!   instructions per tick in QEMU.
 //! - `cargo xtask bench [NAME]` runs one benchmark of [`BENCHES`], or lists them.
+//! - `cargo xtask fuzzylite`: fuzzy-nostd against fuzzylite's example suite
+//!   ([`fuzzylite`]), installing pyfuzzylite under `target/` if missing.
 //!
 //! Everything is driven through `std::process::Command`; every command runs
 //! from the workspace root, whatever the caller's directory.
@@ -16,6 +18,7 @@
 
 mod ci;
 mod firmware;
+mod fuzzylite;
 mod workspace;
 
 use std::ffi::OsString;
@@ -83,7 +86,8 @@ enum Task {
     ///
     /// Ensures the rustup target thumbv7em-none-eabihf, then runs
     /// `cargo fmt --all --check`, `cargo clippy --workspace --all-targets -- -D warnings`,
-    /// `cargo test --workspace`, builds every `#![no_std]` workspace package for
+    /// `cargo test --workspace`, `cargo xtask fuzzylite` (fuzzylite's example
+    /// suite), builds every `#![no_std]` workspace package for
     /// thumbv7em-none-eabihf with `--no-default-features`, then checks firmware/
     /// (`cargo fmt --check`, `cargo clippy`) and runs its golden checks in QEMU.
     Ci,
@@ -105,6 +109,11 @@ enum Task {
         #[arg(last = true)]
         harness_args: Vec<String>,
     },
+    /// Check fuzzy-nostd against fuzzylite's own examples: every row of the
+    /// 61 `.fll`/`.fld` pairs shipped in pyfuzzylite (installed into
+    /// target/fuzzylite-venv if missing), within 1e-3 absolute or relative;
+    /// prints a table per example and fails if a supported example fails.
+    Fuzzylite,
 }
 
 /// Runs the task; prints an error as one plain line (no backtrace, even with
@@ -115,6 +124,7 @@ fn main() -> ExitCode {
         Task::Ci => ci::run(&root),
         Task::Golden { bless, firmware } => golden(&root, bless, firmware),
         Task::Bench { name, harness_args } => bench(&root, name.as_deref(), &harness_args),
+        Task::Fuzzylite => fuzzylite::run(&root),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
