@@ -178,3 +178,148 @@ proptest! {
         prop_assert!(out[0].value.is_nan() || (0.0..=1.0).contains(&out[0].value));
     }
 }
+
+/// An engine over one input on [0, 1] (`low` and `high` ramps) with one
+/// Takagi-Sugeno output, in a block with the given operators.
+fn sugeno(operators: Operators, lock_previous: bool) -> Engine<1, 1, 2, 4, 8, 2, 2, 8> {
+    let mut engine = Engine::new(operators);
+    let mut x = InputVariable::new(0.0, 1.0);
+    x.add_term(Term::Ramp {
+        start: 0.5,
+        end: 0.0,
+    })
+    .unwrap();
+    x.add_term(Term::Ramp {
+        start: 0.5,
+        end: 1.0,
+    })
+    .unwrap();
+    engine.add_input(x).unwrap();
+    let coefficients = engine.add_pool_values(&[2.0, 1.0]).unwrap();
+    let mut y = OutputVariable::new(0.0, 4.0, Defuzzifier::WeightedAverage(Weighting::Automatic));
+    y.lock_previous = lock_previous;
+    y.add_term(Term::Constant { value: 0.5 }).unwrap();
+    y.add_term(Term::Linear { coefficients }).unwrap();
+    engine.add_output(y).unwrap();
+    engine
+}
+
+#[test]
+fn a_rule_needs_the_operators_its_block_lacks() {
+    let none = Operators {
+        conjunction: None,
+        disjunction: None,
+        implication: None,
+    };
+    let mut engine = sugeno(none, false);
+    let both = Antecedent::is(0, 0).and(Antecedent::is(0, 1));
+    assert_eq!(
+        engine.add_rule(Rule::new(both, 0, 0)),
+        Err(Error::MissingOperator {
+            operator: "conjunction"
+        })
+    );
+    let either = Antecedent::is(0, 0).or(Antecedent::is(0, 1));
+    assert_eq!(
+        engine.add_rule(Rule::new(either, 0, 0)),
+        Err(Error::MissingOperator {
+            operator: "disjunction"
+        })
+    );
+    let nothing = Rule::with_conclusions(Antecedent::is(0, 0), []).unwrap();
+    assert_eq!(engine.add_rule(nothing), Err(Error::MissingConclusion));
+    // A weighted output needs no implication.
+    assert_eq!(
+        engine.add_rule(Rule::new(Antecedent::is(0, 0), 0, 0)),
+        Ok(())
+    );
+}
+
+#[test]
+fn a_pool_term_outside_the_pool_is_refused() {
+    let mut engine = Engine::<1, 1, 2, 2, 4, 1, 1, 4>::new(Operators::default());
+    let mut x = InputVariable::new(0.0, 1.0);
+    let points = fuzzy_nostd::term::Span { start: 2, len: 4 };
+    x.add_term(Term::Discrete { points }).unwrap();
+    assert_eq!(
+        engine.add_input(x),
+        Err(Error::UnknownReference {
+            what: "value of the term pool",
+            index: 6,
+            available: 0
+        })
+    );
+    assert_eq!(
+        engine.add_pool_values(&[0.0; 5]),
+        Err(Error::CapacityExceeded {
+            what: "values in the term pool",
+            capacity: 4
+        })
+    );
+}
+
+#[test]
+fn linear_terms_read_the_inputs_and_lock_previous_holds_the_last_value() {
+    let mut engine = sugeno(Operators::default(), true);
+    engine
+        .add_rule(Rule::new(Antecedent::is(0, 0), 0, 0))
+        .unwrap();
+    engine
+        .add_rule(Rule::new(Antecedent::is(0, 1), 0, 1))
+        .unwrap();
+    let mut out = [Inference::NONE];
+    engine.evaluate(&[1.0], &mut out).unwrap();
+    assert_eq!(out[0].value, 3.0, "2 x + 1 at x = 1");
+    // At 0.5 neither ramp fires: NaN, so the previous value holds.
+    engine.evaluate(&[0.5], &mut out).unwrap();
+    assert_eq!(out[0].value, 3.0);
+    engine.evaluate(&[0.0], &mut out).unwrap();
+    assert_eq!(out[0].value, 0.5);
+}
+
+proptest! {
+    /// Every term, with any parameters (NaN and infinities included), at any
+    /// point, and pool terms with any span over any pool: a number, never a
+    /// panic; likewise every Tsukamoto inverse.
+    #[test]
+    fn every_membership_is_total(
+        p in proptest::array::uniform4(any::<f32>()),
+        x in any::<f32>(),
+        pool in proptest::collection::vec(any::<f32>(), 0..8),
+        inputs in proptest::collection::vec(any::<f32>(), 0..4),
+        start in 0u16..10,
+        len in 0u16..10,
+    ) {
+        let [a, b, c, d] = p;
+        let span = fuzzy_nostd::term::Span { start, len };
+        let terms = [
+            Term::Triangle { left: a, top: b, right: c },
+            Term::Trapezoid { bottom_left: a, top_left: b, top_right: c, bottom_right: d },
+            Term::Rectangle { start: a, end: b },
+            Term::Ramp { start: a, end: b },
+            Term::Gaussian { mean: a, standard_deviation: b },
+            Term::Bell { center: a, width: b, slope: c },
+            Term::Sigmoid { inflection: a, slope: b },
+            Term::Spike { center: a, width: b },
+            Term::Constant { value: a },
+            Term::ZShape { start: a, end: b },
+            Term::SShape { start: a, end: b },
+            Term::PiShape { bottom_left: a, top_left: b, top_right: c, bottom_right: d },
+            Term::Cosine { center: a, width: b },
+            Term::Concave { inflection: a, end: b },
+            Term::SemiEllipse { start: a, end: b },
+            Term::Arc { start: a, end: b },
+            Term::Binary { start: a, direction: b },
+            Term::GaussianProduct { mean_a: a, standard_deviation_a: b, mean_b: c, standard_deviation_b: d },
+            Term::SigmoidProduct { left: a, rising: b, falling: c, right: d },
+            Term::SigmoidDifference { left: a, rising: b, falling: c, right: d },
+            Term::Discrete { points: span },
+            Term::Linear { coefficients: span },
+        ];
+        let context = fuzzy_nostd::term::Context { pool: &pool, inputs: &inputs };
+        for term in terms {
+            let _ = term.membership_in(x, &context);
+            let _ = term.tsukamoto(x);
+        }
+    }
+}

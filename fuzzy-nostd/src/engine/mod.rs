@@ -176,7 +176,10 @@ impl<
     /// Starts another rule block: the rules added from now on belong to it.
     /// Returns its index.
     pub fn add_block(&mut self, operators: Operators) -> Result<u8, Error> {
-        let first_rule = self.rules.len() as u16;
+        let first_rule = u16::try_from(self.rules.len()).map_err(|_| Error::CapacityExceeded {
+            what: "rules before a rule block",
+            capacity: usize::from(u16::MAX),
+        })?;
         push_indexed(
             &mut self.blocks,
             RuleBlock {
@@ -570,16 +573,17 @@ fn weighted(
         Weighting::TakagiSugeno => false,
         Weighting::Tsukamoto => true,
         Weighting::Automatic => {
+            // fuzzylite infers one kind from the concluded terms: all
+            // Takagi-Sugeno, all monotonic (Tsukamoto) or all neither.
+            let all = concluded().count();
             let takagi_sugeno = concluded().filter(|(t, _)| t.is_takagi_sugeno()).count();
             let monotonic = concluded().filter(|(t, _)| t.is_monotonic()).count();
-            let all = concluded().count();
-            if (takagi_sugeno != 0 && takagi_sugeno != all)
-                || (monotonic != 0 && monotonic != all)
-                || (takagi_sugeno != 0 && monotonic != 0)
-            {
+            let neither = all.saturating_sub(takagi_sugeno + monotonic);
+            let kinds = [takagi_sugeno, monotonic, neither];
+            if kinds.iter().filter(|&&n| n > 0).count() > 1 {
                 return f32::NAN;
             }
-            monotonic != 0
+            monotonic > 0
         }
     };
     // fuzzylite: 0 when some rule concludes here, NaN when none does.
