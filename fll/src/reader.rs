@@ -291,13 +291,14 @@ fn term(
             ),
         });
     };
-    let words_after: Vec<&str> = parts.collect();
-    if kind == "Function"
-        || !(words::POOL_TERMS.contains(&kind) || words::find(words::FIXED_TERMS, kind).is_some())
-    {
+    let parameters: Vec<&str> = parts.collect();
+    let known =
+        words::POOL_TERMS.contains(&kind) || words::find(words::FIXED_TERMS, kind).is_some();
+    if !known {
+        // `Function` (a formula) above all: fuzzy-nostd has no expression evaluator.
         return Err(unsupported(line, kind, words::term_kinds()));
     }
-    let mut values = words_after
+    let mut values = parameters
         .iter()
         .map(|w| number(line, w))
         .collect::<Result<Vec<f32>, _>>()?;
@@ -305,7 +306,7 @@ fn term(
         line: line.number,
         message: format!(
             "term `{name}`: {kind} takes {expected}, found {} values",
-            words_after.len()
+            parameters.len()
         ),
     };
     let term = match kind {
