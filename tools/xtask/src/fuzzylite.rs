@@ -6,7 +6,8 @@
 //! `target/` ([`VENV`]); after the one install the check runs offline. Each
 //! example is read with `gaitlab-fll`, evaluated on every row of its table
 //! in order, and compared within fuzzylite's tolerance (1e-3, absolute or
-//! relative). An example that uses a construct fuzzy-nostd does not
+//! relative); each is also written back as FLL and read again, which must
+//! give the same engine. An example that uses a construct fuzzy-nostd does not
 //! implement (`Function`) is refused and reported as unsupported; every
 //! other example must pass every row, except the [`KNOWN`] ones, which must
 //! pass at least their pinned number of rows.
@@ -71,7 +72,10 @@ pub fn run(root: &Path) -> Result<()> {
     }
 
     let outcomes = check_all(&examples, &files);
-    println!("{:<46} {:>11}  result", "example", "rows passed");
+    println!(
+        "{:<46} {:>11}  result (every read example also round-trips FLL -> engine -> FLL -> engine)",
+        "example", "rows passed"
+    );
     let (mut pass, mut unsupported, mut known, mut fail) = (0, 0, 0, 0);
     for (file, outcome) in files.iter().zip(&outcomes) {
         let name = relative(&examples, file);
@@ -156,6 +160,9 @@ fn check(name: &str, file: &Path) -> Outcome {
         }
         Err(e) => return fail(format!("not read: {e}")),
     };
+    if let Err(detail) = round_trip(&engine) {
+        return fail(detail);
+    }
     let report = match fld::check(&engine, &table) {
         Ok(report) => report,
         Err(e) => return fail(format!("the .fld table: {e}")),
@@ -180,6 +187,19 @@ fn check(name: &str, file: &Path) -> Outcome {
         )
     });
     fail(detail)
+}
+
+/// FLL -> engine -> FLL -> engine: the second engine must be the first,
+/// field for field (compared through `Debug`, which prints every `f32` so
+/// that it reads back to the same bits, NaN included), so it gives the same
+/// outputs on every input.
+fn round_trip(engine: &gaitlab_fll::FllEngine) -> Result<(), String> {
+    let text = gaitlab_fll::write(engine).map_err(|e| format!("not written back: {e}"))?;
+    let again = gaitlab_fll::read(&text).map_err(|e| format!("written back, not read: {e}"))?;
+    if format!("{again:?}") != format!("{engine:?}") {
+        return Err("FLL -> engine -> FLL -> engine changed the engine".into());
+    }
+    Ok(())
 }
 
 /// The examples folder of pyfuzzylite in [`VENV`], installing it if needed.
