@@ -28,7 +28,7 @@ pub enum Step {
     /// The firmware's golden checks in QEMU (installing QEMU if missing):
     /// what `cargo xtask golden` runs after the golden tests.
     FirmwareGolden,
-    /// `cargo xtask fuzzylite`: fuzzylite's example suite (about 40 s;
+    /// `cargo xtask fuzzylite`: fuzzylite's example suite (about 15 s;
     /// installs pyfuzzylite under `target/` once, offline after that).
     Fuzzylite,
 }
