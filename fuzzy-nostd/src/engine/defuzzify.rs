@@ -3,9 +3,11 @@
 //! The integral ones sample a fuzzy set `mu` at the midpoints of
 //! `resolution` equal divisions of the output range; they take `mu` as a
 //! function and call it again for each pass they need, so nothing is stored.
+//! The weighted ones read the aggregated degree of each concluded term.
 
-use super::variable::Defuzzifier;
+use super::variable::{Defuzzifier, Weighting};
 use crate::math::nan_max;
+use crate::term::{Context, Term};
 
 /// The `i`-th of `resolution` midpoints of `[minimum, maximum]`.
 fn midpoint(minimum: f32, dx: f32, i: u16) -> f32 {
@@ -107,4 +109,67 @@ fn bisector(mu: FuzzySet<'_>, minimum: f32, maximum: f32, resolution: u16) -> f3
         .filter(|&(_, d)| d == nearest)
         .fold((0.0f32, 0u16), |(sum, count), (x, _)| (sum + x, count + 1));
     sum / f32::from(count)
+}
+
+/// A weighted defuzzifier over the aggregated degree of each term (`None`:
+/// no rule concludes on it), in the terms' order: `sum(w z) / sum(w)`, or
+/// with `sum`, fuzzylite's `(sum(w z) / sum(w)) sum(w)`. Inlined: it is
+/// the robot controllers' defuzzifier, once per output per tick.
+#[inline]
+pub(crate) fn weighted(
+    terms: &[Term],
+    groups: &[Option<f32>],
+    weighting: Weighting,
+    sum: bool,
+    context: &Context<'_>,
+) -> f32 {
+    let tsukamoto = match weighting {
+        Weighting::TakagiSugeno => false,
+        Weighting::Tsukamoto => true,
+        Weighting::Automatic => match inferred_tsukamoto(terms, groups) {
+            Some(tsukamoto) => tsukamoto,
+            None => return f32::NAN,
+        },
+    };
+    // fuzzylite: 0 when some rule concludes here, NaN when none does.
+    let mut weighted_sum = if groups.iter().any(Option::is_some) {
+        0.0
+    } else {
+        f32::NAN
+    };
+    let mut weights = 0.0f32;
+    for (term, group) in terms.iter().zip(groups) {
+        if let Some(w) = *group {
+            let z = if tsukamoto {
+                term.tsukamoto(w)
+            } else {
+                term.membership_in(w, context)
+            };
+            weighted_sum += w * z;
+            weights += w;
+        }
+    }
+    let average = weighted_sum / weights;
+    if sum { average * weights } else { average }
+}
+
+/// [`Weighting::Automatic`]: whether the concluded terms (those with a
+/// group) call for Tsukamoto's inverse; fuzzylite infers one kind from them:
+/// all Takagi-Sugeno (no), all monotonic (yes) or all neither (no). `None`
+/// for a mix, where fuzzylite raises an error. Out of line: the robot's
+/// controllers name their weighting and never come here.
+#[inline(never)]
+fn inferred_tsukamoto(terms: &[Term], groups: &[Option<f32>]) -> Option<bool> {
+    let concluded = || {
+        terms
+            .iter()
+            .zip(groups)
+            .filter_map(|(term, group)| group.map(|_| term))
+    };
+    let all = concluded().count();
+    let takagi_sugeno = concluded().filter(|t| t.is_takagi_sugeno()).count();
+    let monotonic = concluded().filter(|t| t.is_monotonic()).count();
+    let neither = all.saturating_sub(takagi_sugeno + monotonic);
+    let kinds = [takagi_sugeno, monotonic, neither];
+    (kinds.iter().filter(|&&n| n > 0).count() <= 1).then_some(monotonic > 0)
 }
