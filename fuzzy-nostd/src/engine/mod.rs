@@ -346,11 +346,7 @@ impl<
 
         let mut values = [0.0f32; IN];
         for ((value, &given), variable) in values.iter_mut().zip(inputs).zip(&self.inputs) {
-            *value = if variable.lock_range {
-                clip(given, variable.minimum, variable.maximum)
-            } else {
-                given
-            };
+            *value = variable.value_of(given);
         }
         let values = &values[..self.inputs.len()];
         let context = Context {

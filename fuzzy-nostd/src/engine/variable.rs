@@ -3,6 +3,7 @@
 use heapless::Vec;
 
 use crate::Error;
+use crate::math::clip;
 use crate::norm::SNorm;
 use crate::term::Term;
 
@@ -33,6 +34,16 @@ impl<const T: usize> InputVariable<T> {
     /// Adds a term and returns its index.
     pub fn add_term(&mut self, term: Term) -> Result<u8, Error> {
         super::push_indexed(&mut self.terms, term, "terms of a variable")
+    }
+
+    /// The value the engine reads for the input value `given`: clipped to
+    /// the range if the variable locks it (NaN stays NaN), else `given`.
+    pub fn value_of(&self, given: f32) -> f32 {
+        if self.lock_range {
+            clip(given, self.minimum, self.maximum)
+        } else {
+            given
+        }
     }
 }
 

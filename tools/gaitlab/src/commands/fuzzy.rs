@@ -24,7 +24,8 @@ pub enum Command {
     /// input (whitespace separated, one column per input variable in the
     /// file's order; blank lines and lines starting with `#` skipped), and
     /// print fuzzylite's FLD table: a header of variable names, then each
-    /// row's inputs followed by its outputs.
+    /// row's inputs (as the engine read them: clipped where the variable
+    /// locks its range) followed by its outputs.
     Eval {
         /// The controller, in fuzzylite's FLL format.
         #[arg(value_name = "FILE.fll")]
@@ -91,7 +92,15 @@ fn eval(engine: &FllEngine, input: impl BufRead) -> Result<String> {
         let outputs = evaluator
             .evaluate(&given)
             .with_context(|| format!("standard input, line {number}"))?;
-        table.push_str(&fld::row(&[given, outputs].concat()));
+        // fuzzylite prints the values its engine read: clipped where locked.
+        let read = engine
+            .engine
+            .inputs()
+            .iter()
+            .zip(&given)
+            .map(|(v, &x)| v.value_of(x));
+        let row: Vec<f32> = read.chain(outputs).collect();
+        table.push_str(&fld::row(&row));
         table.push('\n');
     }
     Ok(table)
@@ -126,6 +135,17 @@ RuleBlock:
             table,
             "ambient power\n0.250000000 0.750000000\n0.500000000 nan\n"
         );
+    }
+
+    #[test]
+    fn inputs_print_as_the_engine_read_them() {
+        let locked = DIMMER.replace(
+            "  range: 0.000 1.000\n  term: dark",
+            "  range: 0.000 1.000\n  lock-range: true\n  term: dark",
+        );
+        let engine = gaitlab_fll::read(&locked).unwrap();
+        let table = eval(&engine, "1.5\nnan\n".as_bytes()).unwrap();
+        assert_eq!(table, "ambient power\n1.000000000 0.250000000\nnan nan\n");
     }
 
     #[test]
