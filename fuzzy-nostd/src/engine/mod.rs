@@ -364,8 +364,10 @@ impl<
         };
         for (block_index, block) in self.blocks.iter().enumerate() {
             let rules = self.block_rules(block_index);
-            let first = usize::from(block.first_rule);
-            for (rule, degrees) in rules.iter().zip(degrees.iter_mut().skip(first)) {
+            // A sub-slice, not `.skip()`: zipped slices compile to plain
+            // indexing (`skip` cost 17 instructions a rule on the robot).
+            let block_degrees = degrees.get_mut(usize::from(block.first_rule)..);
+            for (rule, degrees) in rules.iter().zip(block_degrees.unwrap_or(&mut [])) {
                 let antecedent =
                     self.antecedent_degree(&rule.antecedent, &context, &state, block.operators);
                 let mut raw = rule.weight * antecedent;
@@ -513,9 +515,9 @@ impl<
                     let mut y = 0.0f32;
                     for (block_index, block) in self.blocks.iter().enumerate() {
                         let implication = block.operators.implication;
-                        let first = usize::from(block.first_rule);
                         let rules = self.block_rules(block_index);
-                        for (rule, degrees) in rules.iter().zip(degrees.iter().skip(first)) {
+                        let block_degrees = degrees.get(usize::from(block.first_rule)..);
+                        for (rule, degrees) in rules.iter().zip(block_degrees.unwrap_or(&[])) {
                             for (conclusion, &degree) in rule.conclusions.iter().zip(degrees) {
                                 if usize::from(conclusion.output) != index {
                                     continue;
