@@ -3,8 +3,8 @@
 use std::fmt;
 use std::path::PathBuf;
 
-/// What can go wrong when loading the robot, its servo profile or a reality
-/// profile, or when a trial cannot be set up. Each names the file and what
+/// What can go wrong when loading the robot, its servo profile, a reality
+/// profile or a trace, or when a trial cannot be set up. Each names the file and what
 /// was expected.
 #[derive(Debug)]
 #[non_exhaustive]
@@ -37,6 +37,13 @@ pub enum SimError {
         /// The names that exist.
         known: String,
     },
+    /// A trace file is malformed, lacks columns, or is of another robot.
+    Trace {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong (the missing or unknown columns, or the bad line).
+        message: String,
+    },
     /// The trial settings are inconsistent.
     Settings {
         /// What is wrong.
@@ -60,6 +67,7 @@ impl fmt::Display for SimError {
                 f,
                 "no reality profile called `{name}`: use one of {known}, or the path of a .toml profile"
             ),
+            SimError::Trace { path, message } => write!(f, "trace {}: {message}", path.display()),
             SimError::Settings { message } => write!(f, "trial settings: {message}"),
             SimError::Params(e) => write!(f, "parameter set refused: {e}"),
         }

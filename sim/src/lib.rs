@@ -29,7 +29,7 @@ pub mod trial;
 pub use batch::Job;
 pub use error::SimError;
 pub use profile::{Environment, ModelDetail, ServoProfile};
-pub use robot::RobotModel;
+pub use robot::{PlacedBox, RobotModel};
 pub use session::Session;
 pub use trace::{Trace, TraceRow};
 pub use trial::{Gait, Settings, Simulator, TrialResult, fitness};

@@ -219,16 +219,81 @@ impl RobotModel {
             for collision in &link.collision {
                 if let urdf_rs::Geometry::Box { size } = &collision.geometry {
                     let frame = self.rest_pose[l] * pose(&collision.origin);
-                    let half = Vector::new(size[0] as f32, size[1] as f32, size[2] as f32) * 0.5;
-                    for corner in 0..8 {
-                        let sign = |bit: u32| if corner & (1 << bit) == 0 { -1.0 } else { 1.0 };
-                        let p = Vector::new(half.x * sign(0), half.y * sign(1), half.z * sign(2));
-                        lowest = lowest.min(frame.transform_point(p).z);
+                    for corner in box_corners(frame, size) {
+                        lowest = lowest.min(corner[2]);
                     }
                 }
             }
         }
         -lowest
+    }
+
+    /// The name of link number `link` (as in [`PlacedBox::link`]).
+    pub fn link_name(&self, link: usize) -> &str {
+        self.urdf.links.get(link).map_or("", |l| l.name.as_str())
+    }
+
+    /// The robot's shape with the joints at `angles` (joint-map order, rad)
+    /// and the root link at `position` (m) with the orientation `orientation`
+    /// (quaternion x, y, z, w): every box of every link's visual shape (its
+    /// collision boxes if it has no visual box), placed in the world by
+    /// forward kinematics. This is how a trace is replayed: the joint angles
+    /// and the pelvis pose it records place every link.
+    pub fn boxes_at(
+        &self,
+        angles: &[f32; fuzzy_nostd::JOINT_COUNT],
+        position: [f32; 3],
+        orientation: [f32; 4],
+    ) -> Vec<PlacedBox> {
+        let [x, y, z, w] = orientation;
+        let mut frames = vec![Pose::IDENTITY; self.urdf.links.len()];
+        frames[self.root] = Pose::from_parts(
+            Vector::from_array(position),
+            Rotation::from_xyzw(x, y, z, w).normalize(),
+        );
+        for link in self.links_root_first() {
+            let Some(j) = self.parent_joint[link] else {
+                continue;
+            };
+            let joint = &self.urdf.joints[j];
+            let parent = link_index_of(&self.urdf, &joint.parent.link);
+            let angle = Joint::from_name(&joint.name).map_or(0.0, |known| angles[known.index()]);
+            let axis = Vector::new(
+                joint.axis.xyz[0] as f32,
+                joint.axis.xyz[1] as f32,
+                joint.axis.xyz[2] as f32,
+            )
+            .normalize_or_zero();
+            frames[link] = frames[parent]
+                * pose(&joint.origin)
+                * Pose::from_rotation(Rotation::from_axis_angle(axis, angle));
+        }
+        let mut boxes = Vec::new();
+        for (l, link) in self.urdf.links.iter().enumerate() {
+            let visual: Vec<_> = link
+                .visual
+                .iter()
+                .map(|v| (&v.origin, &v.geometry))
+                .filter(|(_, g)| matches!(g, urdf_rs::Geometry::Box { .. }))
+                .collect();
+            let shapes = if visual.is_empty() {
+                link.collision
+                    .iter()
+                    .map(|c| (&c.origin, &c.geometry))
+                    .collect()
+            } else {
+                visual
+            };
+            for (origin, geometry) in shapes {
+                if let urdf_rs::Geometry::Box { size } = geometry {
+                    boxes.push(PlacedBox {
+                        link: l,
+                        corners: box_corners(frames[l] * pose(origin), size),
+                    });
+                }
+            }
+        }
+        boxes
     }
 
     /// Links in an order where every parent comes before its children.
@@ -409,6 +474,28 @@ pub struct BuiltRobot {
     pub feet: [RigidBodyHandle; 2],
     /// Each simulated joint's multibody joint, by joint-map index.
     pub joints: [Option<MultibodyJointHandle>; fuzzy_nostd::JOINT_COUNT],
+}
+
+/// One box of the robot's shape placed in the world: what a replay draws.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlacedBox {
+    /// The link it belongs to (its index; [`RobotModel::link_name`] names it).
+    pub link: usize,
+    /// The eight corners in world coordinates, in m: corner `i` lies at minus
+    /// (bit clear) or plus (bit set) half the box's size along its own x, y
+    /// and z axes for bits 0, 1 and 2 of `i`.
+    pub corners: [[f32; 3]; 8],
+}
+
+/// The corners of a box of `size` (URDF order x, y, z, in m) centred in
+/// `frame`, numbered as in [`PlacedBox::corners`].
+fn box_corners(frame: Pose, size: &urdf_rs::Vec3) -> [[f32; 3]; 8] {
+    let half = Vector::new(size[0] as f32, size[1] as f32, size[2] as f32) * 0.5;
+    std::array::from_fn(|corner| {
+        let sign = |bit: u32| if corner & (1 << bit) == 0 { -1.0 } else { 1.0 };
+        let p = Vector::new(half.x * sign(0), half.y * sign(1), half.z * sign(2));
+        frame.transform_point(p).to_array()
+    })
 }
 
 fn link_index_of(urdf: &urdf_rs::Robot, name: &str) -> usize {

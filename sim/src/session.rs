@@ -123,6 +123,11 @@ impl Session {
             pelvis_position: pose.translation.to_array(),
             pelvis_orientation: pose.rotation.to_array(),
             accelerometer: self.accelerometer,
+            measured: self.scene.joint_angles(),
+            ball: self
+                .scene
+                .ball
+                .map(|ball| self.scene.world.bodies[ball].translation().to_array()),
         }
     }
 
@@ -191,6 +196,67 @@ impl Session {
             goal_at_s: self.goal_at_s,
             duration_s: self.now,
             state_digest: self.scene.digest(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use fuzzy_nostd::{Behaviour, Controller, WalkController, WalkParams};
+
+    use crate::{Environment, Simulator};
+
+    /// Forward kinematics from a trace row (measured angles and pelvis
+    /// pose) puts every box where Rapier has the collider, on the nominal
+    /// (merged) robot and on the full one, mid-stride: a replay shows the
+    /// simulated robot, not an approximation of it.
+    #[test]
+    fn a_trace_row_places_every_link_where_the_simulation_has_it() {
+        let simulator = Simulator::robovie_m().unwrap();
+        let controller = WalkController::new(&WalkParams::DEFAULT).unwrap();
+        for environment in [
+            Environment::nominal(),
+            Environment::named("worn-servos").unwrap(),
+        ] {
+            let mut session = simulator.start(Behaviour::Walk, &environment, 1);
+            let mut state = controller.initial_state();
+            let dt = session.control_period();
+            let mut row = None;
+            for _ in 0..120 {
+                let time = session.next_tick() as f32 * dt;
+                row = Some(session.apply(&controller.step(&mut state, time, dt)));
+            }
+            let row = row.unwrap();
+            assert!(row.measured.iter().any(|a| a.abs() > 0.05), "{row:?}");
+            let boxes = simulator.model().boxes_at(
+                &row.measured,
+                row.pelvis_position,
+                row.pelvis_orientation,
+            );
+            let world = &session.scene.world;
+            let mut colliders = 0;
+            for (_, collider) in world.colliders.iter() {
+                let Some(parent) = collider.parent() else {
+                    continue;
+                };
+                if !world.bodies[parent].is_dynamic() {
+                    continue;
+                }
+                colliders += 1;
+                let centre = collider.position().translation.to_array();
+                let nearest = boxes
+                    .iter()
+                    .map(|b| {
+                        let c = b.corners;
+                        (0..3)
+                            .map(|k| (0.5 * (c[0][k] + c[7][k]) - centre[k]).powi(2))
+                            .sum::<f32>()
+                            .sqrt()
+                    })
+                    .fold(f32::INFINITY, f32::min);
+                assert!(nearest < 1e-4, "{}: {nearest} m off", environment.name);
+            }
+            assert_eq!(colliders, boxes.len());
         }
     }
 }

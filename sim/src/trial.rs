@@ -563,6 +563,20 @@ impl Scene {
         }
     }
 
+    /// Each joint's angle in joint-map order, in rad; 0 for the joints
+    /// this trial freezes.
+    pub(crate) fn joint_angles(&self) -> [f32; fuzzy_nostd::JOINT_COUNT] {
+        let mut angles = [0.0; fuzzy_nostd::JOINT_COUNT];
+        for (joint, handle, _) in &self.servos {
+            if let Some((multibody, link)) = self.world.multibody_joints.get(*handle)
+                && let Some(link) = multibody.link(link)
+            {
+                angles[joint.index()] = link.joint.coords()[3];
+            }
+        }
+        angles
+    }
+
     /// FNV-1a over the bits of every body's pose and velocity.
     pub(crate) fn digest(&self) -> u64 {
         let mut digest: u64 = 0xcbf2_9ce4_8422_2325;

@@ -58,7 +58,11 @@ fn a_trace_has_one_row_per_control_tick() {
         header.starts_with("time_s,waist_roll,waist_pitch,"),
         "{header}"
     );
-    assert!(header.ends_with("pelvis_qw,accel_x,accel_y"), "{header}");
+    assert!(
+        header.contains(",pelvis_qw,accel_x,accel_y,measured_waist_roll,"),
+        "{header}"
+    );
+    assert!(header.ends_with(",ball_x,ball_y,ball_z"), "{header}");
     let columns = header.split(',').count();
     let rows: Vec<&str> = lines.collect();
     assert!(!rows.is_empty());
