@@ -19,6 +19,7 @@
 
 mod batch;
 mod error;
+pub mod pitch;
 pub mod profile;
 pub mod robot;
 pub mod servo;

@@ -5,9 +5,10 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use rapier3d::prelude::*;
 
+use crate::pitch;
 use crate::profile::Environment;
 use crate::trace::TraceRow;
-use crate::trial::{Scene, Settings, TrialResult, fitness, normal, pitch};
+use crate::trial::{Scene, Settings, TrialResult, fitness, normal};
 
 /// A running trial: the world, the clock, and what has happened so far.
 ///
@@ -162,10 +163,7 @@ impl Session {
         }
         if let Some(ball) = scene.ball {
             let p = scene.world.bodies[ball].translation();
-            if p.x > scene.goal_line_x + pitch::BALL_RADIUS
-                && p.y.abs() < pitch::GOAL_HALF_WIDTH - pitch::BALL_RADIUS
-                && p.z < pitch::GOAL_HEIGHT
-            {
+            if pitch::is_goal(p.to_array(), scene.goal_line_x) {
                 self.goal_at_s = Some(self.now);
             }
         }

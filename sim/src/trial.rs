@@ -27,6 +27,7 @@ use rand_distr::{Distribution, Normal};
 use rapier3d::prelude::*;
 
 use crate::SimError;
+use crate::pitch;
 use crate::profile::{Environment, ModelDetail, ServoProfile};
 use crate::robot::{BuildOptions, BuiltRobot, RobotModel};
 use crate::servo::Servo;
@@ -173,19 +174,6 @@ pub struct Simulator {
     model: RobotModel,
     servos: ServoProfile,
     settings: Settings,
-}
-
-/// Ball and goal of the kicking trial (RoboCup kid-size, 2008 rules: a
-/// tennis-ball-sized orange ball, a 1.5 m wide, 0.8 m high goal).
-pub(crate) mod pitch {
-    pub const BALL_RADIUS: f32 = 0.0325;
-    pub const BALL_MASS: f32 = 0.057;
-    pub const GAP_TO_BALL: f32 = 0.005;
-    pub const BALL_TO_GOAL_LINE: f32 = 0.3;
-    pub const GOAL_HALF_WIDTH: f32 = 0.75;
-    pub const GOAL_HEIGHT: f32 = 0.8;
-    pub const GOAL_DEPTH: f32 = 0.4;
-    pub const POST: f32 = 0.025;
 }
 
 impl Simulator {
@@ -504,33 +492,9 @@ fn add_ball_and_goal(world: &mut PhysicsWorld, robot: &BuiltRobot) -> (RigidBody
 
     let line = ball_x + pitch::BALL_TO_GOAL_LINE;
     let goal = world.bodies.insert(RigidBodyBuilder::fixed());
-    let (w, h, d, p) = (
-        pitch::GOAL_HALF_WIDTH,
-        pitch::GOAL_HEIGHT,
-        pitch::GOAL_DEPTH,
-        pitch::POST,
-    );
-    let parts = [
-        (
-            Vector::new(p, p, 0.5 * h),
-            Vector::new(line + p, w + p, 0.5 * h),
-        ),
-        (
-            Vector::new(p, p, 0.5 * h),
-            Vector::new(line + p, -w - p, 0.5 * h),
-        ),
-        (
-            Vector::new(p, w + 2.0 * p, p),
-            Vector::new(line + p, 0.0, h + p),
-        ),
-        (
-            Vector::new(p, w + 2.0 * p, 0.5 * h),
-            Vector::new(line + d, 0.0, 0.5 * h),
-        ),
-    ];
-    for (half, centre) in parts {
+    for ([hx, hy, hz], [cx, cy, cz]) in pitch::goal_parts(line) {
         world.colliders.insert_with_parent(
-            ColliderBuilder::cuboid(half.x, half.y, half.z).translation(centre),
+            ColliderBuilder::cuboid(hx, hy, hz).translation(Vector::new(cx, cy, cz)),
             goal,
             &mut world.bodies,
         );
