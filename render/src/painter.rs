@@ -1,0 +1,282 @@
+//! Draws a [`Scene`] through a [`Camera`] into a pixmap, back to front
+//! (painter's algorithm): the ground and its grid, lines and trail, the
+//! robots' shadows, then every visible box face and the ball sorted by
+//! depth, then the label.
+
+use tiny_skia::{Color, FillRule, Paint, Path, PathBuilder, Pixmap, Rect, Stroke, Transform};
+
+use crate::camera::Camera;
+use crate::font;
+use crate::geometry::{V3, centroid, convex_hull, dot, normalize, sub};
+use crate::scene::Scene;
+
+const GROUND: [u8; 3] = [62, 92, 66];
+const GRID: [u8; 3] = [84, 118, 88];
+const GROUND_LINE: [u8; 3] = [225, 225, 225];
+const TRAIL: [u8; 3] = [250, 220, 60];
+const BALL: [u8; 3] = [255, 140, 20];
+const LABEL_BACKGROUND: [u8; 4] = [0, 0, 0, 150];
+/// Grid spacing and how far the grid reaches from the camera's target, in m.
+const GRID_STEP: f32 = 0.1;
+const GRID_REACH: f32 = 3.0;
+/// Where the light comes from (the camera's side, above).
+const LIGHT: V3 = [0.35, -0.55, 0.75];
+/// Pixels per font pixel in the label.
+const FONT_SCALE: u32 = 1;
+
+/// The faces of a box, as corner numbers (see `PlacedBox::corners`), each
+/// going round the face.
+const FACES: [[usize; 4]; 6] = [
+    [0, 2, 6, 4],
+    [1, 3, 7, 5],
+    [0, 1, 5, 4],
+    [2, 3, 7, 6],
+    [0, 1, 3, 2],
+    [4, 5, 7, 6],
+];
+
+/// Something drawn in depth order.
+enum Item {
+    Face {
+        points: [(f32, f32); 4],
+        rgba: [u8; 4],
+    },
+    Ball {
+        centre: (f32, f32),
+        radius: f32,
+    },
+}
+
+/// Draws `scene` seen by `camera` into `pixmap`, which is cleared first.
+pub(crate) fn paint(pixmap: &mut Pixmap, camera: &Camera, scene: &Scene) {
+    let target = camera.target();
+    pixmap.fill(color([GROUND[0], GROUND[1], GROUND[2], 255]));
+    grid(pixmap, camera, target);
+    for &x in &scene.ground_lines {
+        let line = [
+            [x, target[1] - GRID_REACH, 0.0],
+            [x, target[1] + GRID_REACH, 0.0],
+        ];
+        stroke(pixmap, camera, &line, GROUND_LINE, 2.0);
+    }
+    let trail: Vec<V3> = scene.trail.iter().map(|p| [p[0], p[1], 0.0]).collect();
+    stroke(pixmap, camera, &trail, TRAIL, 2.0);
+    shadows(pixmap, camera, scene);
+
+    let mut items: Vec<(f32, Item)> = Vec::new();
+    let light = normalize(LIGHT);
+    for solid in &scene.solids {
+        let centre = centroid(&solid.corners);
+        for face in FACES {
+            let corners = face.map(|i| solid.corners[i]);
+            let normal = normalize(sub(centroid(&corners), centre));
+            if dot(normal, camera.forward()) >= 0.0 {
+                continue;
+            }
+            let shade = 0.45 + 0.55 * dot(normal, light).max(0.0);
+            let rgb = solid
+                .rgb
+                .map(|c| (f32::from(c) * shade).round().min(255.0) as u8);
+            let projected = corners.map(|p| camera.project(p));
+            let depth = projected.iter().map(|p| p.2).sum::<f32>() / 4.0;
+            items.push((
+                depth,
+                Item::Face {
+                    points: projected.map(|p| (p.0, p.1)),
+                    rgba: [rgb[0], rgb[1], rgb[2], solid.alpha],
+                },
+            ));
+        }
+    }
+    if let Some(ball) = scene.ball {
+        let (x, y, depth) = camera.project(ball);
+        let radius = gaitlab_sim::pitch::BALL_RADIUS * camera.scale();
+        items.push((
+            depth,
+            Item::Ball {
+                centre: (x, y),
+                radius,
+            },
+        ));
+    }
+    // Far first; a stable sort keeps equal depths in scene order, so the
+    // same scene always paints the same pixels.
+    items.sort_by(|a, b| b.0.total_cmp(&a.0));
+    for (_, item) in &items {
+        match item {
+            Item::Face { points, rgba } => {
+                if let Some(path) = polygon(points) {
+                    fill(pixmap, &path, *rgba);
+                }
+            }
+            Item::Ball { centre, radius } => ball(pixmap, *centre, *radius),
+        }
+    }
+    label(pixmap, scene);
+}
+
+fn color(rgba: [u8; 4]) -> Color {
+    Color::from_rgba8(rgba[0], rgba[1], rgba[2], rgba[3])
+}
+
+fn paint_of(rgba: [u8; 4]) -> Paint<'static> {
+    let mut paint = Paint::default();
+    paint.set_color(color(rgba));
+    paint.anti_alias = true;
+    paint
+}
+
+fn fill(pixmap: &mut Pixmap, path: &Path, rgba: [u8; 4]) {
+    pixmap.fill_path(
+        path,
+        &paint_of(rgba),
+        FillRule::Winding,
+        Transform::identity(),
+        None,
+    );
+}
+
+fn polygon(points: &[(f32, f32)]) -> Option<Path> {
+    let (first, rest) = points.split_first()?;
+    let mut builder = PathBuilder::new();
+    builder.move_to(first.0, first.1);
+    for p in rest {
+        builder.line_to(p.0, p.1);
+    }
+    builder.close();
+    builder.finish()
+}
+
+/// A polyline through world points.
+fn stroke(pixmap: &mut Pixmap, camera: &Camera, points: &[V3], rgb: [u8; 3], width: f32) {
+    let projected: Vec<(f32, f32)> = points
+        .iter()
+        .map(|&p| {
+            let (x, y, _) = camera.project(p);
+            (x, y)
+        })
+        .collect();
+    let Some((first, rest)) = projected.split_first() else {
+        return;
+    };
+    let mut builder = PathBuilder::new();
+    builder.move_to(first.0, first.1);
+    for p in rest {
+        builder.line_to(p.0, p.1);
+    }
+    if let Some(path) = builder.finish() {
+        let stroke = Stroke {
+            width,
+            ..Stroke::default()
+        };
+        let paint = paint_of([rgb[0], rgb[1], rgb[2], 255]);
+        pixmap.stroke_path(&path, &paint, &stroke, Transform::identity(), None);
+    }
+}
+
+/// Ground grid lines every [`GRID_STEP`] around `target`, on whole
+/// multiples of the step so that the grid stays put when the camera moves.
+fn grid(pixmap: &mut Pixmap, camera: &Camera, target: V3) {
+    let mut builder = PathBuilder::new();
+    let steps = (GRID_REACH / GRID_STEP) as i32;
+    let base = [
+        (target[0] / GRID_STEP).round() as i32,
+        (target[1] / GRID_STEP).round() as i32,
+    ];
+    for k in -steps..=steps {
+        for axis in 0..2 {
+            let at = (base[axis] + k) as f32 * GRID_STEP;
+            let other = 1 - axis;
+            let mut a = [0.0; 3];
+            let mut b = [0.0; 3];
+            a[axis] = at;
+            b[axis] = at;
+            a[other] = target[other] - GRID_REACH;
+            b[other] = target[other] + GRID_REACH;
+            let (pa, pb) = (camera.project(a), camera.project(b));
+            builder.move_to(pa.0, pa.1);
+            builder.line_to(pb.0, pb.1);
+        }
+    }
+    if let Some(path) = builder.finish() {
+        let mut paint = paint_of([GRID[0], GRID[1], GRID[2], 255]);
+        paint.anti_alias = false;
+        pixmap.stroke_path(
+            &path,
+            &paint,
+            &Stroke::default(),
+            Transform::identity(),
+            None,
+        );
+    }
+}
+
+/// Each shadow-casting box's outline straight down on the ground, all in
+/// one fill (so overlapping shadows are not darker).
+fn shadows(pixmap: &mut Pixmap, camera: &Camera, scene: &Scene) {
+    let mut builder = PathBuilder::new();
+    for solid in scene.solids.iter().filter(|s| s.shadow) {
+        let mut points = solid.corners.map(|p| {
+            let (x, y, _) = camera.project([p[0], p[1], 0.0]);
+            (x, y)
+        });
+        let hull = convex_hull(&mut points);
+        if let Some((first, rest)) = hull.split_first() {
+            builder.move_to(first.0, first.1);
+            for p in rest {
+                builder.line_to(p.0, p.1);
+            }
+            builder.close();
+        }
+    }
+    if let Some(path) = builder.finish() {
+        fill(pixmap, &path, [0, 0, 0, 90]);
+    }
+}
+
+fn ball(pixmap: &mut Pixmap, centre: (f32, f32), radius: f32) {
+    if let Some(path) = PathBuilder::from_circle(centre.0, centre.1, radius.max(1.0)) {
+        fill(pixmap, &path, [BALL[0], BALL[1], BALL[2], 255]);
+    }
+    let highlight = (centre.0 - 0.35 * radius, centre.1 - 0.35 * radius);
+    if let Some(path) = PathBuilder::from_circle(highlight.0, highlight.1, 0.35 * radius) {
+        fill(pixmap, &path, [255, 210, 150, 255]);
+    }
+}
+
+/// The label in the top-left corner, on a dark box.
+fn label(pixmap: &mut Pixmap, scene: &Scene) {
+    let margin = 4;
+    let line = font::line_height(FONT_SCALE) + 3;
+    let width = scene
+        .label
+        .iter()
+        .map(|(text, _)| font::text_width(text, FONT_SCALE))
+        .max()
+        .unwrap_or(0);
+    let height = line * scene.label.len() as u32;
+    if let Some(rect) = Rect::from_xywh(
+        0.0,
+        0.0,
+        (width + 2 * margin) as f32,
+        (height + margin) as f32,
+    ) {
+        pixmap.fill_rect(
+            rect,
+            &paint_of(LABEL_BACKGROUND),
+            Transform::identity(),
+            None,
+        );
+    }
+    for (i, (text, rgb)) in scene.label.iter().enumerate() {
+        let y = margin + i as u32 * line;
+        font::draw_text(
+            pixmap,
+            margin,
+            y,
+            FONT_SCALE,
+            text,
+            color([rgb[0], rgb[1], rgb[2], 255]),
+        );
+    }
+}
