@@ -18,6 +18,11 @@ use crate::{Options, RenderError};
 
 /// Height above the ground the camera looks at, in m (the robot's middle).
 const TARGET_HEIGHT: f32 = 0.13;
+/// How often the label is refreshed, per second of trial time (and at the
+/// last frame). A label that changes in every frame makes every GIF frame
+/// span from its corner to the robot: refreshing it five times a second
+/// spares most frames that, at a tenth of a second's precision lost.
+const LABEL_RATE: u32 = 5;
 /// The dead zone's radius as a fraction of the image's width.
 const DEAD_ZONE: f32 = 0.22;
 
@@ -28,6 +33,8 @@ pub struct Animation<'r, 'a> {
     options: Options,
     times: Vec<f32>,
     targets: Vec<V3>,
+    /// The pelvis on the ground (x, y) at each frame's time.
+    trail: Vec<[f32; 2]>,
 }
 
 impl<'r, 'a> Animation<'r, 'a> {
@@ -59,12 +66,20 @@ impl<'r, 'a> Animation<'r, 'a> {
                 target
             })
             .collect();
+        let trail = times
+            .iter()
+            .map(|&t| {
+                let p = main.row_at(t).pelvis_position;
+                [p[0], p[1]]
+            })
+            .collect();
         Ok(Animation {
             main,
             other,
             options: *options,
             times,
             targets,
+            trail,
         })
     }
 
@@ -102,25 +117,41 @@ impl<'r, 'a> Animation<'r, 'a> {
     /// following camera.
     pub(crate) fn draw(&self, index: usize, pixmap: &mut Pixmap) {
         let index = index.min(self.times.len() - 1);
-        self.draw_at(self.times[index], self.targets[index], pixmap);
+        let (camera, scene) = self.view(index, pixmap);
+        painter::paint(pixmap, &camera, &scene);
     }
 
     /// Draws the trial at `time_s` into `pixmap` with the camera centred on
     /// the pelvis (a filmstrip's panel).
     pub(crate) fn draw_centred(&self, time_s: f32, pixmap: &mut Pixmap) {
         let target = ground_target(self.main.row_at(time_s).pelvis_position);
-        self.draw_at(time_s, target, pixmap);
+        let camera = self.camera(target, pixmap);
+        let shown = self.times.partition_point(|&t| t <= time_s);
+        let scene = Scene::at(self.main, self.other, time_s, time_s, &self.trail[..shown]);
+        painter::paint(pixmap, &camera, &scene);
     }
 
-    fn draw_at(&self, time_s: f32, target: V3, pixmap: &mut Pixmap) {
-        let camera = Camera::new(
+    /// The camera and the scene of frame `index` (checked).
+    fn view(&self, index: usize, pixmap: &Pixmap) -> (Camera, Scene) {
+        let step = (self.options.fps / LABEL_RATE).max(1) as usize;
+        let label = if index + 1 == self.times.len() {
+            index
+        } else {
+            index / step * step
+        };
+        let time = self.times[index];
+        let trail = &self.trail[..=index];
+        let scene = Scene::at(self.main, self.other, time, self.times[label], trail);
+        (self.camera(self.targets[index], pixmap), scene)
+    }
+
+    fn camera(&self, target: V3, pixmap: &Pixmap) -> Camera {
+        Camera::new(
             target,
             self.options.pixels_per_metre,
             pixmap.width(),
             pixmap.height(),
-        );
-        let scene = Scene::at(self.main, self.other, time_s, &self.times);
-        painter::paint(pixmap, &camera, &scene);
+        )
     }
 
     /// Frame `index` as RGBA bytes, row by row (for tests and other encoders).
@@ -131,7 +162,101 @@ impl<'r, 'a> Animation<'r, 'a> {
     }
 }
 
+/// Draws an animation's frames in order, keeping the background (ground,
+/// grid, lines, the trail so far) while the camera stays put, so that a
+/// frame costs only what moves. Each frame has the same pixels as
+/// [`Animation::draw`] gives it.
+pub(crate) struct Frames<'x, 'r, 'a> {
+    animation: &'x Animation<'r, 'a>,
+    background: Pixmap,
+    target: Option<V3>,
+    /// Trail segments already on the background.
+    trail_drawn: usize,
+}
+
+impl<'x, 'r, 'a> Frames<'x, 'r, 'a> {
+    /// Ready to draw the frames of `animation`, first to last.
+    pub(crate) fn new(animation: &'x Animation<'r, 'a>) -> Result<Self, RenderError> {
+        Ok(Frames {
+            animation,
+            background: animation.pixmap()?,
+            target: None,
+            trail_drawn: 0,
+        })
+    }
+
+    /// Draws frame `index` (the one after the last drawn, for the
+    /// background to be reused) into `pixmap`.
+    pub(crate) fn draw(&mut self, index: usize, pixmap: &mut Pixmap) {
+        let animation = self.animation;
+        let index = index.min(animation.times.len() - 1);
+        let target = animation.targets[index];
+        let (camera, scene) = animation.view(index, pixmap);
+        if self.target != Some(target) {
+            painter::background(&mut self.background, &camera, &scene);
+            self.target = Some(target);
+            self.trail_drawn = 0;
+        }
+        painter::trail(
+            &mut self.background,
+            &camera,
+            &scene.trail,
+            self.trail_drawn,
+        );
+        self.trail_drawn = self.trail_drawn.max(scene.trail.len().saturating_sub(1));
+        pixmap.data_mut().copy_from_slice(self.background.data());
+        painter::foreground(pixmap, &camera, &scene);
+    }
+}
+
 /// The camera's target over a point on the ground.
 fn ground_target(p: [f32; 3]) -> V3 {
     [p[0], p[1], TARGET_HEIGHT]
+}
+
+#[cfg(test)]
+mod tests {
+    use fuzzy_nostd::WalkParams;
+    use gaitlab_sim::{Environment, Gait, Settings, Simulator, Trace};
+
+    use super::*;
+
+    /// Frames drawn in order on a kept background are the frames drawn
+    /// one by one from scratch, across a camera jump.
+    #[test]
+    fn frames_drawn_in_order_equal_frames_drawn_alone() {
+        let settings = Settings {
+            walk_seconds: 1.0,
+            ..Settings::default()
+        };
+        let sim = Simulator::robovie_m()
+            .unwrap()
+            .with_settings(settings)
+            .unwrap();
+        let mut trace = Trace::default();
+        let gait = Gait::Walk(WalkParams::DEFAULT);
+        sim.run_traced(&gait, &Environment::nominal(), 0, Some(&mut trace));
+        let replay = Replay::new(sim.model(), trace, &settings).unwrap();
+        // A small image, so that the camera has to jump.
+        let options = Options {
+            width: 40,
+            height: 60,
+            pixels_per_metre: 2000.0,
+            ..Options::default()
+        };
+        let animation = Animation::new(&replay, None, &options).unwrap();
+        assert!(
+            animation.targets.windows(2).any(|t| t[0] != t[1]),
+            "no jump"
+        );
+        let mut frames = Frames::new(&animation).unwrap();
+        let mut pixmap = animation.pixmap().unwrap();
+        for index in 0..animation.len() {
+            frames.draw(index, &mut pixmap);
+            assert!(
+                pixmap.data() == animation.frame_rgba(index).unwrap(),
+                "frame {index}"
+            );
+        }
+    }
 }

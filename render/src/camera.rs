@@ -5,9 +5,9 @@
 use crate::geometry::{V3, cross, dot, normalize, sub};
 
 /// How far the view turns from the robot's right side towards its front.
-const YAW_DEGREES: f32 = 25.0;
+const YAW_DEGREES: f32 = 40.0;
 /// How far the camera looks down.
-const ELEVATION_DEGREES: f32 = 18.0;
+const ELEVATION_DEGREES: f32 = 15.0;
 
 /// Where the camera looks and how it maps the world onto the image.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -3,7 +3,9 @@
 //! font file, no system font and no network, and draws the same pixels
 //! everywhere.
 
-use tiny_skia::{Color, Paint, Pixmap, Rect, Transform};
+use tiny_skia::Pixmap;
+
+use crate::raster;
 
 /// Glyph width and height, in font pixels.
 const GLYPH: (u32, u32) = (5, 7);
@@ -78,22 +80,22 @@ pub(crate) fn line_height(scale: u32) -> u32 {
 
 /// Draws `text` with its top-left corner at (`x`, `y`), each font pixel a
 /// `scale` x `scale` square; a character the font lacks is drawn as `?`.
-pub(crate) fn draw_text(pixmap: &mut Pixmap, x: u32, y: u32, scale: u32, text: &str, color: Color) {
-    let mut paint = Paint::default();
-    paint.set_color(color);
-    paint.anti_alias = false;
-    let s = scale as f32;
+pub(crate) fn draw_text(
+    pixmap: &mut Pixmap,
+    x: u32,
+    y: u32,
+    scale: u32,
+    text: &str,
+    rgba: [u8; 4],
+) {
     for (i, c) in text.chars().enumerate() {
         let rows = glyph(c).or_else(|| glyph('?')).unwrap_or([0; 7]);
         let left = x + i as u32 * (GLYPH.0 + SPACING) * scale;
         for (row, bits) in rows.iter().enumerate() {
             for column in 0..GLYPH.0 {
                 if bits & (0x10 >> column) != 0 {
-                    let px = (left + column * scale) as f32;
-                    let py = (y + row as u32 * scale) as f32;
-                    if let Some(rect) = Rect::from_xywh(px, py, s, s) {
-                        pixmap.fill_rect(rect, &paint, Transform::identity(), None);
-                    }
+                    let top = y + row as u32 * scale;
+                    raster::fill_rect(pixmap, left + column * scale, top, scale, scale, rgba);
                 }
             }
         }

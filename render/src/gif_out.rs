@@ -7,7 +7,7 @@ use std::borrow::Cow;
 use gif::{DisposalMethod, Encoder, Frame, Repeat};
 
 use crate::RenderError;
-use crate::animation::Animation;
+use crate::animation::{Animation, Frames};
 use crate::palette::{self, TRANSPARENT};
 
 fn encode_error(e: impl std::fmt::Display) -> RenderError {
@@ -17,26 +17,79 @@ fn encode_error(e: impl std::fmt::Display) -> RenderError {
     }
 }
 
-/// The GIF file's bytes.
+/// The GIF file's bytes, drawn and compressed on every core (the bytes do
+/// not depend on how many there are).
 pub fn gif(animation: &Animation) -> Result<Vec<u8>, RenderError> {
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    gif_on_threads(animation, threads)
+}
+
+/// The GIF file's bytes, drawn and compressed on `threads` threads: each
+/// takes an equal run of consecutive frames. The same bytes for any number.
+pub fn gif_on_threads(animation: &Animation, threads: usize) -> Result<Vec<u8>, RenderError> {
     let options = animation.options();
     let (width, height) = (options.width as u16, options.height as u16);
+    let count = animation.len();
+    let threads = threads.clamp(1, count.max(1));
+    let per_thread = count.div_ceil(threads);
+    let runs: Vec<std::ops::Range<usize>> = (0..threads)
+        .map(|t| t * per_thread..((t + 1) * per_thread).min(count))
+        .filter(|run| !run.is_empty())
+        .collect();
+    let encoded: Vec<Result<Vec<Frame<'static>>, RenderError>> = std::thread::scope(|scope| {
+        let workers: Vec<_> = runs
+            .iter()
+            .map(|run| scope.spawn(|| encode_run(animation, run.clone())))
+            .collect();
+        workers
+            .into_iter()
+            .map(|worker| {
+                worker
+                    .join()
+                    .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
+            })
+            .collect()
+    });
+
     let mut out = Vec::new();
     let mut encoder =
         Encoder::new(&mut out, width, height, &palette::rgb_table()).map_err(encode_error)?;
     encoder.set_repeat(Repeat::Infinite).map_err(encode_error)?;
-    let delay = (100 / options.fps).max(1) as u16;
+    for run in encoded {
+        for frame in run? {
+            encoder
+                .write_lzw_pre_encoded_frame(&frame)
+                .map_err(encode_error)?;
+        }
+    }
+    encoder.into_inner().map_err(encode_error)?;
+    Ok(out)
+}
 
+/// Draws the frames of `run` and compresses each as the rectangle that
+/// changed from the frame before (the first frame of the GIF whole).
+fn encode_run(
+    animation: &Animation,
+    run: std::ops::Range<usize>,
+) -> Result<Vec<Frame<'static>>, RenderError> {
+    let options = animation.options();
+    let (width, height) = (options.width as u16, options.height as u16);
+    let delay = (100 / options.fps).max(1) as u16;
+    let mut frames = Frames::new(animation)?;
     let mut pixmap = animation.pixmap()?;
-    let mut previous: Vec<u8> = Vec::new();
-    let mut current = Vec::new();
-    for index in 0..animation.len() {
-        animation.draw(index, &mut pixmap);
-        palette::quantise(pixmap.data(), &mut current);
-        let rect = if previous.is_empty() {
+    let mut previous = animation.pixmap()?;
+    if run.start > 0 {
+        frames.draw(run.start - 1, &mut previous);
+    }
+    let mut encoded = Vec::with_capacity(run.len());
+    for index in run {
+        frames.draw(index, &mut pixmap);
+        let first = index == 0;
+        let (now, before) = (pixmap.pixels(), previous.pixels());
+        let rect = if first {
             Some((0, 0, width, height))
         } else {
-            changed(&previous, &current, width, height)
+            changed(before, now, width, height)
         };
         // An unchanged frame is still a frame (one pixel, transparent), so
         // that the GIF keeps the trial's clock.
@@ -44,16 +97,19 @@ pub fn gif(animation: &Animation) -> Result<Vec<u8>, RenderError> {
         let mut buffer = Vec::with_capacity(usize::from(w) * usize::from(h));
         for y in top..top + h {
             let row = usize::from(y) * usize::from(width);
-            for x in left..left + w {
-                let i = row + usize::from(x);
-                let keep = !previous.is_empty() && previous[i] == current[i];
-                buffer.push(if keep { TRANSPARENT } else { current[i] });
+            for i in row + usize::from(left)..row + usize::from(left + w) {
+                buffer.push(if !first && now[i] == before[i] {
+                    TRANSPARENT
+                } else {
+                    let p = now[i];
+                    palette::index(p.red(), p.green(), p.blue())
+                });
             }
         }
-        let frame = Frame {
+        let mut frame = Frame {
             delay,
             dispose: DisposalMethod::Keep,
-            transparent: (!previous.is_empty()).then_some(TRANSPARENT),
+            transparent: (!first).then_some(TRANSPARENT),
             left,
             top,
             width: w,
@@ -61,16 +117,21 @@ pub fn gif(animation: &Animation) -> Result<Vec<u8>, RenderError> {
             buffer: Cow::Owned(buffer),
             ..Frame::default()
         };
-        encoder.write_frame(&frame).map_err(encode_error)?;
-        std::mem::swap(&mut previous, &mut current);
+        frame.make_lzw_pre_encoded();
+        encoded.push(frame);
+        std::mem::swap(&mut previous, &mut pixmap);
     }
-    encoder.into_inner().map_err(encode_error)?;
-    Ok(out)
+    Ok(encoded)
 }
 
 /// The smallest rectangle (left, top, width, height) holding every pixel
 /// that differs, if any does.
-fn changed(a: &[u8], b: &[u8], width: u16, height: u16) -> Option<(u16, u16, u16, u16)> {
+fn changed<P: PartialEq>(
+    a: &[P],
+    b: &[P],
+    width: u16,
+    height: u16,
+) -> Option<(u16, u16, u16, u16)> {
     let w = usize::from(width);
     let (mut x0, mut y0, mut x1, mut y1) = (usize::MAX, usize::MAX, 0, 0);
     for y in 0..usize::from(height) {

@@ -33,13 +33,14 @@ mod geometry;
 mod gif_out;
 mod painter;
 mod palette;
+mod raster;
 mod replay;
 mod scene;
 
 pub use animation::Animation;
 pub use error::RenderError;
 pub use filmstrip::filmstrip;
-pub use gif_out::gif;
+pub use gif_out::{gif, gif_on_threads};
 pub use replay::{Ending, Replay, Status};
 
 /// How a replay is drawn.
@@ -65,7 +66,7 @@ impl Default for Options {
             width: 320,
             height: 240,
             fps: 25,
-            pixels_per_metre: 520.0,
+            pixels_per_metre: 480.0,
             filmstrip_frames: 8,
         }
     }

@@ -1,13 +1,14 @@
 //! Draws a [`Scene`] through a [`Camera`] into a pixmap, back to front
-//! (painter's algorithm): the ground and its grid, lines and trail, the
-//! robots' shadows, then every visible box face and the ball sorted by
-//! depth, then the label.
+//! (painter's algorithm): the ground and its grid, lines and trail (with
+//! tiny-skia, anti-aliased), the robots' shadows, then every visible box
+//! face and the ball sorted by depth, then the label (with [`raster`]).
 
-use tiny_skia::{Color, FillRule, Paint, Path, PathBuilder, Pixmap, Rect, Stroke, Transform};
+use tiny_skia::{Color, Paint, PathBuilder, Pixmap, Stroke, Transform};
 
 use crate::camera::Camera;
 use crate::font;
 use crate::geometry::{V3, centroid, convex_hull, dot, normalize, sub};
+use crate::raster;
 use crate::scene::Scene;
 
 const GROUND: [u8; 3] = [62, 92, 66];
@@ -16,13 +17,12 @@ const GROUND_LINE: [u8; 3] = [225, 225, 225];
 const TRAIL: [u8; 3] = [250, 220, 60];
 const BALL: [u8; 3] = [255, 140, 20];
 const LABEL_BACKGROUND: [u8; 4] = [0, 0, 0, 150];
+const SHADOW: [u8; 4] = [0, 0, 0, 90];
 /// Grid spacing and how far the grid reaches from the camera's target, in m.
 const GRID_STEP: f32 = 0.1;
 const GRID_REACH: f32 = 3.0;
 /// Where the light comes from (the camera's side, above).
 const LIGHT: V3 = [0.35, -0.55, 0.75];
-/// Pixels per font pixel in the label.
-const FONT_SCALE: u32 = 1;
 
 /// The faces of a box, as corner numbers (see `PlacedBox::corners`), each
 /// going round the face.
@@ -47,8 +47,17 @@ enum Item {
     },
 }
 
-/// Draws `scene` seen by `camera` into `pixmap`, which is cleared first.
+/// Draws `scene` seen by `camera` into `pixmap`: [`background`], the whole
+/// [`trail`], then [`foreground`].
 pub(crate) fn paint(pixmap: &mut Pixmap, camera: &Camera, scene: &Scene) {
+    background(pixmap, camera, scene);
+    trail(pixmap, camera, &scene.trail, 0);
+    foreground(pixmap, camera, scene);
+}
+
+/// What stays put while the camera does: the ground, its grid and the start
+/// and goal lines. `pixmap` is cleared first.
+pub(crate) fn background(pixmap: &mut Pixmap, camera: &Camera, scene: &Scene) {
     let target = camera.target();
     pixmap.fill(color([GROUND[0], GROUND[1], GROUND[2], 255]));
     grid(pixmap, camera, target);
@@ -59,10 +68,22 @@ pub(crate) fn paint(pixmap: &mut Pixmap, camera: &Camera, scene: &Scene) {
         ];
         stroke(pixmap, camera, &line, GROUND_LINE, 2.0);
     }
-    let trail: Vec<V3> = scene.trail.iter().map(|p| [p[0], p[1], 0.0]).collect();
-    stroke(pixmap, camera, &trail, TRAIL, 2.0);
-    shadows(pixmap, camera, scene);
+}
 
+/// The pelvis's trail on the ground: the segments that end at the points
+/// `from + 1 ..` (each drawn on its own, so that a trail drawn piece by
+/// piece, frame after frame, has the same pixels as one drawn at once).
+pub(crate) fn trail(pixmap: &mut Pixmap, camera: &Camera, points: &[[f32; 2]], from: usize) {
+    for pair in points.windows(2).skip(from) {
+        let segment = pair.iter().map(|p| [p[0], p[1], 0.0]).collect::<Vec<V3>>();
+        stroke(pixmap, camera, &segment, TRAIL, 2.0);
+    }
+}
+
+/// What moves: the shadows, every visible box face and the ball in depth
+/// order, and the label.
+pub(crate) fn foreground(pixmap: &mut Pixmap, camera: &Camera, scene: &Scene) {
+    shadows(pixmap, camera, scene);
     let mut items: Vec<(f32, Item)> = Vec::new();
     let light = normalize(LIGHT);
     for solid in &scene.solids {
@@ -104,11 +125,7 @@ pub(crate) fn paint(pixmap: &mut Pixmap, camera: &Camera, scene: &Scene) {
     items.sort_by(|a, b| b.0.total_cmp(&a.0));
     for (_, item) in &items {
         match item {
-            Item::Face { points, rgba } => {
-                if let Some(path) = polygon(points) {
-                    fill(pixmap, &path, *rgba);
-                }
-            }
+            Item::Face { points, rgba } => raster::fill_convex(pixmap, points, *rgba),
             Item::Ball { centre, radius } => ball(pixmap, *centre, *radius),
         }
     }
@@ -124,27 +141,6 @@ fn paint_of(rgba: [u8; 4]) -> Paint<'static> {
     paint.set_color(color(rgba));
     paint.anti_alias = true;
     paint
-}
-
-fn fill(pixmap: &mut Pixmap, path: &Path, rgba: [u8; 4]) {
-    pixmap.fill_path(
-        path,
-        &paint_of(rgba),
-        FillRule::Winding,
-        Transform::identity(),
-        None,
-    );
-}
-
-fn polygon(points: &[(f32, f32)]) -> Option<Path> {
-    let (first, rest) = points.split_first()?;
-    let mut builder = PathBuilder::new();
-    builder.move_to(first.0, first.1);
-    for p in rest {
-        builder.line_to(p.0, p.1);
-    }
-    builder.close();
-    builder.finish()
 }
 
 /// A polyline through world points.
@@ -211,72 +207,81 @@ fn grid(pixmap: &mut Pixmap, camera: &Camera, target: V3) {
     }
 }
 
-/// Each shadow-casting box's outline straight down on the ground, all in
-/// one fill (so overlapping shadows are not darker).
+/// Each shadow-casting box's outline straight down on the ground, darkened
+/// once where outlines overlap (the union of the outlines).
 fn shadows(pixmap: &mut Pixmap, camera: &Camera, scene: &Scene) {
-    let mut builder = PathBuilder::new();
+    let (width, height) = (pixmap.width(), pixmap.height());
+    let mut spans: Vec<(usize, usize, usize)> = Vec::new();
     for solid in scene.solids.iter().filter(|s| s.shadow) {
         let mut points = solid.corners.map(|p| {
             let (x, y, _) = camera.project([p[0], p[1], 0.0]);
             (x, y)
         });
         let hull = convex_hull(&mut points);
-        if let Some((first, rest)) = hull.split_first() {
-            builder.move_to(first.0, first.1);
-            for p in rest {
-                builder.line_to(p.0, p.1);
-            }
-            builder.close();
+        raster::convex_spans(&hull, width, height, |y, x0, x1| spans.push((y, x0, x1)));
+    }
+    spans.sort_unstable();
+    let mut merged: Vec<(usize, usize, usize)> = Vec::with_capacity(spans.len());
+    for (y, x0, x1) in spans {
+        match merged.last_mut() {
+            Some(last) if last.0 == y && x0 <= last.2 => last.2 = last.2.max(x1),
+            _ => merged.push((y, x0, x1)),
         }
     }
-    if let Some(path) = builder.finish() {
-        fill(pixmap, &path, [0, 0, 0, 90]);
+    for (y, x0, x1) in merged {
+        raster::fill_rect(pixmap, x0 as u32, y as u32, (x1 - x0) as u32, 1, SHADOW);
     }
 }
 
 fn ball(pixmap: &mut Pixmap, centre: (f32, f32), radius: f32) {
-    if let Some(path) = PathBuilder::from_circle(centre.0, centre.1, radius.max(1.0)) {
-        fill(pixmap, &path, [BALL[0], BALL[1], BALL[2], 255]);
-    }
+    let radius = radius.max(1.0);
+    raster::fill_convex(
+        pixmap,
+        &raster::circle(centre, radius),
+        [BALL[0], BALL[1], BALL[2], 255],
+    );
     let highlight = (centre.0 - 0.35 * radius, centre.1 - 0.35 * radius);
-    if let Some(path) = PathBuilder::from_circle(highlight.0, highlight.1, 0.35 * radius) {
-        fill(pixmap, &path, [255, 210, 150, 255]);
-    }
+    raster::fill_convex(
+        pixmap,
+        &raster::circle(highlight, 0.35 * radius),
+        [255, 210, 150, 255],
+    );
 }
 
 /// The label in the top-left corner, on a dark box.
 fn label(pixmap: &mut Pixmap, scene: &Scene) {
-    let margin = 4;
-    let line = font::line_height(FONT_SCALE) + 3;
+    let scale = font_scale(pixmap.width());
+    let margin = 2 * scale;
+    let line = font::line_height(scale) + 3 * scale;
     let width = scene
         .label
         .iter()
-        .map(|(text, _)| font::text_width(text, FONT_SCALE))
+        .map(|(text, _)| font::text_width(text, scale))
         .max()
         .unwrap_or(0);
     let height = line * scene.label.len() as u32;
-    if let Some(rect) = Rect::from_xywh(
-        0.0,
-        0.0,
-        (width + 2 * margin) as f32,
-        (height + margin) as f32,
-    ) {
-        pixmap.fill_rect(
-            rect,
-            &paint_of(LABEL_BACKGROUND),
-            Transform::identity(),
-            None,
-        );
-    }
+    raster::fill_rect(
+        pixmap,
+        0,
+        0,
+        width + 2 * margin,
+        height + margin,
+        LABEL_BACKGROUND,
+    );
     for (i, (text, rgb)) in scene.label.iter().enumerate() {
         let y = margin + i as u32 * line;
         font::draw_text(
             pixmap,
             margin,
             y,
-            FONT_SCALE,
+            scale,
             text,
-            color([rgb[0], rgb[1], rgb[2], 255]),
+            [rgb[0], rgb[1], rgb[2], 255],
         );
     }
+}
+
+/// Pixels per font pixel: 1 up to 480 pixels wide, then larger.
+fn font_scale(width: u32) -> u32 {
+    (width / 480 + 1).min(4)
 }

@@ -4,6 +4,8 @@
 //! quantisation is arithmetic (no search, no per-frame palette) and the same
 //! picture always gives the same bytes.
 
+use std::sync::OnceLock;
+
 /// Levels per channel in the colour cube.
 const LEVELS: u32 = 6;
 /// Entries of the colour cube.
@@ -34,9 +36,25 @@ pub(crate) fn rgb_table() -> Vec<u8> {
     table
 }
 
+/// The palette entry of an opaque RGB colour, looked up by its top five
+/// bits per channel in a table of [`nearest`] entries made once.
+pub(crate) fn index(r: u8, g: u8, b: u8) -> u8 {
+    static TABLE: OnceLock<Vec<u8>> = OnceLock::new();
+    let table = TABLE.get_or_init(|| {
+        (0..1u32 << 15)
+            .map(|i| {
+                let level = |bits: u32| ((bits & 31) * 8 + 4) as u8;
+                nearest(level(i >> 10), level(i >> 5), level(i))
+            })
+            .collect()
+    });
+    let key = (usize::from(r >> 3) << 10) | (usize::from(g >> 3) << 5) | usize::from(b >> 3);
+    table[key]
+}
+
 /// The palette entry closest to an opaque RGB colour (near-greys map to the
 /// grey ramp, everything else to the cube).
-pub(crate) fn index(r: u8, g: u8, b: u8) -> u8 {
+fn nearest(r: u8, g: u8, b: u8) -> u8 {
     let (lo, hi) = (r.min(g).min(b), r.max(g).max(b));
     if hi - lo <= GREY_SPREAD {
         let mean = (u32::from(r) + u32::from(g) + u32::from(b)) / 3;
@@ -44,12 +62,6 @@ pub(crate) fn index(r: u8, g: u8, b: u8) -> u8 {
     }
     let q = |v: u8| (u32::from(v) * (LEVELS - 1) + 127) / 255;
     (q(r) * LEVELS * LEVELS + q(g) * LEVELS + q(b)) as u8
-}
-
-/// Quantises opaque RGBA pixels into palette indices.
-pub(crate) fn quantise(rgba: &[u8], indices: &mut Vec<u8>) {
-    indices.clear();
-    indices.extend(rgba.chunks_exact(4).map(|p| index(p[0], p[1], p[2])));
 }
 
 #[cfg(test)]

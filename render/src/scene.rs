@@ -40,18 +40,21 @@ const MIDDLE: [u8; 3] = [215, 215, 220];
 /// The compared robot's colour.
 const OTHER: [u8; 3] = [240, 240, 120];
 const GOAL: [u8; 3] = [240, 240, 240];
+/// Opacity of the goal's back wall.
+const NET: u8 = 60;
 pub(crate) const TEXT: [u8; 3] = [255, 255, 255];
 const WARNING: [u8; 3] = [255, 110, 90];
 const OTHER_TEXT: [u8; 3] = [240, 240, 120];
 
 impl Scene {
-    /// The frame at `time_s` of `main`, with `other` drawn translucent;
-    /// `trail_times` are the moments whose pelvis positions make the trail.
+    /// The frame at `time_s` of `main`, with `other` drawn translucent and
+    /// the label as at `label_s`, and the pelvis's `trail` so far.
     pub(crate) fn at(
         main: &Replay,
         other: Option<&Replay>,
         time_s: f32,
-        trail_times: &[f32],
+        label_s: f32,
+        trail: &[[f32; 2]],
     ) -> Self {
         let mut solids = robot(main, time_s, None);
         if let Some(other) = other {
@@ -59,28 +62,22 @@ impl Scene {
         }
         let mut ground_lines = vec![main.start()[0]];
         if let Some(line) = main.goal_line() {
-            solids.extend(pitch::goal_parts(line).map(|(half, centre)| Solid {
+            // Posts and crossbar solid, the back wall (the net) see-through.
+            let parts = pitch::goal_parts(line);
+            solids.extend(parts.iter().enumerate().map(|(i, &(half, centre))| Solid {
                 corners: axis_aligned_box(centre, half),
                 rgb: GOAL,
-                alpha: 255,
+                alpha: if i + 1 == parts.len() { NET } else { 255 },
                 shadow: false,
             }));
             ground_lines.push(line);
         }
-        let trail = trail_times
-            .iter()
-            .take_while(|&&t| t <= time_s)
-            .map(|&t| {
-                let p = main.row_at(t).pelvis_position;
-                [p[0], p[1]]
-            })
-            .collect();
         Scene {
             solids,
             ball: main.row_at(time_s).ball,
-            trail,
+            trail: trail.to_vec(),
             ground_lines,
-            label: label(main, other, time_s),
+            label: label(main, other, label_s),
         }
     }
 }

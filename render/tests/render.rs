@@ -4,7 +4,7 @@
 //! always gives the same bytes.
 
 use fuzzy_nostd::{KickParams, WalkParams};
-use gaitlab_render::{Animation, Ending, Options, Replay, filmstrip, gif};
+use gaitlab_render::{Animation, Ending, Options, Replay, filmstrip, gif, gif_on_threads};
 use gaitlab_sim::{Environment, Gait, RobotModel, Settings, Simulator, Trace};
 
 fn settings() -> Settings {
@@ -188,6 +188,11 @@ fn the_same_trace_renders_to_the_same_bytes() {
         let replay = Replay::new(&model, trace, &settings()).unwrap();
         let other = Replay::new(&model, falling_trace(&model), &settings()).unwrap();
         let animation = Animation::new(&replay, Some(&other), &Options::default()).unwrap();
+        let one_thread = gif_on_threads(&animation, 1).unwrap();
+        assert!(
+            gif_on_threads(&animation, 3).unwrap() == one_thread,
+            "the GIF depends on the number of threads"
+        );
         (gif(&animation).unwrap(), filmstrip(&animation).unwrap())
     };
     let (gif_a, png_a) = render();

@@ -10,7 +10,10 @@
 //! - `gaitlab params <walk|kick> [--format table|toml] [--output FILE]`:
 //!   a controller's parameter schema, or its default parameter file.
 //! - `gaitlab trial <walk|kick> [--params FILE] [--profile NAME] [--seed N]
-//!   [--trace FILE] [--json]`: one trial.
+//!   [--trace FILE] [--render FILE.gif] [--filmstrip FILE.png] [--json]
+//!   [--hil PORT]`: one trial, optionally recorded and replayed as pictures.
+//! - `gaitlab render TRACE.csv [--out FILE.gif] [--filmstrip FILE.png]
+//!   [--compare OTHER.csv]`: a recorded trial replayed as pictures.
 //! - `gaitlab experiment one-d [--seeds N] [--out DIR] ...`: the paper's
 //!   1-D example, with a table and plots.
 //! - `gaitlab robot --port PATH info | list | upload | download | erase |
@@ -50,6 +53,9 @@ enum Command {
     /// Run one walking or kicking trial in the simulation or on a reality
     /// profile, and print its fitness, fall and end position.
     Trial(commands::trial::Args),
+    /// Replay a recorded trial (a `trial --trace` CSV) as an animated GIF
+    /// or a PNG filmstrip, optionally with a second trace drawn translucent.
+    Render(commands::render::Args),
     /// Run one of the paper's experiments and write its table and plots.
     Experiment(commands::experiment::Args),
     /// Talk to a robot over its serial link (info, list, upload, download,
@@ -74,6 +80,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Learn(args) => commands::learn::run(&args),
         Command::Params(args) => commands::params::run(&args),
         Command::Trial(args) => commands::trial::run(&args),
+        Command::Render(args) => commands::render::run(&args),
         Command::Experiment(args) => commands::experiment::run(&args),
         Command::Robot(args) => commands::robot::run(&args),
     }

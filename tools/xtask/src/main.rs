@@ -56,6 +56,11 @@ const BENCHES: &[Bench] = &[
         target: "learner",
     },
     Bench {
+        name: "render",
+        package: "gaitlab-render",
+        target: "render",
+    },
+    Bench {
         name: "sim",
         package: "gaitlab-sim",
         target: "sim",

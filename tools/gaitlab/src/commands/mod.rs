@@ -3,5 +3,6 @@
 pub mod experiment;
 pub mod learn;
 pub mod params;
+pub mod render;
 pub mod robot;
 pub mod trial;

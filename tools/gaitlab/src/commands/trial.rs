@@ -1,7 +1,9 @@
 //! `gaitlab trial walk|kick [--params FILE] [--profile NAME] [--seed N]
-//! [--trace FILE] [--json] [--hil PORT]`: one trial in the simulation or on a
-//! reality profile; with `--hil`, the controller runs on the robot's
-//! firmware (or an emulated robot) in lockstep with the simulated body.
+//! [--trace FILE] [--render FILE.gif] [--filmstrip FILE.png] [--json]
+//! [--hil PORT]`: one trial in the simulation or on a reality profile; with
+//! `--hil`, the controller runs on the robot's firmware (or an emulated
+//! robot) in lockstep with the simulated body. `--render` and `--filmstrip`
+//! replay the trial as pictures (see `gaitlab render`).
 
 use std::io::BufWriter;
 use std::path::PathBuf;
@@ -11,6 +13,7 @@ use fuzzy_nostd::Behaviour;
 use gaitlab_host::ParamFile;
 use gaitlab_sim::{Environment, Gait, Simulator, Trace, TrialResult};
 
+use crate::commands::render;
 use crate::{args, output};
 
 /// Arguments of `gaitlab trial`.
@@ -30,9 +33,16 @@ pub struct Args {
     /// The trial's seed (a reality profile draws its trial noise from it).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Write every control tick (joint targets, pelvis pose, accelerometer) as CSV.
+    /// Write every control tick (joint targets, pelvis pose, accelerometer,
+    /// measured joint angles, ball) as CSV.
     #[arg(long, value_name = "FILE")]
     pub trace: Option<PathBuf>,
+    /// Write an animated GIF replay of the trial (25 frames per second).
+    #[arg(long, value_name = "FILE.gif")]
+    pub render: Option<PathBuf>,
+    /// Write a PNG filmstrip: eight evenly spaced moments of the trial.
+    #[arg(long, value_name = "FILE.png")]
+    pub filmstrip: Option<PathBuf>,
     /// Print one JSON object instead of a sentence.
     #[arg(long)]
     pub json: bool,
@@ -56,7 +66,8 @@ pub fn run(args: &Args) -> Result<()> {
     let simulator = Simulator::robovie_m()?;
     simulator.check(&environment)?;
 
-    let mut trace = args.trace.as_ref().map(|_| Trace::default());
+    let replayed = args.render.is_some() || args.filmstrip.is_some();
+    let mut trace = (args.trace.is_some() || replayed).then(Trace::default);
     let result = match &args.hil {
         Some(port) => hil_trial(
             port,
@@ -74,6 +85,15 @@ pub fn run(args: &Args) -> Result<()> {
         trace
             .write_csv(BufWriter::new(file))
             .with_context(|| format!("cannot write the trace file `{}`", path.display()))?;
+    }
+    if let (true, Some(trace)) = (replayed, trace) {
+        render::write_trace(
+            &simulator,
+            &simulator.settings(),
+            trace,
+            args.render.as_deref(),
+            args.filmstrip.as_deref(),
+        )?;
     }
 
     let text = if args.json {

@@ -1,0 +1,134 @@
+//! A small rasteriser for what a frame is mostly made of: convex polygons
+//! (box faces, shadows, the ball) filled without anti-aliasing straight
+//! into the pixmap's bytes, and solid rectangles (the label's font pixels).
+//!
+//! tiny-skia draws the same shapes, but sets up a pipeline for every path:
+//! at about a hundred small faces per frame that cost most of a frame's
+//! time. A pixel is covered when its centre lies inside the polygon, so the
+//! same polygon always covers the same pixels.
+
+use tiny_skia::Pixmap;
+
+/// Calls `span(y, x0, x1)` for every row `y` of pixels whose centres lie
+/// inside the convex polygon `points`, with the covered pixels `x0..x1`,
+/// clipped to a `width` x `height` image.
+pub(crate) fn convex_spans(
+    points: &[(f32, f32)],
+    width: u32,
+    height: u32,
+    mut span: impl FnMut(usize, usize, usize),
+) {
+    if points.len() < 3 || points.iter().any(|p| !(p.0.is_finite() && p.1.is_finite())) {
+        return;
+    }
+    let (lo, hi) = points
+        .iter()
+        .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), p| {
+            (lo.min(p.1), hi.max(p.1))
+        });
+    let first_row = (lo - 0.5).ceil().max(0.0) as usize;
+    let end_row = ((hi - 0.5).ceil().max(0.0) as usize).min(height as usize);
+    for y in first_row..end_row {
+        let centre = y as f32 + 0.5;
+        let (mut left, mut right) = (f32::INFINITY, f32::NEG_INFINITY);
+        for (i, &a) in points.iter().enumerate() {
+            let b = points[(i + 1) % points.len()];
+            if (a.1 <= centre) != (b.1 <= centre) {
+                let x = a.0 + (centre - a.1) / (b.1 - a.1) * (b.0 - a.0);
+                left = left.min(x);
+                right = right.max(x);
+            }
+        }
+        if left < right {
+            let x0 = (left - 0.5).ceil().max(0.0) as usize;
+            let x1 = ((right - 0.5).ceil().max(0.0) as usize).min(width as usize);
+            if x0 < x1 {
+                span(y, x0, x1);
+            }
+        }
+    }
+}
+
+/// Fills the convex polygon `points` with `rgba` (straight alpha) over an
+/// opaque pixmap.
+pub(crate) fn fill_convex(pixmap: &mut Pixmap, points: &[(f32, f32)], rgba: [u8; 4]) {
+    let (width, height) = (pixmap.width(), pixmap.height());
+    let data = pixmap.data_mut();
+    convex_spans(points, width, height, |y, x0, x1| {
+        let row = y * width as usize;
+        blend(&mut data[4 * (row + x0)..4 * (row + x1)], rgba);
+    });
+}
+
+/// Fills the rectangle at (`x`, `y`) of `w` x `h` pixels with an opaque
+/// colour, clipped to the pixmap.
+pub(crate) fn fill_rect(pixmap: &mut Pixmap, x: u32, y: u32, w: u32, h: u32, rgba: [u8; 4]) {
+    let (width, height) = (pixmap.width(), pixmap.height());
+    let (x1, y1) = ((x + w).min(width) as usize, (y + h).min(height) as usize);
+    let data = pixmap.data_mut();
+    for row in (y as usize)..y1 {
+        let start = row * width as usize;
+        if (x as usize) < x1 {
+            blend(&mut data[4 * (start + x as usize)..4 * (start + x1)], rgba);
+        }
+    }
+}
+
+/// Blends `rgba` (straight alpha) over opaque pixels.
+fn blend(pixels: &mut [u8], rgba: [u8; 4]) {
+    let a = u32::from(rgba[3]);
+    if a == 255 {
+        for p in pixels.chunks_exact_mut(4) {
+            p.copy_from_slice(&rgba);
+        }
+        return;
+    }
+    let mix =
+        |src: u8, dst: u8| ((u32::from(src) * a + u32::from(dst) * (255 - a) + 127) / 255) as u8;
+    for p in pixels.chunks_exact_mut(4) {
+        p[0] = mix(rgba[0], p[0]);
+        p[1] = mix(rgba[1], p[1]);
+        p[2] = mix(rgba[2], p[2]);
+        p[3] = 255;
+    }
+}
+
+/// The vertices of a circle as a polygon fine enough for its size.
+pub(crate) fn circle(centre: (f32, f32), radius: f32) -> Vec<(f32, f32)> {
+    let n = ((radius * 1.5) as usize).clamp(8, 48);
+    (0..n)
+        .map(|i| {
+            let a = i as f32 / n as f32 * std::f32::consts::TAU;
+            (centre.0 + radius * a.cos(), centre.1 + radius * a.sin())
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_square_covers_the_pixels_whose_centres_it_holds() {
+        let mut pixmap = Pixmap::new(8, 8).unwrap();
+        pixmap.fill(tiny_skia::Color::BLACK);
+        fill_convex(
+            &mut pixmap,
+            &[(1.0, 1.0), (4.0, 1.0), (4.0, 3.0), (1.0, 3.0)],
+            [255, 0, 0, 255],
+        );
+        let red = pixmap
+            .data()
+            .chunks_exact(4)
+            .filter(|p| p[0] == 255)
+            .count();
+        assert_eq!(red, 3 * 2);
+        fill_convex(
+            &mut pixmap,
+            &[(0.0, 0.0), (8.0, 0.0), (8.0, 8.0), (0.0, 8.0)],
+            [0, 0, 255, 128],
+        );
+        let p = &pixmap.data()[..4];
+        assert_eq!(p, [0, 0, 128, 255]);
+    }
+}
