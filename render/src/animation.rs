@@ -122,10 +122,16 @@ impl<'r, 'a> Animation<'r, 'a> {
     }
 
     /// Draws the trial at `time_s` into `pixmap` with the camera centred on
-    /// the pelvis (a filmstrip's panel).
-    pub(crate) fn draw_centred(&self, time_s: f32, pixmap: &mut Pixmap) {
+    /// the pelvis, `zoom` times closer than the animation's (a filmstrip's
+    /// panel).
+    pub(crate) fn draw_centred(&self, time_s: f32, zoom: f32, pixmap: &mut Pixmap) {
         let target = ground_target(self.main.row_at(time_s).pelvis_position);
-        let camera = self.camera(target, pixmap);
+        let camera = Camera::new(
+            target,
+            self.options.pixels_per_metre * zoom,
+            pixmap.width(),
+            pixmap.height(),
+        );
         let shown = self.times.partition_point(|&t| t <= time_s);
         let scene = Scene::at(self.main, self.other, time_s, time_s, &self.trail[..shown]);
         painter::paint(pixmap, &camera, &scene);

@@ -1,5 +1,6 @@
 //! A filmstrip: evenly spaced moments of a trial side by side in one PNG,
-//! each panel centred on the robot, read left to right, top to bottom.
+//! each panel centred on the robot and closer than the animation, read left
+//! to right, top to bottom.
 
 use tiny_skia::{Color, Pixmap, PixmapPaint, Transform};
 
@@ -10,6 +11,9 @@ use crate::animation::Animation;
 const COLUMNS: u32 = 4;
 /// Pixels between panels.
 const GAP: u32 = 3;
+/// How much closer a panel is than the animation: a panel follows the
+/// robot exactly, so it can fill more of the frame and show the legs.
+const ZOOM: f32 = 1.4;
 
 /// The PNG file's bytes: `options.filmstrip_frames` panels at the times
 /// `k / n` of the trial, `k = 1 ..= n` (the last one its end).
@@ -31,7 +35,7 @@ pub fn filmstrip(animation: &Animation) -> Result<Vec<u8>, RenderError> {
     let duration = animation.time(animation.len() - 1);
     for k in 0..n {
         let time = duration * (k + 1) as f32 / n as f32;
-        animation.draw_centred(time, &mut panel);
+        animation.draw_centred(time, ZOOM, &mut panel);
         let (x, y) = ((k % columns) * (w + GAP), (k / columns) * (h + GAP));
         strip.draw_pixmap(
             x as i32,

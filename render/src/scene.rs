@@ -40,9 +40,7 @@ const MIDDLE: [u8; 3] = [215, 215, 220];
 /// The compared robot's colour.
 const OTHER: [u8; 3] = [240, 240, 120];
 const GOAL: [u8; 3] = [240, 240, 240];
-/// Opacity of the goal's back wall.
-const NET: u8 = 60;
-pub(crate) const TEXT: [u8; 3] = [255, 255, 255];
+const TEXT: [u8; 3] = [255, 255, 255];
 const WARNING: [u8; 3] = [255, 110, 90];
 const OTHER_TEXT: [u8; 3] = [240, 240, 120];
 
@@ -62,14 +60,20 @@ impl Scene {
         }
         let mut ground_lines = vec![main.start()[0]];
         if let Some(line) = main.goal_line() {
-            // Posts and crossbar solid, the back wall (the net) see-through.
+            // The posts and the crossbar; not the back wall, which stops the
+            // ball in the simulation but, as one box wider than the picture,
+            // would hide the robot (a painter's sort orders whole faces).
             let parts = pitch::goal_parts(line);
-            solids.extend(parts.iter().enumerate().map(|(i, &(half, centre))| Solid {
-                corners: axis_aligned_box(centre, half),
-                rgb: GOAL,
-                alpha: if i + 1 == parts.len() { NET } else { 255 },
-                shadow: false,
-            }));
+            solids.extend(
+                parts[..parts.len() - 1]
+                    .iter()
+                    .map(|&(half, centre)| Solid {
+                        corners: axis_aligned_box(centre, half),
+                        rgb: GOAL,
+                        alpha: 255,
+                        shadow: false,
+                    }),
+            );
             ground_lines.push(line);
         }
         Scene {
