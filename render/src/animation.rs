@@ -12,6 +12,7 @@ use tiny_skia::Pixmap;
 use crate::camera::Camera;
 use crate::geometry::V3;
 use crate::painter;
+use crate::raster::{self, Damage};
 use crate::replay::Replay;
 use crate::scene::Scene;
 use crate::{Options, RenderError};
@@ -168,16 +169,20 @@ impl<'r, 'a> Animation<'r, 'a> {
     }
 }
 
-/// Draws an animation's frames in order, keeping the background (ground,
-/// grid, lines, the trail so far) while the camera stays put, so that a
-/// frame costs only what moves. Each frame has the same pixels as
-/// [`Animation::draw`] gives it.
+/// Draws an animation's frames in order on one canvas, keeping the
+/// background (ground, grid, lines, the trail so far) while the camera
+/// stays put and repainting only where the last frame drew: a frame costs
+/// only what moves. Each frame has the same pixels as [`Animation::draw`]
+/// gives it.
 pub(crate) struct Frames<'x, 'r, 'a> {
     animation: &'x Animation<'r, 'a>,
     background: Pixmap,
+    canvas: Pixmap,
     target: Option<V3>,
     /// Trail segments already on the background.
     trail_drawn: usize,
+    /// Where the last frame's foreground drew.
+    foreground: Damage,
 }
 
 impl<'x, 'r, 'a> Frames<'x, 'r, 'a> {
@@ -186,32 +191,40 @@ impl<'x, 'r, 'a> Frames<'x, 'r, 'a> {
         Ok(Frames {
             animation,
             background: animation.pixmap()?,
+            canvas: animation.pixmap()?,
             target: None,
             trail_drawn: 0,
+            foreground: Damage::NONE,
         })
     }
 
     /// Draws frame `index` (the one after the last drawn, for the
-    /// background to be reused) into `pixmap`.
-    pub(crate) fn draw(&mut self, index: usize, pixmap: &mut Pixmap) {
+    /// background to be reused); returns it and the area outside which it
+    /// equals the frame drawn before.
+    pub(crate) fn draw(&mut self, index: usize) -> (&Pixmap, Damage) {
         let animation = self.animation;
         let index = index.min(animation.times.len() - 1);
         let target = animation.targets[index];
-        let (camera, scene) = animation.view(index, pixmap);
-        if self.target != Some(target) {
+        let (camera, scene) = animation.view(index, &self.canvas);
+        let (width, height) = (self.canvas.width(), self.canvas.height());
+        let mut damage = if self.target != Some(target) {
             painter::background(&mut self.background, &camera, &scene);
             self.target = Some(target);
             self.trail_drawn = 0;
-        }
-        painter::trail(
+            Damage::all(width, height)
+        } else {
+            self.foreground
+        };
+        damage = damage.union(painter::trail(
             &mut self.background,
             &camera,
             &scene.trail,
             self.trail_drawn,
-        );
+        ));
         self.trail_drawn = self.trail_drawn.max(scene.trail.len().saturating_sub(1));
-        pixmap.data_mut().copy_from_slice(self.background.data());
-        painter::foreground(pixmap, &camera, &scene);
+        raster::copy_area(&self.background, &mut self.canvas, damage);
+        self.foreground = painter::foreground(&mut self.canvas, &camera, &scene);
+        (&self.canvas, damage.union(self.foreground))
     }
 }
 
@@ -256,13 +269,27 @@ mod tests {
             "no jump"
         );
         let mut frames = Frames::new(&animation).unwrap();
-        let mut pixmap = animation.pixmap().unwrap();
+        let mut previous = animation.frame_rgba(0).unwrap();
+        let width = options.width as usize;
         for index in 0..animation.len() {
-            frames.draw(index, &mut pixmap);
-            assert!(
-                pixmap.data() == animation.frame_rgba(index).unwrap(),
-                "frame {index}"
-            );
+            let (pixmap, damage) = frames.draw(index);
+            let alone = animation.frame_rgba(index).unwrap();
+            assert!(pixmap.data() == alone, "frame {index}");
+            // Outside the damage, nothing changed since the frame before.
+            for (i, (a, b)) in alone
+                .chunks_exact(4)
+                .zip(previous.chunks_exact(4))
+                .enumerate()
+            {
+                let (x, y) = (i % width, i / width);
+                let inside =
+                    (damage.x0..damage.x1).contains(&x) && (damage.y0..damage.y1).contains(&y);
+                assert!(
+                    inside || a == b,
+                    "frame {index}: ({x}, {y}) changed outside {damage:?}"
+                );
+            }
+            previous = alone;
         }
     }
 }

@@ -9,6 +9,7 @@ use gif::{DisposalMethod, Encoder, Frame, Repeat};
 use crate::RenderError;
 use crate::animation::{Animation, Frames};
 use crate::palette::{self, TRANSPARENT};
+use crate::raster::{self, Damage};
 
 fn encode_error(e: impl std::fmt::Display) -> RenderError {
     RenderError::Encode {
@@ -76,20 +77,23 @@ fn encode_run(
     let (width, height) = (options.width as u16, options.height as u16);
     let delay = (100 / options.fps).max(1) as u16;
     let mut frames = Frames::new(animation)?;
-    let mut pixmap = animation.pixmap()?;
     let mut previous = animation.pixmap()?;
     if run.start > 0 {
-        frames.draw(run.start - 1, &mut previous);
+        let (before, _) = frames.draw(run.start - 1);
+        previous.data_mut().copy_from_slice(before.data());
     }
     let mut encoded = Vec::with_capacity(run.len());
     for index in run {
-        frames.draw(index, &mut pixmap);
+        let (pixmap, damage) = frames.draw(index);
         let first = index == 0;
+        if first {
+            previous.data_mut().copy_from_slice(pixmap.data());
+        }
         let (now, before) = (pixmap.pixels(), previous.pixels());
         let rect = if first {
             Some((0, 0, width, height))
         } else {
-            changed(before, now, width, height)
+            changed(before, now, width, damage)
         };
         // An unchanged frame is still a frame (one pixel, transparent), so
         // that the GIF keeps the trial's clock.
@@ -119,36 +123,41 @@ fn encode_run(
         };
         frame.make_lzw_pre_encoded();
         encoded.push(frame);
-        std::mem::swap(&mut previous, &mut pixmap);
+        raster::copy_area(pixmap, &mut previous, damage);
     }
     Ok(encoded)
 }
 
 /// The smallest rectangle (left, top, width, height) holding every pixel
-/// that differs, if any does.
+/// that differs, if any does, looked for inside `damage` only (outside it
+/// the frames are equal).
 fn changed<P: PartialEq>(
     a: &[P],
     b: &[P],
     width: u16,
-    height: u16,
+    damage: Damage,
 ) -> Option<(u16, u16, u16, u16)> {
     let w = usize::from(width);
     let (mut x0, mut y0, mut x1, mut y1) = (usize::MAX, usize::MAX, 0, 0);
-    for y in 0..usize::from(height) {
-        let (ra, rb) = (&a[y * w..(y + 1) * w], &b[y * w..(y + 1) * w]);
+    for y in damage.y0..damage.y1 {
+        let row = y * w;
+        let (ra, rb) = (
+            &a[row + damage.x0..row + damage.x1],
+            &b[row + damage.x0..row + damage.x1],
+        );
         if ra == rb {
             continue;
         }
         let first = ra.iter().zip(rb).position(|(p, q)| p != q).unwrap_or(0);
-        let last = w
+        let last = ra.len()
             - 1
             - ra.iter()
                 .rev()
                 .zip(rb.iter().rev())
                 .position(|(p, q)| p != q)
                 .unwrap_or(0);
-        x0 = x0.min(first);
-        x1 = x1.max(last);
+        x0 = x0.min(damage.x0 + first);
+        x1 = x1.max(damage.x0 + last);
         y0 = y0.min(y);
         y1 = y;
     }

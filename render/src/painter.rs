@@ -8,13 +8,14 @@ use tiny_skia::{Color, Paint, PathBuilder, Pixmap, Stroke, Transform};
 use crate::camera::Camera;
 use crate::font;
 use crate::geometry::{V3, centroid, convex_hull, dot, normalize, sub};
-use crate::raster;
+use crate::raster::{self, Damage};
 use crate::scene::Scene;
 
 const GROUND: [u8; 3] = [62, 92, 66];
 const GRID: [u8; 3] = [84, 118, 88];
 const GROUND_LINE: [u8; 3] = [225, 225, 225];
 const TRAIL: [u8; 3] = [250, 220, 60];
+const TRAIL_WIDTH: f32 = 2.0;
 const BALL: [u8; 3] = [255, 140, 20];
 const LABEL_BACKGROUND: [u8; 4] = [0, 0, 0, 150];
 const SHADOW: [u8; 4] = [0, 0, 0, 90];
@@ -72,18 +73,35 @@ pub(crate) fn background(pixmap: &mut Pixmap, camera: &Camera, scene: &Scene) {
 
 /// The pelvis's trail on the ground: the segments that end at the points
 /// `from + 1 ..` (each drawn on its own, so that a trail drawn piece by
-/// piece, frame after frame, has the same pixels as one drawn at once).
-pub(crate) fn trail(pixmap: &mut Pixmap, camera: &Camera, points: &[[f32; 2]], from: usize) {
+/// piece, frame after frame, has the same pixels as one drawn at once);
+/// returns the pixels they may have changed.
+pub(crate) fn trail(
+    pixmap: &mut Pixmap,
+    camera: &Camera,
+    points: &[[f32; 2]],
+    from: usize,
+) -> Damage {
+    let mut damage = Damage::NONE;
     for pair in points.windows(2).skip(from) {
         let segment = pair.iter().map(|p| [p[0], p[1], 0.0]).collect::<Vec<V3>>();
-        stroke(pixmap, camera, &segment, TRAIL, 2.0);
+        stroke(pixmap, camera, &segment, TRAIL, TRAIL_WIDTH);
+        let ends: Vec<(f32, f32)> = segment
+            .iter()
+            .map(|&p| {
+                let (x, y, _) = camera.project(p);
+                (x, y)
+            })
+            .collect();
+        let area = Damage::around(&ends, TRAIL_WIDTH + 2.0, pixmap.width(), pixmap.height());
+        damage = damage.union(area);
     }
+    damage
 }
 
 /// What moves: the shadows, every visible box face and the ball in depth
-/// order, and the label.
-pub(crate) fn foreground(pixmap: &mut Pixmap, camera: &Camera, scene: &Scene) {
-    shadows(pixmap, camera, scene);
+/// order, and the label; returns the pixels drawn on.
+pub(crate) fn foreground(pixmap: &mut Pixmap, camera: &Camera, scene: &Scene) -> Damage {
+    let mut damage = shadows(pixmap, camera, scene);
     let mut items: Vec<(f32, Item)> = Vec::new();
     let light = normalize(LIGHT);
     for solid in &scene.solids {
@@ -124,12 +142,13 @@ pub(crate) fn foreground(pixmap: &mut Pixmap, camera: &Camera, scene: &Scene) {
     // same scene always paints the same pixels.
     items.sort_by(|a, b| b.0.total_cmp(&a.0));
     for (_, item) in &items {
-        match item {
+        let drawn = match item {
             Item::Face { points, rgba } => raster::fill_convex(pixmap, points, *rgba),
             Item::Ball { centre, radius } => ball(pixmap, *centre, *radius),
-        }
+        };
+        damage = damage.union(drawn);
     }
-    label(pixmap, scene);
+    damage.union(label(pixmap, scene))
 }
 
 fn color(rgba: [u8; 4]) -> Color {
@@ -209,7 +228,7 @@ fn grid(pixmap: &mut Pixmap, camera: &Camera, target: V3) {
 
 /// Each shadow-casting box's outline straight down on the ground, darkened
 /// once where outlines overlap (the union of the outlines).
-fn shadows(pixmap: &mut Pixmap, camera: &Camera, scene: &Scene) {
+fn shadows(pixmap: &mut Pixmap, camera: &Camera, scene: &Scene) -> Damage {
     let (width, height) = (pixmap.width(), pixmap.height());
     let mut spans: Vec<(usize, usize, usize)> = Vec::new();
     for solid in scene.solids.iter().filter(|s| s.shadow) {
@@ -228,14 +247,17 @@ fn shadows(pixmap: &mut Pixmap, camera: &Camera, scene: &Scene) {
             _ => merged.push((y, x0, x1)),
         }
     }
+    let mut damage = Damage::NONE;
     for (y, x0, x1) in merged {
-        raster::fill_rect(pixmap, x0 as u32, y as u32, (x1 - x0) as u32, 1, SHADOW);
+        let drawn = raster::fill_rect(pixmap, x0 as u32, y as u32, (x1 - x0) as u32, 1, SHADOW);
+        damage = damage.union(drawn);
     }
+    damage
 }
 
-fn ball(pixmap: &mut Pixmap, centre: (f32, f32), radius: f32) {
+fn ball(pixmap: &mut Pixmap, centre: (f32, f32), radius: f32) -> Damage {
     let radius = radius.max(1.0);
-    raster::fill_convex(
+    let drawn = raster::fill_convex(
         pixmap,
         &raster::circle(centre, radius),
         [BALL[0], BALL[1], BALL[2], 255],
@@ -246,10 +268,11 @@ fn ball(pixmap: &mut Pixmap, centre: (f32, f32), radius: f32) {
         &raster::circle(highlight, 0.35 * radius),
         [255, 210, 150, 255],
     );
+    drawn
 }
 
 /// The label in the top-left corner, on a dark box.
-fn label(pixmap: &mut Pixmap, scene: &Scene) {
+fn label(pixmap: &mut Pixmap, scene: &Scene) -> Damage {
     let scale = font_scale(pixmap.width());
     let margin = 2 * scale;
     let line = font::line_height(scale) + 3 * scale;
@@ -260,7 +283,7 @@ fn label(pixmap: &mut Pixmap, scene: &Scene) {
         .max()
         .unwrap_or(0);
     let height = line * scene.label.len() as u32;
-    raster::fill_rect(
+    let drawn = raster::fill_rect(
         pixmap,
         0,
         0,
@@ -279,6 +302,7 @@ fn label(pixmap: &mut Pixmap, scene: &Scene) {
             [rgb[0], rgb[1], rgb[2], 255],
         );
     }
+    drawn
 }
 
 /// Pixels per font pixel: 1 up to 480 pixels wide, then larger.

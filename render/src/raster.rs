@@ -9,6 +9,94 @@
 
 use tiny_skia::Pixmap;
 
+/// A rectangle of pixels that may have changed: columns `x0..x1`, rows
+/// `y0..y1` (empty when either range is).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct Damage {
+    pub(crate) x0: usize,
+    pub(crate) y0: usize,
+    pub(crate) x1: usize,
+    pub(crate) y1: usize,
+}
+
+impl Damage {
+    /// Nothing changed.
+    pub(crate) const NONE: Damage = Damage {
+        x0: usize::MAX,
+        y0: usize::MAX,
+        x1: 0,
+        y1: 0,
+    };
+
+    /// The whole of a `width` x `height` image.
+    pub(crate) fn all(width: u32, height: u32) -> Self {
+        Damage {
+            x0: 0,
+            y0: 0,
+            x1: width as usize,
+            y1: height as usize,
+        }
+    }
+
+    /// Whether no pixel is in it.
+    pub(crate) fn is_empty(&self) -> bool {
+        self.x0 >= self.x1 || self.y0 >= self.y1
+    }
+
+    /// The smallest rectangle holding both.
+    pub(crate) fn union(self, other: Damage) -> Damage {
+        if self.is_empty() {
+            return other;
+        }
+        if other.is_empty() {
+            return self;
+        }
+        Damage {
+            x0: self.x0.min(other.x0),
+            y0: self.y0.min(other.y0),
+            x1: self.x1.max(other.x1),
+            y1: self.y1.max(other.y1),
+        }
+    }
+
+    /// The rectangle around points, `margin` pixels wider on every side,
+    /// clipped to a `width` x `height` image.
+    pub(crate) fn around(points: &[(f32, f32)], margin: f32, width: u32, height: u32) -> Self {
+        let finite = points.iter().filter(|p| p.0.is_finite() && p.1.is_finite());
+        let (mut x0, mut y0, mut x1, mut y1) = (
+            f32::INFINITY,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NEG_INFINITY,
+        );
+        for p in finite {
+            x0 = x0.min(p.0);
+            y0 = y0.min(p.1);
+            x1 = x1.max(p.0);
+            y1 = y1.max(p.1);
+        }
+        if x0 > x1 {
+            return Damage::NONE;
+        }
+        let clip = |v: f32, max: u32| v.clamp(0.0, max as f32) as usize;
+        Damage {
+            x0: clip((x0 - margin).floor(), width),
+            y0: clip((y0 - margin).floor(), height),
+            x1: clip((x1 + margin).ceil() + 1.0, width),
+            y1: clip((y1 + margin).ceil() + 1.0, height),
+        }
+    }
+
+    fn span(&mut self, y: usize, x0: usize, x1: usize) {
+        *self = self.union(Damage {
+            x0,
+            y0: y,
+            x1,
+            y1: y + 1,
+        });
+    }
+}
+
 /// Calls `span(y, x0, x1)` for every row `y` of pixels whose centres lie
 /// inside the convex polygon `points`, with the covered pixels `x0..x1`,
 /// clipped to a `width` x `height` image.
@@ -50,19 +138,29 @@ pub(crate) fn convex_spans(
 }
 
 /// Fills the convex polygon `points` with `rgba` (straight alpha) over an
-/// opaque pixmap.
-pub(crate) fn fill_convex(pixmap: &mut Pixmap, points: &[(f32, f32)], rgba: [u8; 4]) {
+/// opaque pixmap; returns the pixels it covered.
+pub(crate) fn fill_convex(pixmap: &mut Pixmap, points: &[(f32, f32)], rgba: [u8; 4]) -> Damage {
     let (width, height) = (pixmap.width(), pixmap.height());
     let data = pixmap.data_mut();
+    let mut damage = Damage::NONE;
     convex_spans(points, width, height, |y, x0, x1| {
         let row = y * width as usize;
         blend(&mut data[4 * (row + x0)..4 * (row + x1)], rgba);
+        damage.span(y, x0, x1);
     });
+    damage
 }
 
-/// Fills the rectangle at (`x`, `y`) of `w` x `h` pixels with an opaque
-/// colour, clipped to the pixmap.
-pub(crate) fn fill_rect(pixmap: &mut Pixmap, x: u32, y: u32, w: u32, h: u32, rgba: [u8; 4]) {
+/// Fills the rectangle at (`x`, `y`) of `w` x `h` pixels with `rgba`
+/// (straight alpha), clipped to the pixmap; returns the pixels it covered.
+pub(crate) fn fill_rect(
+    pixmap: &mut Pixmap,
+    x: u32,
+    y: u32,
+    w: u32,
+    h: u32,
+    rgba: [u8; 4],
+) -> Damage {
     let (width, height) = (pixmap.width(), pixmap.height());
     let (x1, y1) = ((x + w).min(width) as usize, (y + h).min(height) as usize);
     let data = pixmap.data_mut();
@@ -71,6 +169,25 @@ pub(crate) fn fill_rect(pixmap: &mut Pixmap, x: u32, y: u32, w: u32, h: u32, rgb
         if (x as usize) < x1 {
             blend(&mut data[4 * (start + x as usize)..4 * (start + x1)], rgba);
         }
+    }
+    Damage {
+        x0: x as usize,
+        y0: y as usize,
+        x1,
+        y1,
+    }
+}
+
+/// Copies the pixels of `area` from `from` to `to` (both of one size).
+pub(crate) fn copy_area(from: &Pixmap, to: &mut Pixmap, area: Damage) {
+    if area.is_empty() {
+        return;
+    }
+    let width = from.width() as usize;
+    let (src, dst) = (from.data(), to.data_mut());
+    for y in area.y0..area.y1 {
+        let (a, b) = (4 * (y * width + area.x0), 4 * (y * width + area.x1));
+        dst[a..b].copy_from_slice(&src[a..b]);
     }
 }
 
