@@ -183,6 +183,8 @@ pub(crate) struct Frames<'x, 'r, 'a> {
     trail_drawn: usize,
     /// Where the last frame's foreground drew.
     foreground: Damage,
+    /// The last label's lines and pixels.
+    label: (Vec<(String, [u8; 3])>, Pixmap),
 }
 
 impl<'x, 'r, 'a> Frames<'x, 'r, 'a> {
@@ -195,6 +197,7 @@ impl<'x, 'r, 'a> Frames<'x, 'r, 'a> {
             target: None,
             trail_drawn: 0,
             foreground: Damage::NONE,
+            label: (Vec::new(), painter::label(&[], animation.options.width)),
         })
     }
 
@@ -223,7 +226,10 @@ impl<'x, 'r, 'a> Frames<'x, 'r, 'a> {
         ));
         self.trail_drawn = self.trail_drawn.max(scene.trail.len().saturating_sub(1));
         raster::copy_area(&self.background, &mut self.canvas, damage);
-        self.foreground = painter::foreground(&mut self.canvas, &camera, &scene);
+        if self.label.0 != scene.label {
+            self.label = (scene.label.clone(), painter::label(&scene.label, width));
+        }
+        self.foreground = painter::foreground(&mut self.canvas, &camera, &scene, &self.label.1);
         (&self.canvas, damage.union(self.foreground))
     }
 }

@@ -17,7 +17,7 @@ const GROUND_LINE: [u8; 3] = [225, 225, 225];
 const TRAIL: [u8; 3] = [250, 220, 60];
 const TRAIL_WIDTH: f32 = 2.0;
 const BALL: [u8; 3] = [255, 140, 20];
-const LABEL_BACKGROUND: [u8; 4] = [0, 0, 0, 150];
+const LABEL_BACKGROUND: [u8; 4] = [24, 28, 26, 255];
 const SHADOW: [u8; 4] = [0, 0, 0, 90];
 /// Grid spacing and how far the grid reaches from the camera's target, in m.
 const GRID_STEP: f32 = 0.1;
@@ -53,7 +53,8 @@ enum Item {
 pub(crate) fn paint(pixmap: &mut Pixmap, camera: &Camera, scene: &Scene) {
     background(pixmap, camera, scene);
     trail(pixmap, camera, &scene.trail, 0);
-    foreground(pixmap, camera, scene);
+    let label = label(&scene.label, pixmap.width());
+    foreground(pixmap, camera, scene, &label);
 }
 
 /// What stays put while the camera does: the ground, its grid and the start
@@ -99,8 +100,14 @@ pub(crate) fn trail(
 }
 
 /// What moves: the shadows, every visible box face and the ball in depth
-/// order, and the label; returns the pixels drawn on.
-pub(crate) fn foreground(pixmap: &mut Pixmap, camera: &Camera, scene: &Scene) -> Damage {
+/// order, and `label` (from [`label`]) in the top-left corner; returns the
+/// pixels drawn on.
+pub(crate) fn foreground(
+    pixmap: &mut Pixmap,
+    camera: &Camera,
+    scene: &Scene,
+    label: &Pixmap,
+) -> Damage {
     let mut damage = shadows(pixmap, camera, scene);
     let mut items: Vec<(f32, Item)> = Vec::new();
     let light = normalize(LIGHT);
@@ -148,7 +155,7 @@ pub(crate) fn foreground(pixmap: &mut Pixmap, camera: &Camera, scene: &Scene) ->
         };
         damage = damage.union(drawn);
     }
-    damage.union(label(pixmap, scene))
+    damage.union(raster::blit(label, pixmap))
 }
 
 fn color(rgba: [u8; 4]) -> Color {
@@ -271,30 +278,26 @@ fn ball(pixmap: &mut Pixmap, centre: (f32, f32), radius: f32) -> Damage {
     drawn
 }
 
-/// The label in the top-left corner, on a dark box.
-fn label(pixmap: &mut Pixmap, scene: &Scene) -> Damage {
-    let scale = font_scale(pixmap.width());
+/// The label's lines on an opaque dark box, for an image `width` pixels
+/// wide: the same lines always give the same pixels, wherever the camera
+/// is, so a sequence of frames draws it once per change.
+pub(crate) fn label(lines: &[(String, [u8; 3])], width: u32) -> Pixmap {
+    let scale = font_scale(width);
     let margin = 2 * scale;
     let line = font::line_height(scale) + 3 * scale;
-    let width = scene
-        .label
+    let text_width = lines
         .iter()
         .map(|(text, _)| font::text_width(text, scale))
         .max()
         .unwrap_or(0);
-    let height = line * scene.label.len() as u32;
-    let drawn = raster::fill_rect(
-        pixmap,
-        0,
-        0,
-        width + 2 * margin,
-        height + margin,
-        LABEL_BACKGROUND,
-    );
-    for (i, (text, rgb)) in scene.label.iter().enumerate() {
+    let size = (text_width + 2 * margin, line * lines.len() as u32 + margin);
+    let mut pixmap = Pixmap::new(size.0.max(1), size.1.max(1))
+        .unwrap_or_else(|| Pixmap::new(1, 1).expect("a one-pixel pixmap is always possible"));
+    pixmap.fill(color(LABEL_BACKGROUND));
+    for (i, (text, rgb)) in lines.iter().enumerate() {
         let y = margin + i as u32 * line;
         font::draw_text(
-            pixmap,
+            &mut pixmap,
             margin,
             y,
             scale,
@@ -302,7 +305,7 @@ fn label(pixmap: &mut Pixmap, scene: &Scene) -> Damage {
             [rgb[0], rgb[1], rgb[2], 255],
         );
     }
-    drawn
+    pixmap
 }
 
 /// Pixels per font pixel: 1 up to 480 pixels wide, then larger.

@@ -178,6 +178,24 @@ pub(crate) fn fill_rect(
     }
 }
 
+/// Copies `image` into the top-left corner of `pixmap` (clipped); returns
+/// the pixels it covered.
+pub(crate) fn blit(image: &Pixmap, pixmap: &mut Pixmap) -> Damage {
+    let w = image.width().min(pixmap.width()) as usize;
+    let h = image.height().min(pixmap.height()) as usize;
+    let (from, to) = (image.width() as usize, pixmap.width() as usize);
+    let (src, dst) = (image.data(), pixmap.data_mut());
+    for y in 0..h {
+        dst[4 * y * to..4 * (y * to + w)].copy_from_slice(&src[4 * y * from..4 * (y * from + w)]);
+    }
+    Damage {
+        x0: 0,
+        y0: 0,
+        x1: w,
+        y1: h,
+    }
+}
+
 /// Copies the pixels of `area` from `from` to `to` (both of one size).
 pub(crate) fn copy_area(from: &Pixmap, to: &mut Pixmap, area: Damage) {
     if area.is_empty() {
