@@ -181,8 +181,8 @@ pub(crate) struct Frames<'x, 'r, 'a> {
     target: Option<V3>,
     /// Trail segments already on the background.
     trail_drawn: usize,
-    /// Where the last frame's foreground drew.
-    foreground: Damage,
+    /// Where the last frame's foreground drew: the scene, the label.
+    foreground: [Damage; 2],
     /// The last label's lines and pixels.
     label: (Vec<(String, [u8; 3])>, Pixmap),
 }
@@ -196,15 +196,15 @@ impl<'x, 'r, 'a> Frames<'x, 'r, 'a> {
             canvas: animation.pixmap()?,
             target: None,
             trail_drawn: 0,
-            foreground: Damage::NONE,
+            foreground: [Damage::NONE; 2],
             label: (Vec::new(), painter::label(&[], animation.options.width)),
         })
     }
 
     /// Draws frame `index` (the one after the last drawn, for the
-    /// background to be reused); returns it and the area outside which it
+    /// background to be reused); returns it and the areas outside which it
     /// equals the frame drawn before.
-    pub(crate) fn draw(&mut self, index: usize) -> (&Pixmap, Damage) {
+    pub(crate) fn draw(&mut self, index: usize) -> (&Pixmap, [Damage; 2]) {
         let animation = self.animation;
         let index = index.min(animation.times.len() - 1);
         let target = animation.targets[index];
@@ -214,23 +214,29 @@ impl<'x, 'r, 'a> Frames<'x, 'r, 'a> {
             painter::background(&mut self.background, &camera, &scene);
             self.target = Some(target);
             self.trail_drawn = 0;
-            Damage::all(width, height)
+            [Damage::all(width, height), Damage::NONE]
         } else {
             self.foreground
         };
-        damage = damage.union(painter::trail(
+        damage[0] = damage[0].union(painter::trail(
             &mut self.background,
             &camera,
             &scene.trail,
             self.trail_drawn,
         ));
         self.trail_drawn = self.trail_drawn.max(scene.trail.len().saturating_sub(1));
-        raster::copy_area(&self.background, &mut self.canvas, damage);
+        for area in damage {
+            raster::copy_area(&self.background, &mut self.canvas, area);
+        }
         if self.label.0 != scene.label {
             self.label = (scene.label.clone(), painter::label(&scene.label, width));
         }
         self.foreground = painter::foreground(&mut self.canvas, &camera, &scene, &self.label.1);
-        (&self.canvas, damage.union(self.foreground))
+        let [scene_drawn, label_drawn] = self.foreground;
+        (
+            &self.canvas,
+            [damage[0].union(scene_drawn), damage[1].union(label_drawn)],
+        )
     }
 }
 
@@ -288,8 +294,9 @@ mod tests {
                 .enumerate()
             {
                 let (x, y) = (i % width, i / width);
-                let inside =
-                    (damage.x0..damage.x1).contains(&x) && (damage.y0..damage.y1).contains(&y);
+                let inside = damage
+                    .iter()
+                    .any(|d| (d.x0..d.x1).contains(&x) && (d.y0..d.y1).contains(&y));
                 assert!(
                     inside || a == b,
                     "frame {index}: ({x}, {y}) changed outside {damage:?}"

@@ -76,6 +76,7 @@ fn encode_run(
     let options = animation.options();
     let (width, height) = (options.width as u16, options.height as u16);
     let delay = (100 / options.fps).max(1) as u16;
+    let table = palette::table();
     let mut frames = Frames::new(animation)?;
     let mut previous = animation.pixmap()?;
     if run.start > 0 {
@@ -93,7 +94,7 @@ fn encode_run(
         let rect = if first {
             Some((0, 0, width, height))
         } else {
-            changed(before, now, width, damage)
+            changed(before, now, width, &damage)
         };
         // An unchanged frame is still a frame (one pixel, transparent), so
         // that the GIF keeps the trial's clock.
@@ -101,12 +102,12 @@ fn encode_run(
         let mut buffer = Vec::with_capacity(usize::from(w) * usize::from(h));
         for y in top..top + h {
             let row = usize::from(y) * usize::from(width);
-            for i in row + usize::from(left)..row + usize::from(left + w) {
-                buffer.push(if !first && now[i] == before[i] {
+            let span = row + usize::from(left)..row + usize::from(left + w);
+            for (p, q) in now[span.clone()].iter().zip(&before[span]) {
+                buffer.push(if !first && p == q {
                     TRANSPARENT
                 } else {
-                    let p = now[i];
-                    palette::index(p.red(), p.green(), p.blue())
+                    palette::lookup(table, p.red(), p.green(), p.blue())
                 });
             }
         }
@@ -123,43 +124,44 @@ fn encode_run(
         };
         frame.make_lzw_pre_encoded();
         encoded.push(frame);
-        raster::copy_area(pixmap, &mut previous, damage);
+        for area in damage {
+            raster::copy_area(pixmap, &mut previous, area);
+        }
     }
     Ok(encoded)
 }
 
 /// The smallest rectangle (left, top, width, height) holding every pixel
-/// that differs, if any does, looked for inside `damage` only (outside it
-/// the frames are equal).
+/// that differs, if any does, looked for inside the `damage` areas only
+/// (outside them the frames are equal).
 fn changed<P: PartialEq>(
     a: &[P],
     b: &[P],
     width: u16,
-    damage: Damage,
+    damage: &[Damage],
 ) -> Option<(u16, u16, u16, u16)> {
     let w = usize::from(width);
     let (mut x0, mut y0, mut x1, mut y1) = (usize::MAX, usize::MAX, 0, 0);
-    for y in damage.y0..damage.y1 {
-        let row = y * w;
-        let (ra, rb) = (
-            &a[row + damage.x0..row + damage.x1],
-            &b[row + damage.x0..row + damage.x1],
-        );
-        if ra == rb {
-            continue;
+    for area in damage.iter().filter(|d| !d.is_empty()) {
+        for y in area.y0..area.y1 {
+            let span = y * w + area.x0..y * w + area.x1;
+            let (ra, rb) = (&a[span.clone()], &b[span]);
+            if ra == rb {
+                continue;
+            }
+            let first = ra.iter().zip(rb).position(|(p, q)| p != q).unwrap_or(0);
+            let last = ra.len()
+                - 1
+                - ra.iter()
+                    .rev()
+                    .zip(rb.iter().rev())
+                    .position(|(p, q)| p != q)
+                    .unwrap_or(0);
+            x0 = x0.min(area.x0 + first);
+            x1 = x1.max(area.x0 + last);
+            y0 = y0.min(y);
+            y1 = y1.max(y);
         }
-        let first = ra.iter().zip(rb).position(|(p, q)| p != q).unwrap_or(0);
-        let last = ra.len()
-            - 1
-            - ra.iter()
-                .rev()
-                .zip(rb.iter().rev())
-                .position(|(p, q)| p != q)
-                .unwrap_or(0);
-        x0 = x0.min(damage.x0 + first);
-        x1 = x1.max(damage.x0 + last);
-        y0 = y0.min(y);
-        y1 = y;
     }
     (x0 != usize::MAX).then(|| {
         let c = |v: usize| v as u16;

@@ -101,13 +101,14 @@ pub(crate) fn trail(
 
 /// What moves: the shadows, every visible box face and the ball in depth
 /// order, and `label` (from [`label`]) in the top-left corner; returns the
-/// pixels drawn on.
+/// pixels drawn on, the scene's and the label's apart (they lie far from
+/// each other, and what lies between them has not changed).
 pub(crate) fn foreground(
     pixmap: &mut Pixmap,
     camera: &Camera,
     scene: &Scene,
     label: &Pixmap,
-) -> Damage {
+) -> [Damage; 2] {
     let mut damage = shadows(pixmap, camera, scene);
     let mut items: Vec<(f32, Item)> = Vec::new();
     let light = normalize(LIGHT);
@@ -155,7 +156,7 @@ pub(crate) fn foreground(
         };
         damage = damage.union(drawn);
     }
-    damage.union(raster::blit(label, pixmap))
+    [damage, raster::blit(label, pixmap)]
 }
 
 fn color(rgba: [u8; 4]) -> Color {

@@ -38,18 +38,29 @@ pub(crate) fn rgb_table() -> Vec<u8> {
 
 /// The palette entry of an opaque RGB colour, looked up by its top five
 /// bits per channel in a table of [`nearest`] entries made once.
+#[cfg(test)]
 pub(crate) fn index(r: u8, g: u8, b: u8) -> u8 {
+    lookup(table(), r, g, b)
+}
+
+/// [`index`] with the table at hand (for a loop over many pixels).
+#[inline]
+pub(crate) fn lookup(table: &[u8], r: u8, g: u8, b: u8) -> u8 {
+    let key = (usize::from(r >> 3) << 10) | (usize::from(g >> 3) << 5) | usize::from(b >> 3);
+    table[key]
+}
+
+/// The table behind [`index`]: an entry for every 15-bit colour.
+pub(crate) fn table() -> &'static [u8] {
     static TABLE: OnceLock<Vec<u8>> = OnceLock::new();
-    let table = TABLE.get_or_init(|| {
+    TABLE.get_or_init(|| {
         (0..1u32 << 15)
             .map(|i| {
                 let level = |bits: u32| ((bits & 31) * 8 + 4) as u8;
                 nearest(level(i >> 10), level(i >> 5), level(i))
             })
             .collect()
-    });
-    let key = (usize::from(r >> 3) << 10) | (usize::from(g >> 3) << 5) | usize::from(b >> 3);
-    table[key]
+    })
 }
 
 /// The palette entry closest to an opaque RGB colour (near-greys map to the

@@ -7,7 +7,7 @@
 //! time. A pixel is covered when its centre lies inside the polygon, so the
 //! same polygon always covers the same pixels.
 
-use tiny_skia::Pixmap;
+use tiny_skia::{Pixmap, PremultipliedColorU8};
 
 /// A rectangle of pixels that may have changed: columns `x0..x1`, rows
 /// `y0..y1` (empty when either range is).
@@ -141,11 +141,11 @@ pub(crate) fn convex_spans(
 /// opaque pixmap; returns the pixels it covered.
 pub(crate) fn fill_convex(pixmap: &mut Pixmap, points: &[(f32, f32)], rgba: [u8; 4]) -> Damage {
     let (width, height) = (pixmap.width(), pixmap.height());
-    let data = pixmap.data_mut();
+    let pixels = pixmap.pixels_mut();
     let mut damage = Damage::NONE;
     convex_spans(points, width, height, |y, x0, x1| {
         let row = y * width as usize;
-        blend(&mut data[4 * (row + x0)..4 * (row + x1)], rgba);
+        blend(&mut pixels[row + x0..row + x1], rgba);
         damage.span(y, x0, x1);
     });
     damage
@@ -163,11 +163,11 @@ pub(crate) fn fill_rect(
 ) -> Damage {
     let (width, height) = (pixmap.width(), pixmap.height());
     let (x1, y1) = ((x + w).min(width) as usize, (y + h).min(height) as usize);
-    let data = pixmap.data_mut();
+    let pixels = pixmap.pixels_mut();
     for row in (y as usize)..y1 {
         let start = row * width as usize;
         if (x as usize) < x1 {
-            blend(&mut data[4 * (start + x as usize)..4 * (start + x1)], rgba);
+            blend(&mut pixels[start + x as usize..start + x1], rgba);
         }
     }
     Damage {
@@ -210,21 +210,22 @@ pub(crate) fn copy_area(from: &Pixmap, to: &mut Pixmap, area: Damage) {
 }
 
 /// Blends `rgba` (straight alpha) over opaque pixels.
-fn blend(pixels: &mut [u8], rgba: [u8; 4]) {
+fn blend(pixels: &mut [PremultipliedColorU8], rgba: [u8; 4]) {
     let a = u32::from(rgba[3]);
+    let [r, g, b, _] = rgba;
     if a == 255 {
-        for p in pixels.chunks_exact_mut(4) {
-            p.copy_from_slice(&rgba);
+        if let Some(color) = PremultipliedColorU8::from_rgba(r, g, b, 255) {
+            pixels.fill(color);
         }
         return;
     }
     let mix =
         |src: u8, dst: u8| ((u32::from(src) * a + u32::from(dst) * (255 - a) + 127) / 255) as u8;
-    for p in pixels.chunks_exact_mut(4) {
-        p[0] = mix(rgba[0], p[0]);
-        p[1] = mix(rgba[1], p[1]);
-        p[2] = mix(rgba[2], p[2]);
-        p[3] = 255;
+    for p in pixels {
+        let mixed = (mix(r, p.red()), mix(g, p.green()), mix(b, p.blue()));
+        if let Some(color) = PremultipliedColorU8::from_rgba(mixed.0, mixed.1, mixed.2, 255) {
+            *p = color;
+        }
     }
 }
 
