@@ -19,11 +19,11 @@ use crate::{Options, RenderError};
 
 /// Height above the ground the camera looks at, in m (the robot's middle).
 const TARGET_HEIGHT: f32 = 0.13;
-/// How often the label is refreshed, per second of trial time (and at the
+/// Frames between two refreshes of the label (and it is refreshed at the
 /// last frame). A label that changes in every frame makes every GIF frame
-/// span from its corner to the robot: refreshing it five times a second
-/// spares most frames that, at a tenth of a second's precision lost.
-const LABEL_RATE: u32 = 5;
+/// span from its corner to the robot, and the GIF costs half as much again:
+/// at 25 frames per second, 10 frames refresh it 2.5 times a second.
+const LABEL_FRAMES: usize = 10;
 /// The dead zone's radius as a fraction of the image's width.
 const DEAD_ZONE: f32 = 0.22;
 
@@ -140,7 +140,7 @@ impl<'r, 'a> Animation<'r, 'a> {
 
     /// The camera and the scene of frame `index` (checked).
     fn view(&self, index: usize, pixmap: &Pixmap) -> (Camera, Scene) {
-        let step = (self.options.fps / LABEL_RATE).max(1) as usize;
+        let step = LABEL_FRAMES;
         let label = if index + 1 == self.times.len() {
             index
         } else {

@@ -114,8 +114,8 @@ pub(crate) fn convex_spans(
         .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), p| {
             (lo.min(p.1), hi.max(p.1))
         });
-    let first_row = (lo - 0.5).ceil().max(0.0) as usize;
-    let end_row = ((hi - 0.5).ceil().max(0.0) as usize).min(height as usize);
+    let first_row = ceil(lo - 0.5).max(0.0) as usize;
+    let end_row = (ceil(hi - 0.5).max(0.0) as usize).min(height as usize);
     for y in first_row..end_row {
         let centre = y as f32 + 0.5;
         let (mut left, mut right) = (f32::INFINITY, f32::NEG_INFINITY);
@@ -128,13 +128,22 @@ pub(crate) fn convex_spans(
             }
         }
         if left < right {
-            let x0 = (left - 0.5).ceil().max(0.0) as usize;
-            let x1 = ((right - 0.5).ceil().max(0.0) as usize).min(width as usize);
+            let x0 = ceil(left - 0.5).max(0.0) as usize;
+            let x1 = (ceil(right - 0.5).max(0.0) as usize).min(width as usize);
             if x0 < x1 {
                 span(y, x0, x1);
             }
         }
     }
+}
+
+/// `v.ceil()` for the finite values a pixel position can take, without the
+/// library call `f32::ceil` makes on a CPU baseline without SSE 4.1 (it was
+/// a tenth of the polygon filling); beyond the `i32` range it saturates,
+/// which the callers clip away anyway.
+fn ceil(v: f32) -> f32 {
+    let t = v as i32 as f32;
+    if t < v { t + 1.0 } else { t }
 }
 
 /// Fills the convex polygon `points` with `rgba` (straight alpha) over an
@@ -243,6 +252,13 @@ pub(crate) fn circle(centre: (f32, f32), radius: f32) -> Vec<(f32, f32)> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn ceil_is_the_ceiling() {
+        for v in [-2.5f32, -1.0, -0.5, -0.0, 0.0, 0.25, 1.0, 1.5, 319.5, 1e9] {
+            assert_eq!(ceil(v), v.ceil(), "{v}");
+        }
+    }
 
     #[test]
     fn a_square_covers_the_pixels_whose_centres_it_holds() {

@@ -32,6 +32,21 @@ pub struct RobotModel {
     rest_pose: Vec<Pose>,
     /// For each joint of the joint map, its index in `urdf.joints`.
     joint_index: [usize; fuzzy_nostd::JOINT_COUNT],
+    /// Every non-root link, parents first: what forward kinematics walks.
+    chain: Vec<ChainLink>,
+    /// Every box of the robot's shape, in its link's frame.
+    shapes: Vec<(usize, Pose, Vector)>,
+}
+
+/// A link and the joint that moves it, as forward kinematics needs them.
+#[derive(Debug, Clone)]
+struct ChainLink {
+    link: usize,
+    parent: usize,
+    origin: Pose,
+    axis: Vector,
+    /// The joint's index in the joint map.
+    joint: usize,
 }
 
 impl RobotModel {
@@ -155,6 +170,8 @@ impl RobotModel {
             root,
             parent_joint,
             joint_index,
+            chain: Vec::new(),
+            shapes: Vec::new(),
         };
         let order = model.links_root_first();
         if order.len() != model.urdf.links.len() {
@@ -169,8 +186,22 @@ impl RobotModel {
                 let joint = &model.urdf.joints[j];
                 let parent = link_index_of(&model.urdf, &joint.parent.link);
                 model.rest_pose[link] = model.rest_pose[parent] * pose(&joint.origin);
+                let axis = Vector::new(
+                    joint.axis.xyz[0] as f32,
+                    joint.axis.xyz[1] as f32,
+                    joint.axis.xyz[2] as f32,
+                )
+                .normalize_or_zero();
+                model.chain.push(ChainLink {
+                    link,
+                    parent,
+                    origin: pose(&joint.origin),
+                    axis,
+                    joint: Joint::from_name(&joint.name).map_or(0, Joint::index),
+                });
             }
         }
+        model.shapes = model.shapes();
         Ok(model)
     }
 
@@ -251,24 +282,23 @@ impl RobotModel {
             Vector::from_array(position),
             Rotation::from_xyzw(x, y, z, w).normalize(),
         );
-        for link in self.links_root_first() {
-            let Some(j) = self.parent_joint[link] else {
-                continue;
-            };
-            let joint = &self.urdf.joints[j];
-            let parent = link_index_of(&self.urdf, &joint.parent.link);
-            let angle = Joint::from_name(&joint.name).map_or(0.0, |known| angles[known.index()]);
-            let axis = Vector::new(
-                joint.axis.xyz[0] as f32,
-                joint.axis.xyz[1] as f32,
-                joint.axis.xyz[2] as f32,
-            )
-            .normalize_or_zero();
-            frames[link] = frames[parent]
-                * pose(&joint.origin)
-                * Pose::from_rotation(Rotation::from_axis_angle(axis, angle));
+        for c in &self.chain {
+            let turn = Rotation::from_axis_angle(c.axis, angles[c.joint]);
+            frames[c.link] = frames[c.parent] * c.origin * Pose::from_rotation(turn);
         }
-        let mut boxes = Vec::new();
+        self.shapes
+            .iter()
+            .map(|&(link, offset, half)| PlacedBox {
+                link,
+                corners: corners(frames[link] * offset, half),
+            })
+            .collect()
+    }
+
+    /// Every box of every link's visual shape (its collision boxes if it
+    /// has no visual box): (link, pose in the link's frame, half extents).
+    fn shapes(&self) -> Vec<(usize, Pose, Vector)> {
+        let mut shapes = Vec::new();
         for (l, link) in self.urdf.links.iter().enumerate() {
             let visual: Vec<_> = link
                 .visual
@@ -276,7 +306,7 @@ impl RobotModel {
                 .map(|v| (&v.origin, &v.geometry))
                 .filter(|(_, g)| matches!(g, urdf_rs::Geometry::Box { .. }))
                 .collect();
-            let shapes = if visual.is_empty() {
+            let boxes = if visual.is_empty() {
                 link.collision
                     .iter()
                     .map(|c| (&c.origin, &c.geometry))
@@ -284,16 +314,13 @@ impl RobotModel {
             } else {
                 visual
             };
-            for (origin, geometry) in shapes {
+            for (origin, geometry) in boxes {
                 if let urdf_rs::Geometry::Box { size } = geometry {
-                    boxes.push(PlacedBox {
-                        link: l,
-                        corners: box_corners(frames[l] * pose(origin), size),
-                    });
+                    shapes.push((l, pose(origin), half_extents(size)));
                 }
             }
         }
-        boxes
+        shapes
     }
 
     /// Links in an order where every parent comes before its children.
@@ -490,7 +517,16 @@ pub struct PlacedBox {
 /// The corners of a box of `size` (URDF order x, y, z, in m) centred in
 /// `frame`, numbered as in [`PlacedBox::corners`].
 fn box_corners(frame: Pose, size: &urdf_rs::Vec3) -> [[f32; 3]; 8] {
-    let half = Vector::new(size[0] as f32, size[1] as f32, size[2] as f32) * 0.5;
+    corners(frame, half_extents(size))
+}
+
+/// Half of a URDF box size.
+fn half_extents(size: &urdf_rs::Vec3) -> Vector {
+    Vector::new(size[0] as f32, size[1] as f32, size[2] as f32) * 0.5
+}
+
+/// The corners of a box with half extents `half` centred in `frame`.
+fn corners(frame: Pose, half: Vector) -> [[f32; 3]; 8] {
     std::array::from_fn(|corner| {
         let sign = |bit: u32| if corner & (1 << bit) == 0 { -1.0 } else { 1.0 };
         let p = Vector::new(half.x * sign(0), half.y * sign(1), half.z * sign(2));
