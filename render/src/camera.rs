@@ -40,7 +40,9 @@ impl Camera {
             up,
             forward,
             scale,
-            centre: (width as f32 * 0.5, height as f32 * 0.55),
+            // Left of the middle: room ahead for the robot to walk into,
+            // and the label's corner close (a GIF frame spans both).
+            centre: (width as f32 * 0.42, height as f32 * 0.55),
         }
     }
 

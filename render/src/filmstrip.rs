@@ -13,7 +13,7 @@ const COLUMNS: u32 = 4;
 const GAP: u32 = 3;
 /// How much closer a panel is than the animation: a panel follows the
 /// robot exactly, so it can fill more of the frame and show the legs.
-const ZOOM: f32 = 1.4;
+const ZOOM: f32 = 1.5;
 
 /// The PNG file's bytes: `options.filmstrip_frames` panels at the times
 /// `k / n` of the trial, `k = 1 ..= n` (the last one its end).

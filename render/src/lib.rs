@@ -53,8 +53,9 @@ pub struct Options {
     /// Frames per second of trial time (a GIF counts delays in hundredths
     /// of a second, so 25 plays at the trial's own pace).
     pub fps: u32,
-    /// Scale, in pixels per metre (the 0.29 m robot is about 150 pixels
-    /// tall at the default).
+    /// Scale, in pixels per metre: the standing robot (about 0.32 m to the
+    /// top of its torso) is about 140 pixels tall at the default, and a
+    /// filmstrip's panels are 1.5 times closer.
     pub pixels_per_metre: f32,
     /// Panels in a filmstrip.
     pub filmstrip_frames: u32,
@@ -66,7 +67,7 @@ impl Default for Options {
             width: 320,
             height: 240,
             fps: 25,
-            pixels_per_metre: 480.0,
+            pixels_per_metre: 440.0,
             filmstrip_frames: 8,
         }
     }
