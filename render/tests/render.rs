@@ -257,3 +257,49 @@ fn options_that_make_no_picture_and_empty_traces_are_refused() {
         assert!(error.to_string().starts_with("render options:"), "{error}");
     }
 }
+
+/// The GIF decodes (with the gif crate's own decoder) to one frame per
+/// animation frame, each 4 hundredths of a second, and its composited
+/// pixels are the drawn frames' up to the palette's quantisation.
+#[test]
+fn the_gif_decodes_to_the_drawn_frames() {
+    let model = simulator().model().clone();
+    let replay = Replay::new(
+        &model,
+        trace_of(Gait::Kick(KickParams::DEFAULT)),
+        &settings(),
+    )
+    .unwrap();
+    let options = Options::default();
+    let animation = Animation::new(&replay, None, &options).unwrap();
+    let bytes = gif(&animation).unwrap();
+    let mut decode = gif::DecodeOptions::new();
+    decode.set_color_output(gif::ColorOutput::RGBA);
+    let mut decoder = decode.read_info(&bytes[..]).unwrap();
+    let (w, h) = (options.width as usize, options.height as usize);
+    let mut canvas = vec![0u8; 4 * w * h];
+    let mut index = 0;
+    while let Some(frame) = decoder.read_next_frame().unwrap() {
+        assert_eq!(frame.delay, 4);
+        let (left, top) = (usize::from(frame.left), usize::from(frame.top));
+        for (i, p) in frame.buffer.chunks_exact(4).enumerate() {
+            let (x, y) = (
+                left + i % usize::from(frame.width),
+                top + i / usize::from(frame.width),
+            );
+            if p[3] != 0 {
+                canvas[4 * (y * w + x)..4 * (y * w + x) + 4].copy_from_slice(p);
+            }
+        }
+        let drawn = animation.frame_rgba(index).unwrap();
+        let worst = canvas
+            .iter()
+            .zip(&drawn)
+            .map(|(a, b)| a.abs_diff(*b))
+            .max()
+            .unwrap();
+        assert!(worst <= 40, "frame {index}: a channel off by {worst}");
+        index += 1;
+    }
+    assert_eq!(index, animation.len());
+}
