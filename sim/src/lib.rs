@@ -21,6 +21,7 @@ mod batch;
 mod error;
 #[cfg(feature = "hil")]
 pub mod hil;
+pub mod pitch;
 pub mod profile;
 pub mod robot;
 pub mod servo;
@@ -31,7 +32,7 @@ pub mod trial;
 pub use batch::Job;
 pub use error::SimError;
 pub use profile::{Environment, ModelDetail, ServoProfile};
-pub use robot::RobotModel;
+pub use robot::{PlacedBox, RobotModel};
 pub use session::Session;
 pub use trace::{Trace, TraceRow};
 pub use trial::{Gait, Settings, Simulator, TrialResult, fitness};

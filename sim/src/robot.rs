@@ -32,6 +32,21 @@ pub struct RobotModel {
     rest_pose: Vec<Pose>,
     /// For each joint of the joint map, its index in `urdf.joints`.
     joint_index: [usize; fuzzy_nostd::JOINT_COUNT],
+    /// Every non-root link, parents first: what forward kinematics walks.
+    chain: Vec<ChainLink>,
+    /// Every box of the robot's shape, in its link's frame.
+    shapes: Vec<(usize, Pose, Vector)>,
+}
+
+/// A link and the joint that moves it, as forward kinematics needs them.
+#[derive(Debug, Clone)]
+struct ChainLink {
+    link: usize,
+    parent: usize,
+    origin: Pose,
+    axis: Vector,
+    /// The joint's index in the joint map.
+    joint: usize,
 }
 
 impl RobotModel {
@@ -155,6 +170,8 @@ impl RobotModel {
             root,
             parent_joint,
             joint_index,
+            chain: Vec::new(),
+            shapes: Vec::new(),
         };
         let order = model.links_root_first();
         if order.len() != model.urdf.links.len() {
@@ -169,8 +186,22 @@ impl RobotModel {
                 let joint = &model.urdf.joints[j];
                 let parent = link_index_of(&model.urdf, &joint.parent.link);
                 model.rest_pose[link] = model.rest_pose[parent] * pose(&joint.origin);
+                let axis = Vector::new(
+                    joint.axis.xyz[0] as f32,
+                    joint.axis.xyz[1] as f32,
+                    joint.axis.xyz[2] as f32,
+                )
+                .normalize_or_zero();
+                model.chain.push(ChainLink {
+                    link,
+                    parent,
+                    origin: pose(&joint.origin),
+                    axis,
+                    joint: Joint::from_name(&joint.name).map_or(0, Joint::index),
+                });
             }
         }
+        model.shapes = model.shapes();
         Ok(model)
     }
 
@@ -219,16 +250,77 @@ impl RobotModel {
             for collision in &link.collision {
                 if let urdf_rs::Geometry::Box { size } = &collision.geometry {
                     let frame = self.rest_pose[l] * pose(&collision.origin);
-                    let half = Vector::new(size[0] as f32, size[1] as f32, size[2] as f32) * 0.5;
-                    for corner in 0..8 {
-                        let sign = |bit: u32| if corner & (1 << bit) == 0 { -1.0 } else { 1.0 };
-                        let p = Vector::new(half.x * sign(0), half.y * sign(1), half.z * sign(2));
-                        lowest = lowest.min(frame.transform_point(p).z);
+                    for corner in box_corners(frame, size) {
+                        lowest = lowest.min(corner[2]);
                     }
                 }
             }
         }
         -lowest
+    }
+
+    /// The name of link number `link` (as in [`PlacedBox::link`]).
+    pub fn link_name(&self, link: usize) -> &str {
+        self.urdf.links.get(link).map_or("", |l| l.name.as_str())
+    }
+
+    /// The robot's shape with the joints at `angles` (joint-map order, rad)
+    /// and the root link at `position` (m) with the orientation `orientation`
+    /// (quaternion x, y, z, w): every box of every link's visual shape (its
+    /// collision boxes if it has no visual box), placed in the world by
+    /// forward kinematics. This is how a trace is replayed: the joint angles
+    /// and the pelvis pose it records place every link.
+    pub fn boxes_at(
+        &self,
+        angles: &[f32; fuzzy_nostd::JOINT_COUNT],
+        position: [f32; 3],
+        orientation: [f32; 4],
+    ) -> Vec<PlacedBox> {
+        let [x, y, z, w] = orientation;
+        let mut frames = vec![Pose::IDENTITY; self.urdf.links.len()];
+        frames[self.root] = Pose::from_parts(
+            Vector::from_array(position),
+            Rotation::from_xyzw(x, y, z, w).normalize(),
+        );
+        for c in &self.chain {
+            let turn = Rotation::from_axis_angle(c.axis, angles[c.joint]);
+            frames[c.link] = frames[c.parent] * c.origin * Pose::from_rotation(turn);
+        }
+        self.shapes
+            .iter()
+            .map(|&(link, offset, half)| PlacedBox {
+                link,
+                corners: corners(frames[link] * offset, half),
+            })
+            .collect()
+    }
+
+    /// Every box of every link's visual shape (its collision boxes if it
+    /// has no visual box): (link, pose in the link's frame, half extents).
+    fn shapes(&self) -> Vec<(usize, Pose, Vector)> {
+        let mut shapes = Vec::new();
+        for (l, link) in self.urdf.links.iter().enumerate() {
+            let visual: Vec<_> = link
+                .visual
+                .iter()
+                .map(|v| (&v.origin, &v.geometry))
+                .filter(|(_, g)| matches!(g, urdf_rs::Geometry::Box { .. }))
+                .collect();
+            let boxes = if visual.is_empty() {
+                link.collision
+                    .iter()
+                    .map(|c| (&c.origin, &c.geometry))
+                    .collect()
+            } else {
+                visual
+            };
+            for (origin, geometry) in boxes {
+                if let urdf_rs::Geometry::Box { size } = geometry {
+                    shapes.push((l, pose(origin), half_extents(size)));
+                }
+            }
+        }
+        shapes
     }
 
     /// Links in an order where every parent comes before its children.
@@ -409,6 +501,37 @@ pub struct BuiltRobot {
     pub feet: [RigidBodyHandle; 2],
     /// Each simulated joint's multibody joint, by joint-map index.
     pub joints: [Option<MultibodyJointHandle>; fuzzy_nostd::JOINT_COUNT],
+}
+
+/// One box of the robot's shape placed in the world: what a replay draws.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlacedBox {
+    /// The link it belongs to (its index; [`RobotModel::link_name`] names it).
+    pub link: usize,
+    /// The eight corners in world coordinates, in m: corner `i` lies at minus
+    /// (bit clear) or plus (bit set) half the box's size along its own x, y
+    /// and z axes for bits 0, 1 and 2 of `i`.
+    pub corners: [[f32; 3]; 8],
+}
+
+/// The corners of a box of `size` (URDF order x, y, z, in m) centred in
+/// `frame`, numbered as in [`PlacedBox::corners`].
+fn box_corners(frame: Pose, size: &urdf_rs::Vec3) -> [[f32; 3]; 8] {
+    corners(frame, half_extents(size))
+}
+
+/// Half of a URDF box size.
+fn half_extents(size: &urdf_rs::Vec3) -> Vector {
+    Vector::new(size[0] as f32, size[1] as f32, size[2] as f32) * 0.5
+}
+
+/// The corners of a box with half extents `half` centred in `frame`.
+fn corners(frame: Pose, half: Vector) -> [[f32; 3]; 8] {
+    std::array::from_fn(|corner| {
+        let sign = |bit: u32| if corner & (1 << bit) == 0 { -1.0 } else { 1.0 };
+        let p = Vector::new(half.x * sign(0), half.y * sign(1), half.z * sign(2));
+        frame.transform_point(p).to_array()
+    })
 }
 
 fn link_index_of(urdf: &urdf_rs::Robot, name: &str) -> usize {

@@ -4,5 +4,6 @@ pub mod experiment;
 pub mod fuzzy;
 pub mod learn;
 pub mod params;
+pub mod render;
 pub mod robot;
 pub mod trial;
