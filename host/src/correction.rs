@@ -234,23 +234,63 @@ fn sum_bumps(bumps: &[Bump], x: &[f64], sigma: f64) -> f64 {
         .sum()
 }
 
-/// Table I's rule exactly: all `δ_k` of a round computed first, then all `n`
-/// kernels added. Diverges on a converged population (see the module docs).
+/// A sum of the paper's kernels, `ΔF(X) = Σ δ_k k(X, X_k)`, one added per
+/// real measurement; the two rules differ only in what each `δ_k` is
+/// measured against.
 #[derive(Debug, Clone, PartialEq)]
-pub struct PaperKernel {
+struct KernelSum {
     sigma: f64,
     bumps: Vec<Bump>,
     measured: Measured,
 }
 
-impl PaperKernel {
-    /// An empty correction (`ΔF = 0`) with kernel width `sigma`.
-    pub fn new(sigma: f64) -> Self {
-        PaperKernel {
+impl KernelSum {
+    fn new(sigma: f64) -> Self {
+        KernelSum {
             sigma,
             bumps: Vec::new(),
             measured: Measured::default(),
         }
+    }
+
+    fn corrected(&self, x: &[f64], simulated: f64) -> f64 {
+        simulated + sum_bumps(&self.bumps, x, self.sigma)
+    }
+
+    /// Adds one kernel per point; with `sequential`, each `δ_k` is measured
+    /// against `F_C` including the kernels added before it in this round,
+    /// else all against `F_C` before the round (Table I's Σ).
+    fn absorb(
+        &mut self,
+        points: &[Vec<f64>],
+        real: &[f64],
+        simulated: &[f64],
+        sequential: bool,
+    ) -> Result<(), HostError> {
+        check_lengths(points, real, simulated)?;
+        let before = self.clone();
+        for ((x, &r), &s) in points.iter().zip(real).zip(simulated) {
+            self.measured.record(x, r, s);
+            let against = if sequential { &*self } else { &before };
+            let delta = r - against.corrected(x, s);
+            self.bumps.push(Bump {
+                centre: x.clone(),
+                weight: delta,
+            });
+        }
+        Ok(())
+    }
+}
+
+/// Table I's rule exactly: all `δ_k` of a round computed first, then all `n`
+/// kernels added. Diverges on a converged population (see the module docs).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PaperKernel(KernelSum);
+
+impl PaperKernel {
+    /// An empty correction (`ΔF = 0`) with kernel width `sigma`.
+    pub fn new(sigma: f64) -> Self {
+        PaperKernel(KernelSum::new(sigma))
     }
 }
 
@@ -260,7 +300,7 @@ impl CorrectionModel for PaperKernel {
     }
 
     fn correction(&self, x: &[f64], _simulated: f64) -> f64 {
-        sum_bumps(&self.bumps, x, self.sigma)
+        sum_bumps(&self.0.bumps, x, self.0.sigma)
     }
 
     fn absorb(
@@ -269,45 +309,23 @@ impl CorrectionModel for PaperKernel {
         real: &[f64],
         simulated: &[f64],
     ) -> Result<(), HostError> {
-        check_lengths(points, real, simulated)?;
-        // δ_k against F_C^i, all before any is added: the paper's Σ.
-        let deltas: Vec<f64> = points
-            .iter()
-            .zip(real.iter().zip(simulated))
-            .map(|(x, (&r, &s))| r - self.corrected(x, s))
-            .collect();
-        for (((x, &r), &s), delta) in points.iter().zip(real).zip(simulated).zip(deltas) {
-            self.measured.record(x, r, s);
-            self.bumps.push(Bump {
-                centre: x.clone(),
-                weight: delta,
-            });
-        }
-        Ok(())
+        self.0.absorb(points, real, simulated, false)
     }
 
     fn measured(&self) -> &Measured {
-        &self.measured
+        &self.0.measured
     }
 }
 
 /// The paper's kernels added one at a time, each `δ_k` measured against
 /// `F_C` already corrected by the kernels added before it.
 #[derive(Debug, Clone, PartialEq)]
-pub struct SequentialKernel {
-    sigma: f64,
-    bumps: Vec<Bump>,
-    measured: Measured,
-}
+pub struct SequentialKernel(KernelSum);
 
 impl SequentialKernel {
     /// An empty correction (`ΔF = 0`) with kernel width `sigma`.
     pub fn new(sigma: f64) -> Self {
-        SequentialKernel {
-            sigma,
-            bumps: Vec::new(),
-            measured: Measured::default(),
-        }
+        SequentialKernel(KernelSum::new(sigma))
     }
 }
 
@@ -317,7 +335,7 @@ impl CorrectionModel for SequentialKernel {
     }
 
     fn correction(&self, x: &[f64], _simulated: f64) -> f64 {
-        sum_bumps(&self.bumps, x, self.sigma)
+        sum_bumps(&self.0.bumps, x, self.0.sigma)
     }
 
     fn absorb(
@@ -326,21 +344,11 @@ impl CorrectionModel for SequentialKernel {
         real: &[f64],
         simulated: &[f64],
     ) -> Result<(), HostError> {
-        check_lengths(points, real, simulated)?;
-        for ((x, &r), &s) in points.iter().zip(real).zip(simulated) {
-            self.measured.record(x, r, s);
-            // F_C(x) now, with this round's earlier kernels included.
-            let delta = r - self.corrected(x, s);
-            self.bumps.push(Bump {
-                centre: x.clone(),
-                weight: delta,
-            });
-        }
-        Ok(())
+        self.0.absorb(points, real, simulated, true)
     }
 
     fn measured(&self) -> &Measured {
-        &self.measured
+        &self.0.measured
     }
 }
 
