@@ -7,59 +7,18 @@
 //! `--out`, a resume with other options).
 
 use std::collections::HashSet;
-use std::ffi::OsStr;
-use std::fmt::Debug;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
+
+mod support;
 
 use fuzzy_nostd::Behaviour;
 use gaitlab_host::ParamFile;
 use gaitlab_host::run::RunConfig;
-
-const GAITLAB: &str = env!("CARGO_BIN_EXE_gaitlab");
+use support::{GAITLAB, fails, ok, scratch};
 
 const TINY: &str = "population = 4\nh = 1\nrounds = 2\nreal_count = 2\n";
-
-fn gaitlab<S: AsRef<OsStr> + Debug>(args: &[S]) -> Output {
-    Command::new(GAITLAB)
-        .args(args)
-        .stdin(Stdio::null())
-        .output()
-        .expect("run gaitlab")
-}
-
-fn text(bytes: &[u8]) -> String {
-    String::from_utf8_lossy(bytes).into_owned()
-}
-
-fn ok<S: AsRef<OsStr> + Debug>(args: &[S]) -> String {
-    let out = gaitlab(args);
-    assert!(
-        out.status.success(),
-        "gaitlab {args:?} failed: {}",
-        text(&out.stderr)
-    );
-    text(&out.stdout)
-}
-
-/// Runs `gaitlab ARGS`, which must fail with one `error: ...` line; returns it.
-fn fails<S: AsRef<OsStr> + Debug>(args: &[S]) -> String {
-    let out = gaitlab(args);
-    assert!(!out.status.success(), "gaitlab {args:?} succeeded");
-    let stderr = text(&out.stderr);
-    let errors: Vec<&str> = stderr.lines().filter(|l| l.starts_with("error")).collect();
-    assert_eq!(errors.len(), 1, "one error line: {stderr}");
-    errors[0].to_owned()
-}
-
-/// A fresh scratch folder for one test.
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("gaitlab-learn-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
 
 fn write(path: &Path, text: &str) -> PathBuf {
     std::fs::write(path, text).unwrap();

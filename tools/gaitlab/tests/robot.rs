@@ -5,53 +5,17 @@
 
 #![cfg(unix)]
 
-use std::ffi::OsStr;
-use std::fmt::Debug;
 use std::io::Read;
-use std::path::{Path, PathBuf};
-use std::process::{Child, ChildStdin, Command, Output, Stdio};
+use std::path::Path;
+use std::process::{Child, ChildStdin, Command, Stdio};
 use std::time::{Duration, Instant};
+
+mod support;
 
 use fuzzy_nostd::Behaviour;
 use gaitlab_host::ParamFile;
 use onboard_protocol::params_hash;
-
-const GAITLAB: &str = env!("CARGO_BIN_EXE_gaitlab");
-
-/// `gaitlab ARGS` with no `GAITLAB_PORT` from the environment.
-fn gaitlab<S: AsRef<OsStr> + Debug>(args: &[S]) -> Output {
-    Command::new(GAITLAB)
-        .args(args)
-        .env_remove("GAITLAB_PORT")
-        .stdin(Stdio::null())
-        .output()
-        .expect("run gaitlab")
-}
-
-fn text(bytes: &[u8]) -> String {
-    String::from_utf8_lossy(bytes).into_owned()
-}
-
-/// Runs `gaitlab ARGS`, which must succeed; returns its standard output.
-fn ok<S: AsRef<OsStr> + Debug>(args: &[S]) -> String {
-    let out = gaitlab(args);
-    assert!(
-        out.status.success(),
-        "gaitlab {args:?} failed: {}",
-        text(&out.stderr)
-    );
-    text(&out.stdout)
-}
-
-/// Runs `gaitlab ARGS`, which must fail with one `error: ...` line; returns it.
-fn fails<S: AsRef<OsStr> + Debug>(args: &[S]) -> String {
-    let out = gaitlab(args);
-    assert!(!out.status.success(), "gaitlab {args:?} succeeded");
-    let stderr = text(&out.stderr);
-    assert_eq!(stderr.lines().count(), 1, "one line: {stderr}");
-    assert!(stderr.starts_with("error: "), "{stderr}");
-    stderr
-}
+use support::{GAITLAB, fails, gaitlab, ok, scratch, text};
 
 /// A running `gaitlab robot emulate`; killed when dropped (a failing test
 /// leaves no emulator behind).
@@ -119,14 +83,6 @@ impl Drop for Emulator {
             let _ = self.child.wait();
         }
     }
-}
-
-/// A fresh directory for this test's files.
-fn scratch(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("create the scratch directory");
-    dir
 }
 
 #[test]
