@@ -9,13 +9,13 @@
 //! is kept literal here. (That kernel is positive definite in any dimension,
 //! which is what lets [`Interpolating`] solve for its weights.)
 //!
-//! - [`PaperKernel`]: Table I exactly. After a real evaluation of `X_1..X_n`,
+//! - [`KernelSum::paper`]: Table I exactly. After a real evaluation of `X_1..X_n`,
 //!   every `δ_k = F_R(X_k) - F_C(X_k)` is computed first, then all `n`
 //!   kernels `δ_k k(X, X_k)` are added. On a converged population the `n`
 //!   kernels overlap, so `F_C(X_k)` moves by about `n δ_k`: the correction
 //!   overshoots by `(n - 1) δ_k`, and the next round overshoots the other way
 //!   by `n - 1` times that. It diverges geometrically; see [`Divergence`].
-//! - [`SequentialKernel`]: the same kernels added one at a time, each `δ_k`
+//! - [`KernelSum::sequential`]: the same kernels added one at a time, each `δ_k`
 //!   measured against `F_C` already corrected by the kernels added before it
 //!   in the same round, so `F_C(X_k) = F_R(X_k)` right after kernel `k` is
 //!   added. Bounded on converged populations.
@@ -235,43 +235,63 @@ fn sum_bumps(bumps: &[Bump], x: &[f64], sigma: f64) -> f64 {
 }
 
 /// A sum of the paper's kernels, `ΔF(X) = Σ δ_k k(X, X_k)`, one added per
-/// real measurement; the two rules differ only in what each `δ_k` is
-/// measured against.
+/// real measurement, by one of two rules that differ only in what each
+/// `δ_k` is measured against: [`KernelSum::paper`] (Table I exactly: all of
+/// a round's `δ_k` against `F_C` before the round; diverges on a converged
+/// population, see the module docs) or [`KernelSum::sequential`] (each
+/// against `F_C` already corrected by the kernels added before it).
 #[derive(Debug, Clone, PartialEq)]
-struct KernelSum {
+pub struct KernelSum {
     sigma: f64,
+    sequential: bool,
     bumps: Vec<Bump>,
     measured: Measured,
 }
 
 impl KernelSum {
-    fn new(sigma: f64) -> Self {
+    /// Table I's rule, empty (`ΔF = 0`), with kernel width `sigma`.
+    pub fn paper(sigma: f64) -> Self {
         KernelSum {
             sigma,
+            sequential: false,
             bumps: Vec::new(),
             measured: Measured::default(),
         }
     }
 
-    fn corrected(&self, x: &[f64], simulated: f64) -> f64 {
-        simulated + sum_bumps(&self.bumps, x, self.sigma)
+    /// The sequential rule, empty, with kernel width `sigma`.
+    pub fn sequential(sigma: f64) -> Self {
+        KernelSum {
+            sequential: true,
+            ..KernelSum::paper(sigma)
+        }
+    }
+}
+
+impl CorrectionModel for KernelSum {
+    fn name(&self) -> &'static str {
+        if self.sequential {
+            "sequential"
+        } else {
+            "paper"
+        }
     }
 
-    /// Adds one kernel per point; with `sequential`, each `δ_k` is measured
-    /// against `F_C` including the kernels added before it in this round,
-    /// else all against `F_C` before the round (Table I's Σ).
+    fn correction(&self, x: &[f64], _simulated: f64) -> f64 {
+        sum_bumps(&self.bumps, x, self.sigma)
+    }
+
     fn absorb(
         &mut self,
         points: &[Vec<f64>],
         real: &[f64],
         simulated: &[f64],
-        sequential: bool,
     ) -> Result<(), HostError> {
         check_lengths(points, real, simulated)?;
         let before = self.clone();
         for ((x, &r), &s) in points.iter().zip(real).zip(simulated) {
             self.measured.record(x, r, s);
-            let against = if sequential { &*self } else { &before };
+            let against = if self.sequential { &*self } else { &before };
             let delta = r - against.corrected(x, s);
             self.bumps.push(Bump {
                 centre: x.clone(),
@@ -280,75 +300,9 @@ impl KernelSum {
         }
         Ok(())
     }
-}
-
-/// Table I's rule exactly: all `δ_k` of a round computed first, then all `n`
-/// kernels added. Diverges on a converged population (see the module docs).
-#[derive(Debug, Clone, PartialEq)]
-pub struct PaperKernel(KernelSum);
-
-impl PaperKernel {
-    /// An empty correction (`ΔF = 0`) with kernel width `sigma`.
-    pub fn new(sigma: f64) -> Self {
-        PaperKernel(KernelSum::new(sigma))
-    }
-}
-
-impl CorrectionModel for PaperKernel {
-    fn name(&self) -> &'static str {
-        "paper"
-    }
-
-    fn correction(&self, x: &[f64], _simulated: f64) -> f64 {
-        sum_bumps(&self.0.bumps, x, self.0.sigma)
-    }
-
-    fn absorb(
-        &mut self,
-        points: &[Vec<f64>],
-        real: &[f64],
-        simulated: &[f64],
-    ) -> Result<(), HostError> {
-        self.0.absorb(points, real, simulated, false)
-    }
 
     fn measured(&self) -> &Measured {
-        &self.0.measured
-    }
-}
-
-/// The paper's kernels added one at a time, each `δ_k` measured against
-/// `F_C` already corrected by the kernels added before it.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SequentialKernel(KernelSum);
-
-impl SequentialKernel {
-    /// An empty correction (`ΔF = 0`) with kernel width `sigma`.
-    pub fn new(sigma: f64) -> Self {
-        SequentialKernel(KernelSum::new(sigma))
-    }
-}
-
-impl CorrectionModel for SequentialKernel {
-    fn name(&self) -> &'static str {
-        "sequential"
-    }
-
-    fn correction(&self, x: &[f64], _simulated: f64) -> f64 {
-        sum_bumps(&self.0.bumps, x, self.0.sigma)
-    }
-
-    fn absorb(
-        &mut self,
-        points: &[Vec<f64>],
-        real: &[f64],
-        simulated: &[f64],
-    ) -> Result<(), HostError> {
-        self.0.absorb(points, real, simulated, true)
-    }
-
-    fn measured(&self) -> &Measured {
-        &self.0.measured
+        &self.measured
     }
 }
 
@@ -578,9 +532,9 @@ impl CorrectionModel for Interpolating {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ModelKind {
-    /// [`PaperKernel`]: the literal rule (diverges on converged populations).
+    /// [`KernelSum::paper`]: the literal rule (diverges on converged populations).
     Paper,
-    /// [`SequentialKernel`].
+    /// [`KernelSum::sequential`].
     Sequential,
     /// [`Interpolating`] with [`Interpolating::DEFAULT_RIDGE`].
     Interpolating,
@@ -620,8 +574,8 @@ impl ModelKind {
     /// An empty model of this kind with kernel width `sigma`.
     pub fn build(self, sigma: f64) -> Box<dyn CorrectionModel> {
         match self {
-            ModelKind::Paper => Box::new(PaperKernel::new(sigma)),
-            ModelKind::Sequential => Box::new(SequentialKernel::new(sigma)),
+            ModelKind::Paper => Box::new(KernelSum::paper(sigma)),
+            ModelKind::Sequential => Box::new(KernelSum::sequential(sigma)),
             ModelKind::Interpolating => {
                 Box::new(Interpolating::new(sigma, Interpolating::DEFAULT_RIDGE))
             }
@@ -686,7 +640,7 @@ mod tests {
 
     #[test]
     fn paper_kernel_matches_a_single_point_exactly() {
-        let mut model = PaperKernel::new(0.3);
+        let mut model = KernelSum::paper(0.3);
         let x = vec![vec![0.4, 0.4]];
         round(&mut model, &x);
         assert!((corrected(&model, &x[0]) - f_r(&x[0])).abs() < 1e-12);
@@ -694,7 +648,7 @@ mod tests {
 
     #[test]
     fn sequential_matches_the_last_point_of_each_round_exactly() {
-        let mut model = SequentialKernel::new(0.6);
+        let mut model = KernelSum::sequential(0.6);
         let points = spread_points();
         for _ in 0..3 {
             round(&mut model, &points);
@@ -828,7 +782,7 @@ mod tests {
 
     #[test]
     fn paper_kernel_diverges_on_a_converged_population_and_is_detected() {
-        let mut model = PaperKernel::new(0.6);
+        let mut model = KernelSum::paper(0.6);
         let peaks = converged_rounds(&mut model);
         assert!(peaks[24] > 1e14, "|F_C| reached only {}", peaks[24]);
         match model.health().divergence {
@@ -836,7 +790,7 @@ mod tests {
             other => panic!("divergence not detected: {other:?}"),
         }
         // ... and it is detected early: by the third round.
-        let mut early = PaperKernel::new(0.6);
+        let mut early = KernelSum::paper(0.6);
         let points: Vec<Vec<f64>> = (0..10).map(|k| vec![0.3, 0.5 + 1e-4 * k as f64]).collect();
         for _ in 0..3 {
             round(&mut early, &points);
@@ -879,7 +833,7 @@ mod tests {
 
     #[test]
     fn mismatched_lengths_are_an_error() {
-        let mut model = SequentialKernel::new(0.6);
+        let mut model = KernelSum::sequential(0.6);
         assert!(model.absorb(&[vec![0.0]], &[1.0, 2.0], &[0.0]).is_err());
     }
 }
