@@ -18,29 +18,13 @@ pub fn write(fll: &FllEngine) -> Result<String, FllError> {
     line(&mut out, 0, "Engine", &names.engine);
     description(&mut out, names.description.as_deref());
     for (variable, variable_names) in engine.inputs().iter().zip(&names.inputs) {
-        line(&mut out, 0, "InputVariable", &variable_names.name);
-        description(&mut out, variable_names.description.as_deref());
-        line(&mut out, 2, "enabled", "true");
-        line(
-            &mut out,
-            2,
-            "range",
-            &range(variable.minimum, variable.maximum),
-        );
-        line(&mut out, 2, "lock-range", &variable.lock_range.to_string());
+        let bounds = (variable.minimum, variable.maximum, variable.lock_range);
+        variable_header(&mut out, "InputVariable", variable_names, bounds);
         terms(&mut out, &variable.terms, variable_names, engine.pool())?;
     }
     for (variable, variable_names) in engine.outputs().iter().zip(&names.outputs) {
-        line(&mut out, 0, "OutputVariable", &variable_names.name);
-        description(&mut out, variable_names.description.as_deref());
-        line(&mut out, 2, "enabled", "true");
-        line(
-            &mut out,
-            2,
-            "range",
-            &range(variable.minimum, variable.maximum),
-        );
-        line(&mut out, 2, "lock-range", &variable.lock_range.to_string());
+        let bounds = (variable.minimum, variable.maximum, variable.lock_range);
+        variable_header(&mut out, "OutputVariable", variable_names, bounds);
         let aggregation = variable
             .aggregation
             .map_or(Some("none"), |s| words::name_of(words::SNORMS, s));
@@ -102,6 +86,21 @@ pub fn write(fll: &FllEngine) -> Result<String, FllError> {
         }
     }
     Ok(out)
+}
+
+/// A variable's first lines: its kind and name, description, `enabled`,
+/// `range` and `lock-range` (`bounds` = minimum, maximum, lock-range).
+fn variable_header(
+    out: &mut String,
+    kind: &str,
+    names: &VariableNames,
+    (minimum, maximum, lock_range): (f32, f32, bool),
+) {
+    line(out, 0, kind, &names.name);
+    description(out, names.description.as_deref());
+    line(out, 2, "enabled", "true");
+    line(out, 2, "range", &range(minimum, maximum));
+    line(out, 2, "lock-range", &lock_range.to_string());
 }
 
 fn line(out: &mut String, indent: usize, key: &str, value: &str) {

@@ -658,30 +658,27 @@ mod tests {
     }
 
     #[test]
-    fn interpolating_matches_every_measured_point() {
-        let mut model = Interpolating::new(0.6, Interpolating::DEFAULT_RIDGE);
-        let points = spread_points();
-        round(&mut model, &points[..2]);
-        round(&mut model, &points[2..]);
-        for x in &points {
-            let error = (corrected(&model, x) - f_r(x)).abs();
-            assert!(error < 1e-6, "{x:?}: {error}");
+    fn interpolating_and_calibrated_match_every_measured_point() {
+        for (mut model, name) in [
+            (
+                Interpolating::new(0.6, Interpolating::DEFAULT_RIDGE),
+                "interpolating",
+            ),
+            (
+                Interpolating::calibrated(0.6, Interpolating::DEFAULT_RIDGE),
+                "calibrated",
+            ),
+        ] {
+            let points = spread_points();
+            round(&mut model, &points[..2]);
+            round(&mut model, &points[2..]);
+            for x in &points {
+                let error = (corrected(&model, x) - f_r(x)).abs();
+                assert!(error < 1e-6, "{name} {x:?}: {error}");
+            }
+            assert_eq!(model.health().divergence, None, "{name}");
+            assert_eq!(model.name(), name);
         }
-        assert_eq!(model.health().divergence, None);
-    }
-
-    #[test]
-    fn calibrated_matches_every_measured_point() {
-        let mut model = Interpolating::calibrated(0.6, Interpolating::DEFAULT_RIDGE);
-        let points = spread_points();
-        round(&mut model, &points[..2]);
-        round(&mut model, &points[2..]);
-        for x in &points {
-            let error = (corrected(&model, x) - f_r(x)).abs();
-            assert!(error < 1e-6, "{x:?}: {error}");
-        }
-        assert_eq!(model.health().divergence, None);
-        assert_eq!(model.name(), "calibrated");
     }
 
     /// A simulation that overrates every gait tenfold: the calibration
