@@ -1,27 +1,56 @@
-//! The walking controller of the paper (section IV-A).
+//! The walking controller of the paper (section IV-A), with the two
+//! additions a small humanoid needs to step rather than shuffle.
 //!
 //! The torso oscillator `J_b(t) = A sin(2 pi omega t)` drives `waist_roll`,
 //! swinging the upper body left and right. Three fuzzy sets on `J_b` say
 //! where the body is: `body_right` (a left shoulder on negative angles),
 //! `body_center` (a triangle around 0) and `body_left` (a right shoulder on
-//! positive angles). Six control variables follow the rules with the gain
+//! positive angles). Eight control variables follow the rules with the gain
 //! model of [`crate::controller`]:
 //!
 //! | variable | joints                                             |
 //! |----------|----------------------------------------------------|
 //! | `left_leg`, `right_leg`   | `left_hip_pitch`, `right_hip_pitch` |
-//! | `left_foot`, `right_foot` | `left_ankle_pitch`, `right_ankle_pitch` |
+//! | `left_foot`, `right_foot` | `left_ankle_pitch`, `right_ankle_pitch` (plus the knee, below) |
 //! | `torso`  | `waist_pitch` (bending ahead)                      |
 //! | `arm`    | `left_shoulder_pitch` = `arm`, `right_shoulder_pitch` = `-arm` |
+//! | `left_knee`, `right_knee` | `left_knee_pitch`, `right_knee_pitch` (deviation 2) |
 //!
-//! and 18 rules, one per (body set, variable):
+//! and 24 rules, one per (body set, variable):
 //! - body centred: every variable moves to the standing pose (`stand_*`,
 //!   the arm to 0);
 //! - body left (weight on the left foot): the right leg swings forward
-//!   (`swing_hip`, `swing_ankle`), the left leg pushes back (`support_hip`,
-//!   `support_ankle`), the torso bends to `step_torso`, and the left arm
-//!   swings forward (`arm = swing_arm`);
+//!   (`swing_hip`, `swing_ankle`) and lifts (`swing_knee`), the left leg
+//!   pushes back (`support_hip`, `support_ankle`) on its standing knee, the
+//!   torso bends to `step_torso`, and the left arm swings forward
+//!   (`arm = swing_arm`);
 //! - body right: the mirror image, `arm = -swing_arm`.
+//!
+//! # Deviations from the paper, and why
+//!
+//! The paper's six variables move the legs only in the sagittal plane, so
+//! on a robot with a 12 mm gap between its feet the torso swing alone never
+//! takes the weight off a foot: the feet stay on the floor and the robot
+//! advances only as far as its soles slip (a shuffle, whose distance hangs
+//! on servo compliance rather than on steps). A real small humanoid walks by
+//! moving its weight over the supporting foot and lifting the other:
+//!
+//! 1. **Lateral sway** (as the kicking controller has): both legs roll with
+//!    the oscillator, `hip_roll = -sway * J_b` and `ankle_roll = +sway * J_b`
+//!    on each side, so that when the body is left the pelvis moves over the
+//!    left foot with the soles kept flat (a parallelogram in the frontal
+//!    plane).
+//! 2. **Knee lift**: the swinging leg bends its knee to `swing_knee` (the
+//!    supporting one stays at `stand_knee`), and its hip and ankle pitch
+//!    each add half the knee's angle. With thigh and shin of equal length
+//!    that shortens the leg along the line from hip to ankle and keeps the
+//!    sole's pitch (hip - knee + ankle), so the foot rises straight up and
+//!    the paper's leg and foot variables keep their meaning: the angle of
+//!    the hip-ankle line, and of the sole against it. The knees follow
+//!    their rules with a gain of their own, `lift_gain`: a foot must rise
+//!    and come down within the half cycle its body set lasts, while the
+//!    paper's gain `k` sets how briskly the legs swing (a fast swing on one
+//!    foot twists the robot about its supporting sole).
 //!
 //! Every other joint holds the upright standing pose (0).
 
@@ -37,35 +66,43 @@ parameter_set! {
     /// The tunable parameters of the walking controller.
     pub struct WalkParams for "walk" {
         /// Amplitude A of the torso oscillator
-        amplitude: "rad" in [0.02, 0.35], default 0.12, step 0.01;
+        amplitude: "rad" in [0.02, 0.35], default 0.13, step 0.01;
         /// Frequency omega of the torso oscillator
-        frequency: "Hz" in [0.2, 2.5], default 0.8, step 0.05;
+        frequency: "Hz" in [0.2, 2.5], default 1.05, step 0.05;
         /// Half width of the body_center triangle
         center_width: "rad" in [0.005, 0.3], default 0.05, step 0.01;
         /// Angle where body_left and body_right start rising
         side_start: "rad" in [0.0, 0.25], default 0.03, step 0.01;
         /// Width of the ramp of body_left and body_right
-        side_ramp: "rad" in [0.005, 0.3], default 0.05, step 0.01;
+        side_ramp: "rad" in [0.005, 0.3], default 0.06, step 0.01;
+        /// Lateral sway of both legs (hip and ankle roll) per radian of J_b (deviation 1)
+        sway: "rad/rad" in [0.0, 2.0], default 1.2, step 0.05;
         /// Gain k of the gain model
-        gain: "1/s" in [0.5, 40.0], default 6.0, step 0.5;
+        gain: "1/s" in [0.5, 40.0], default 7.0, step 0.5;
         /// Hip pitch of the standing pose
         stand_hip: "rad" in [-0.3, 0.3], default 0.0, step 0.01;
         /// Ankle pitch of the standing pose
         stand_ankle: "rad" in [-0.3, 0.3], default 0.0, step 0.01;
+        /// Knee pitch of the standing pose and of the supporting leg (deviation 2)
+        stand_knee: "rad" in [-0.05, 0.6], default 0.0, step 0.02;
         /// Waist pitch of the standing pose
-        stand_torso: "rad" in [-0.2, 0.6], default 0.05, step 0.01;
+        stand_torso: "rad" in [-0.2, 0.6], default 0.08, step 0.01;
         /// Hip pitch of the swinging (stepping) leg
-        swing_hip: "rad" in [-0.2, 0.6], default 0.16, step 0.01;
+        swing_hip: "rad" in [-0.2, 0.6], default 0.18, step 0.01;
         /// Hip pitch of the supporting leg
-        support_hip: "rad" in [-0.4, 0.2], default -0.04, step 0.01;
+        support_hip: "rad" in [-0.4, 0.2], default -0.02, step 0.01;
         /// Ankle pitch of the swinging leg
-        swing_ankle: "rad" in [-0.4, 0.4], default -0.08, step 0.01;
+        swing_ankle: "rad" in [-0.4, 0.4], default -0.06, step 0.01;
         /// Ankle pitch of the supporting leg
-        support_ankle: "rad" in [-0.4, 0.4], default 0.02, step 0.01;
+        support_ankle: "rad" in [-0.4, 0.4], default 0.04, step 0.01;
+        /// Knee pitch of the swinging leg, which lifts its foot (deviation 2)
+        swing_knee: "rad" in [-0.05, 1.2], default 0.9, step 0.02;
+        /// Gain of the knees, which must lift and set down a foot within a step (deviation 2)
+        lift_gain: "1/s" in [0.5, 60.0], default 30.0, step 0.5;
         /// Waist pitch while stepping
-        step_torso: "rad" in [-0.2, 0.6], default 0.08, step 0.01;
+        step_torso: "rad" in [-0.2, 0.6], default 0.09, step 0.01;
         /// Shoulder pitch of the arm that swings forward
-        swing_arm: "rad" in [-0.8, 0.8], default 0.2, step 0.02;
+        swing_arm: "rad" in [-0.8, 0.8], default 0.18, step 0.02;
     }
 }
 
@@ -79,15 +116,19 @@ enum Variable {
     RightFoot,
     Torso,
     Arm,
+    LeftKnee,
+    RightKnee,
 }
 
-const VARIABLES: [Variable; 6] = [
+const VARIABLES: [Variable; 8] = [
     Variable::LeftLeg,
     Variable::RightLeg,
     Variable::LeftFoot,
     Variable::RightFoot,
     Variable::Torso,
     Variable::Arm,
+    Variable::LeftKnee,
+    Variable::RightKnee,
 ];
 
 /// The body sets, in term order of the `J_b` input (see
@@ -96,7 +137,7 @@ const CENTER: u8 = 0;
 const LEFT: u8 = 1;
 const RIGHT: u8 = 2;
 
-type WalkEngine = Engine<1, 6, 3, 18>;
+type WalkEngine = Engine<1, 8, 3, 24>;
 
 /// The state of the walking controller between steps.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -104,7 +145,7 @@ pub struct WalkState {
     /// `waist_roll`: the last finite `J_b`.
     pub waist_roll: f32,
     /// The control variables, in the order of the module table.
-    pub variables: [f32; 6],
+    pub variables: [f32; 8],
 }
 
 /// The walking controller, built from a validated [`WalkParams`].
@@ -155,15 +196,31 @@ impl WalkController {
         &self.engine
     }
 
-    fn joint_targets(state: &WalkState) -> JointTargets {
-        let [left_leg, right_leg, left_foot, right_foot, torso, arm] = state.variables;
+    fn joint_targets(&self, state: &WalkState) -> JointTargets {
+        let [
+            left_leg,
+            right_leg,
+            left_foot,
+            right_foot,
+            torso,
+            arm,
+            left_knee,
+            right_knee,
+        ] = state.variables;
+        let sway = self.params.sway * state.waist_roll;
         targets_from([
             (Joint::WaistRoll, state.waist_roll),
             (Joint::WaistPitch, torso),
-            (Joint::LeftHipPitch, left_leg),
-            (Joint::RightHipPitch, right_leg),
-            (Joint::LeftAnklePitch, left_foot),
-            (Joint::RightAnklePitch, right_foot),
+            (Joint::LeftHipRoll, -sway),
+            (Joint::RightHipRoll, -sway),
+            (Joint::LeftAnkleRoll, sway),
+            (Joint::RightAnkleRoll, sway),
+            (Joint::LeftHipPitch, left_leg + 0.5 * left_knee),
+            (Joint::RightHipPitch, right_leg + 0.5 * right_knee),
+            (Joint::LeftKneePitch, left_knee),
+            (Joint::RightKneePitch, right_knee),
+            (Joint::LeftAnklePitch, left_foot + 0.5 * left_knee),
+            (Joint::RightAnklePitch, right_foot + 0.5 * right_knee),
             (Joint::LeftShoulderPitch, arm),
             (Joint::RightShoulderPitch, -arm),
         ])
@@ -179,6 +236,8 @@ fn rule_targets(p: &WalkParams, variable: Variable) -> [f32; 3] {
         Variable::RightFoot => [p.stand_ankle, p.swing_ankle, p.support_ankle],
         Variable::Torso => [p.stand_torso, p.step_torso, p.step_torso],
         Variable::Arm => [0.0, p.swing_arm, -p.swing_arm],
+        Variable::LeftKnee => [p.stand_knee, p.stand_knee, p.swing_knee],
+        Variable::RightKnee => [p.stand_knee, p.swing_knee, p.stand_knee],
     }
 }
 
@@ -188,8 +247,14 @@ impl Controller for WalkController {
     const DRIVEN_JOINTS: JointSet = JointSet::of(&[
         Joint::WaistRoll,
         Joint::WaistPitch,
+        Joint::LeftHipRoll,
+        Joint::RightHipRoll,
+        Joint::LeftAnkleRoll,
+        Joint::RightAnkleRoll,
         Joint::LeftHipPitch,
         Joint::RightHipPitch,
+        Joint::LeftKneePitch,
+        Joint::RightKneePitch,
         Joint::LeftAnklePitch,
         Joint::RightAnklePitch,
         Joint::LeftShoulderPitch,
@@ -197,7 +262,7 @@ impl Controller for WalkController {
     ]);
 
     fn initial_state(&self) -> WalkState {
-        let mut variables = [0.0; 6];
+        let mut variables = [0.0; 8];
         for (value, variable) in variables.iter_mut().zip(VARIABLES) {
             *value = rule_targets(&self.params, variable)[usize::from(CENTER)];
         }
@@ -212,18 +277,18 @@ impl Controller for WalkController {
         if body.is_finite() {
             state.waist_roll = body;
         }
-        let mut inferences = [Inference::NONE; 6];
+        let mut inferences = [Inference::NONE; 8];
         if self.engine.evaluate(&[body], &mut inferences).is_ok() {
-            for (value, inference) in state.variables.iter_mut().zip(inferences) {
-                *value = approach(
-                    *value,
-                    inference.value,
-                    inference.activation,
-                    self.params.gain,
-                    dt_s,
-                );
+            for ((value, inference), variable) in
+                state.variables.iter_mut().zip(inferences).zip(VARIABLES)
+            {
+                let gain = match variable {
+                    Variable::LeftKnee | Variable::RightKnee => self.params.lift_gain,
+                    _ => self.params.gain,
+                };
+                *value = approach(*value, inference.value, inference.activation, gain, dt_s);
             }
         }
-        Self::joint_targets(state)
+        self.joint_targets(state)
     }
 }

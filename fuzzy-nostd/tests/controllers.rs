@@ -233,20 +233,77 @@ fn walking_steps_right_when_the_body_is_left_and_left_when_it_is_right() {
         gain: 40.0,
         ..WalkParams::DEFAULT
     };
-    // At t = 0.5 s the body is at its leftmost (J_b = A): right step forward.
+    // At t = 0.5 s the body is at its leftmost (J_b = A): right step forward,
+    // the right knee lifting (its hip and ankle add half the knee's angle)
+    // and both legs swayed so that the pelvis is over the left foot.
     let left = walk_until(&p, 0.5);
+    let near = |joint: Joint, targets: &JointTargets, expected: f32| {
+        let value = targets.get(joint);
+        assert!(
+            (value - expected).abs() < 0.02,
+            "{}: {value} != {expected}",
+            joint.name()
+        );
+    };
     assert!((left.get(Joint::WaistRoll) - p.amplitude).abs() < 1e-4);
-    assert!((left.get(Joint::RightHipPitch) - p.swing_hip).abs() < 0.02);
-    assert!((left.get(Joint::LeftHipPitch) - p.support_hip).abs() < 0.02);
-    assert!((left.get(Joint::LeftShoulderPitch) - p.swing_arm).abs() < 0.02);
-    assert!((left.get(Joint::RightShoulderPitch) + p.swing_arm).abs() < 0.02);
+    near(Joint::RightKneePitch, &left, p.swing_knee);
+    near(Joint::LeftKneePitch, &left, p.stand_knee);
+    near(
+        Joint::RightHipPitch,
+        &left,
+        p.swing_hip + 0.5 * p.swing_knee,
+    );
+    near(
+        Joint::LeftHipPitch,
+        &left,
+        p.support_hip + 0.5 * p.stand_knee,
+    );
+    near(
+        Joint::RightAnklePitch,
+        &left,
+        p.swing_ankle + 0.5 * p.swing_knee,
+    );
+    near(
+        Joint::LeftAnklePitch,
+        &left,
+        p.support_ankle + 0.5 * p.stand_knee,
+    );
+    near(Joint::LeftShoulderPitch, &left, p.swing_arm);
+    near(Joint::RightShoulderPitch, &left, -p.swing_arm);
+    let sway = p.sway * p.amplitude;
+    for (hip, ankle) in [
+        (Joint::LeftHipRoll, Joint::LeftAnkleRoll),
+        (Joint::RightHipRoll, Joint::RightAnkleRoll),
+    ] {
+        assert!(
+            (left.get(hip) + sway).abs() < 1e-4,
+            "the legs lean right of the pelvis"
+        );
+        assert!((left.get(ankle) - sway).abs() < 1e-4, "the soles stay flat");
+    }
     // At t = 1.5 s it is at its rightmost: the mirror image.
     let right = walk_until(&p, 1.5);
     assert!((right.get(Joint::WaistRoll) + p.amplitude).abs() < 1e-4);
-    assert!((right.get(Joint::LeftHipPitch) - p.swing_hip).abs() < 0.02);
-    assert!((right.get(Joint::RightHipPitch) - p.support_hip).abs() < 0.02);
-    assert!((right.get(Joint::LeftAnklePitch) - p.swing_ankle).abs() < 0.02);
-    assert!((right.get(Joint::LeftShoulderPitch) + p.swing_arm).abs() < 0.02);
+    near(Joint::LeftKneePitch, &right, p.swing_knee);
+    near(Joint::RightKneePitch, &right, p.stand_knee);
+    near(
+        Joint::LeftHipPitch,
+        &right,
+        p.swing_hip + 0.5 * p.swing_knee,
+    );
+    near(
+        Joint::RightHipPitch,
+        &right,
+        p.support_hip + 0.5 * p.stand_knee,
+    );
+    near(
+        Joint::LeftAnklePitch,
+        &right,
+        p.swing_ankle + 0.5 * p.swing_knee,
+    );
+    near(Joint::LeftShoulderPitch, &right, -p.swing_arm);
+    assert!((right.get(Joint::LeftHipRoll) - sway).abs() < 1e-4);
+    assert!((right.get(Joint::RightAnkleRoll) + sway).abs() < 1e-4);
     // Joints the controller does not drive stay in the standing pose.
     for joint in Joint::ALL {
         if !WalkController::DRIVEN_JOINTS.contains(joint) {
@@ -291,8 +348,20 @@ fn a_bad_clock_holds_every_joint() {
     for (time, dt) in [(f32::NAN, 0.01), (0.5, f32::NAN), (0.5, -0.01), (0.5, 0.0)] {
         let mut held = state;
         let targets = controller.step(&mut held, time, dt);
+        // The torso and the legs' sway follow the oscillator itself, which
+        // a bad period does not stop; a bad time holds them too.
+        let follows_oscillator = |joint: Joint| {
+            matches!(
+                joint,
+                Joint::WaistRoll
+                    | Joint::LeftHipRoll
+                    | Joint::RightHipRoll
+                    | Joint::LeftAnkleRoll
+                    | Joint::RightAnkleRoll
+            )
+        };
         for joint in Joint::ALL {
-            if joint != Joint::WaistRoll || time.is_nan() {
+            if !follows_oscillator(joint) || time.is_nan() {
                 assert_eq!(
                     targets.get(joint),
                     last.get(joint),

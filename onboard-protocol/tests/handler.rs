@@ -170,23 +170,24 @@ fn refused_uploads_leave_the_slot_alone() {
     let before = b.handler.table().get(1).unwrap().cloned();
 
     let mut bad = walk();
-    bad[5] = 99.0; // gain: [0.5, 40]
+    let (gain, _) = fuzzy_nostd::WalkParams::SCHEMA.find("gain").unwrap();
+    bad[gain] = 99.0; // [0.5, 40]
     assert_eq!(
         b.ask(upload(1, Behaviour::Walk, &bad, true)),
         error(ErrorCode::ParameterOutOfBounds {
-            index: 5,
+            index: gain as u8,
             value: 99.0
         })
     );
-    bad[5] = f32::NAN;
+    bad[gain] = f32::NAN;
     assert_eq!(
         b.ask(upload(1, Behaviour::Walk, &bad, true)),
-        error(ErrorCode::ParameterNotFinite { index: 5 })
+        error(ErrorCode::ParameterNotFinite { index: gain as u8 })
     );
     assert_eq!(
         b.ask(upload(1, Behaviour::Walk, &kick(), true)),
         error(ErrorCode::WrongParameterCount {
-            expected: 15,
+            expected: fuzzy_nostd::WalkParams::LEN as u8,
             found: kick().len() as u8
         })
     );

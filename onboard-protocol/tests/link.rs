@@ -136,7 +136,8 @@ fn lockstep_over_the_link() {
 fn errors_say_what_happened() {
     let (mut c, robot) = client(Noise::NONE, Noise::NONE, 6, QUICK);
     let mut bad = walk();
-    bad[5] = 99.0;
+    let (gain, _) = fuzzy_nostd::WalkParams::SCHEMA.find("gain").unwrap();
+    bad[gain] = 99.0;
     let e = c.upload(0, Behaviour::Walk, &bad).unwrap_err();
     assert_eq!(
         e.to_string(),
@@ -145,7 +146,11 @@ fn errors_say_what_happened() {
     let e = c.upload(0, Behaviour::Walk, &kick()).unwrap_err();
     assert_eq!(
         e.to_string(),
-        format!("a walk parameter set has 15 values, got {}", kick().len())
+        format!(
+            "a walk parameter set has {} values, got {}",
+            fuzzy_nostd::WalkParams::LEN,
+            kick().len()
+        )
     );
     let e = c.upload(9, Behaviour::Walk, &walk()).unwrap_err();
     assert_eq!(

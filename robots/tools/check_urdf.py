@@ -40,7 +40,7 @@ ENVELOPE_Y = 0.240  # width, centred on y = 0
 ENVELOPE_Z = 0.290  # height above the sole
 EPS = 1e-9
 SERVO_KEYS = ("stiffness", "damping", "torque_limit", "speed_limit",
-              "deadband", "backlash", "latency", "armature")
+              "deadband", "backlash", "latency", "armature", "gear_efficiency")
 
 
 def f32(x):

@@ -36,6 +36,8 @@ pub struct RobotModel {
     chain: Vec<ChainLink>,
     /// Every box of the robot's shape, in its link's frame.
     shapes: Vec<(usize, Pose, Vector)>,
+    /// The left and right foot links (indices in `urdf.links`).
+    feet: [usize; 2],
 }
 
 /// A link and the joint that moves it, as forward kinematics needs them.
@@ -172,6 +174,7 @@ impl RobotModel {
             joint_index,
             chain: Vec::new(),
             shapes: Vec::new(),
+            feet: [0; 2],
         };
         let order = model.links_root_first();
         if order.len() != model.urdf.links.len() {
@@ -202,6 +205,7 @@ impl RobotModel {
             }
         }
         model.shapes = model.shapes();
+        model.feet = ["left_foot", "right_foot"].map(|name| link_index_of(&model.urdf, name));
         Ok(model)
     }
 
@@ -293,6 +297,21 @@ impl RobotModel {
                 corners: corners(frames[link] * offset, half),
             })
             .collect()
+    }
+
+    /// The height above the floor of the lowest corner of each sole (left,
+    /// right), in m, for the pose a trace row records: 0 while a foot stands
+    /// flat or on an edge, positive only while the whole foot is in the air.
+    /// This is how a gait's foot clearance is measured.
+    pub fn sole_heights(&self, row: &crate::TraceRow) -> [f32; 2] {
+        let boxes = self.boxes_at(&row.measured, row.pelvis_position, row.pelvis_orientation);
+        self.feet.map(|foot| {
+            boxes
+                .iter()
+                .filter(|placed| placed.link == foot)
+                .flat_map(|placed| placed.corners.iter().map(|corner| corner[2]))
+                .fold(f32::INFINITY, f32::min)
+        })
     }
 
     /// Every box of every link's visual shape (its collision boxes if it

@@ -7,20 +7,32 @@
 //!
 //! 1. a command reaches the servo `latency` seconds after it is sent
 //!    (rounded to whole physics steps, so the delay never drifts);
-//! 2. the motor reference moves toward the latest command at most
-//!    `speed_limit` rad/s;
-//! 3. the servo's electronics ignore a position error (reference minus
-//!    joint angle) within `deadband`: no pull at all;
-//! 4. the gears have `backlash`: outside the deadband the spring pulls the
-//!    joint only to the near edge of the play, `backlash / 2` around the
-//!    reference;
-//! 5. the spring's stiffness is `stiffness`, and its rest point is kept within
+//! 2. the servo's electronics compare the command with the output shaft's
+//!    angle (its potentiometer sits on the output): while the error exceeds
+//!    `deadband` the motor, the reference, moves toward the command at most
+//!    `speed_limit` rad/s; inside the deadband the motor is not driven and
+//!    stands still;
+//! 3. the gears have `backlash`: the spring pulls the joint only to the near
+//!    edge of the play, `backlash / 2` around the motor's position, in and
+//!    out of the deadband (a motor standing still is braked, and a hobby
+//!    servo's gear train of ~150:1 and more cannot be turned back through
+//!    it: the joint is free only within the play);
+//! 4. the spring's stiffness is `stiffness`, and its rest point is kept within
 //!    `torque_limit / stiffness` of the joint's current angle, so the spring
-//!    torque never exceeds `torque_limit`.
+//!    torque never exceeds `torque_limit`, while the motor drives the joint
+//!    toward its reference;
+//! 5. while a load drives the joint away from the reference (it turns the
+//!    gear train backwards), the gears' friction is on the motor's side:
+//!    a train that passes `gear_efficiency` (η) of the motor's torque to the
+//!    output resists a back-driving load with the motor's torque divided by
+//!    η, so the servo holds `1 / η²` times the stiffness and torque it drives
+//!    with. This is why a hobby servo holds a load it could not lift.
 //!
 //! Honest limits of the model: the damping torque (`damping` times the
-//! joint speed) is not clamped, and the torque limit holds at the start of a
-//! physics step (the implicit spring sees the angle at its end).
+//! joint speed) is not clamped, the torque limit holds at the start of a
+//! physics step (the implicit spring sees the angle at its end), and
+//! friction is Coulomb friction folded into the stiffness, chosen by the
+//! sign of the joint's motion at the start of the step (no stiction band).
 
 use std::collections::VecDeque;
 
@@ -46,6 +58,10 @@ pub struct ServoSpec {
     pub latency: f32,
     /// Rotor inertia reflected at the output, in kg m^2.
     pub armature: f32,
+    /// Share of the motor's torque the gear train passes to the output
+    /// (0 < η <= 1); a back-driving load meets `1 / η²` times the servo's
+    /// driving stiffness and torque.
+    pub gear_efficiency: f32,
 }
 
 /// Per-joint overrides of [`ServoSpec`] fields.
@@ -68,6 +84,8 @@ pub struct ServoOverride {
     pub latency: Option<f32>,
     /// See [`ServoSpec::armature`].
     pub armature: Option<f32>,
+    /// See [`ServoSpec::gear_efficiency`].
+    pub gear_efficiency: Option<f32>,
 }
 
 impl ServoSpec {
@@ -82,6 +100,7 @@ impl ServoSpec {
             backlash: over.backlash.unwrap_or(self.backlash),
             latency: over.latency.unwrap_or(self.latency),
             armature: over.armature.unwrap_or(self.armature),
+            gear_efficiency: over.gear_efficiency.unwrap_or(self.gear_efficiency),
         }
     }
 
@@ -103,6 +122,12 @@ impl ServoSpec {
             if !(value.is_finite() && value > 0.0) {
                 return Err(format!("`{name}` must be a positive number, found {value}"));
             }
+        }
+        if !(self.gear_efficiency > 0.0 && self.gear_efficiency <= 1.0) {
+            return Err(format!(
+                "`gear_efficiency` must be above 0 and at most 1, found {}",
+                self.gear_efficiency
+            ));
         }
         for (name, value) in non_negative {
             if !(value.is_finite() && value >= 0.0) {
@@ -155,8 +180,9 @@ impl Servo {
     }
 
     /// Advances the motor through physics step number `step` and returns the
-    /// spring's rest angle for a joint now at `angle` (see the module docs).
-    pub fn rest_angle(&mut self, step: u64, angle: f32) -> f32 {
+    /// spring for a joint now at `angle` turning at `velocity` (rad/s): its
+    /// stiffness and rest angle (see the module docs).
+    pub fn spring(&mut self, step: u64, angle: f32, velocity: f32) -> Spring {
         while let Some(&(arrival, target)) = self.in_flight.front() {
             if arrival > step {
                 break;
@@ -164,16 +190,36 @@ impl Servo {
             self.command = target;
             self.in_flight.pop_front();
         }
-        let travel = self.command - self.reference;
-        self.reference += travel.clamp(-self.max_step, self.max_step);
-        if (self.reference - angle).abs() <= self.spec.deadband {
-            return angle;
+        if (self.command - angle).abs() > self.spec.deadband {
+            let travel = self.command - self.reference;
+            self.reference += travel.clamp(-self.max_step, self.max_step);
         }
         let half_play = 0.5 * self.spec.backlash;
         let engaged = angle.clamp(self.reference - half_play, self.reference + half_play);
+        let pull = engaged - angle;
+        // The load back-drives the gears when the joint moves against the pull.
+        let back_driven = pull * velocity < 0.0;
+        let holding = if back_driven {
+            1.0 / (self.spec.gear_efficiency * self.spec.gear_efficiency)
+        } else {
+            1.0
+        };
+        let stiffness = self.spec.stiffness * holding;
         let reach = self.spec.torque_limit / self.spec.stiffness;
-        angle + (engaged - angle).clamp(-reach, reach)
+        Spring {
+            stiffness,
+            rest: angle + pull.clamp(-reach, reach),
+        }
     }
+}
+
+/// A servo's pull on its joint for one physics step: an implicit spring.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Spring {
+    /// In N m/rad.
+    pub stiffness: f32,
+    /// The angle the spring pulls toward, in rad.
+    pub rest: f32,
 }
 
 #[cfg(test)]
@@ -189,6 +235,7 @@ mod tests {
         backlash: 0.01,
         latency: 0.01,
         armature: 2e-4,
+        gear_efficiency: 0.7,
     };
 
     const DT: f32 = 0.005;
@@ -198,32 +245,59 @@ mod tests {
         let mut servo = Servo::new(SPEC, 0.0, DT);
         servo.command(0, 1.0);
         // 10 ms of latency is two 5-ms steps: after one step nothing pulls.
-        assert_eq!(servo.rest_angle(1, 0.0), 0.0);
+        assert_eq!(servo.spring(1, 0.0, 0.0).rest, 0.0);
         // Then the motor moves 6 rad/s * 5 ms = 0.03 rad per step and the
         // spring pulls from the near end of the gear play.
-        let rest = servo.rest_angle(2, 0.0);
+        let rest = servo.spring(2, 0.0, 0.0).rest;
         assert!((rest - (0.03 - 0.005)).abs() < 1e-6, "{rest}");
     }
 
     #[test]
-    fn the_spring_torque_never_exceeds_the_torque_limit() {
+    fn the_spring_torque_never_exceeds_the_torque_limit_while_driving() {
         let mut servo = Servo::new(SPEC, 0.0, DT);
         servo.reference = 1.0;
         servo.command = 1.0;
-        let rest = servo.rest_angle(1, 0.0);
-        assert!((SPEC.stiffness * rest - SPEC.torque_limit).abs() < 1e-6);
+        let spring = servo.spring(1, 0.0, 0.5);
+        assert_eq!(spring.stiffness, SPEC.stiffness);
+        assert!((spring.stiffness * spring.rest - SPEC.torque_limit).abs() < 1e-6);
     }
 
     #[test]
-    fn an_error_inside_the_deadband_does_not_pull() {
+    fn a_back_driving_load_meets_the_gear_friction() {
+        let mut servo = Servo::new(SPEC, 0.0, DT);
+        // The joint is pushed to -0.05 rad and still moving away from 0.
+        let spring = servo.spring(1, -0.05, -0.2);
+        let holding = 1.0 / (0.7 * 0.7);
+        assert!((spring.stiffness - SPEC.stiffness * holding).abs() < 1e-4);
+        let torque = spring.stiffness * (spring.rest - -0.05);
+        assert!(
+            (torque - SPEC.stiffness * 0.045 * holding).abs() < 1e-4,
+            "{torque}"
+        );
+        // Pushed beyond the torque limit's reach, it holds 1/η² of the limit.
+        let spring = servo.spring(2, -0.5, -0.2);
+        let torque = spring.stiffness * (spring.rest - -0.5);
+        assert!(
+            (torque - SPEC.torque_limit * holding).abs() < 1e-4,
+            "{torque}"
+        );
+    }
+
+    #[test]
+    fn inside_the_deadband_the_motor_stands_still_and_the_gears_hold() {
         let mut servo = Servo::new(SPEC, 0.0, DT);
         servo.command(0, 0.004);
-        assert_eq!(
-            servo.rest_angle(4, 0.0),
-            0.0,
-            "0.004 rad is inside the deadband"
-        );
-        assert_eq!(servo.reference, 0.004, "the motor itself still moved");
+        let spring = servo.spring(4, 0.0, 0.0);
+        assert_eq!(servo.reference, 0.0, "0.004 rad is inside the deadband");
+        assert_eq!(spring.rest, 0.0, "the joint is held where the motor is");
+        // Within the deadband but beyond the play, the gears pull it back.
+        let rest = servo.spring(5, 0.008, 0.0).rest;
+        assert!((rest - 0.005).abs() < 1e-7, "{rest}");
+        assert_eq!(servo.reference, 0.0, "0.004 rad from the command: no drive");
+        // Pushed out of the deadband, the motor turns to the command.
+        let rest = servo.spring(6, 0.02, 0.0).rest;
+        assert_eq!(servo.reference, 0.004);
+        assert!((rest - 0.009).abs() < 1e-7, "{rest}");
     }
 
     #[test]
@@ -233,8 +307,12 @@ mod tests {
             ..SPEC
         };
         let mut servo = Servo::new(spec, 0.0, DT);
-        assert_eq!(servo.rest_angle(1, 0.004), 0.004, "within backlash / 2");
-        let rest = servo.rest_angle(2, 0.02);
+        assert_eq!(
+            servo.spring(1, 0.004, 0.0).rest,
+            0.004,
+            "within backlash / 2"
+        );
+        let rest = servo.spring(2, 0.02, 0.0).rest;
         assert!(
             (rest - 0.005).abs() < 1e-7,
             "pulled back to the edge of the play: {rest}"

@@ -537,12 +537,16 @@ impl Scene {
             let Some((multibody, link)) = self.world.multibody_joints.get_mut(*handle) else {
                 continue;
             };
+            let Some(dof) = multibody.link(link).map(|l| l.assembly_id()) else {
+                continue;
+            };
+            let velocity = multibody.generalized_velocity()[dof];
             let Some(link) = multibody.link_mut(link) else {
                 continue;
             };
             let angle = link.joint.coords()[3];
-            let rest = servo.rest_angle(step, angle);
-            link.joint.set_spring(3, servo.spec().stiffness, rest);
+            let spring = servo.spring(step, angle, velocity);
+            link.joint.set_spring(3, spring.stiffness, spring.rest);
         }
     }
 

@@ -405,16 +405,27 @@ mod tests {
         config.learner.real_count = 4;
         config.seeds = 2;
         config.models = vec![ModelKind::Interpolating];
-        let space = SearchSpace::from_schema(&Behaviour::Walk.schema());
-        let (s, r) = (space.clone(), space.clone());
-        let sim = FnEvaluator::new("fn:sim", space.clone(), move |v: &[f64]| {
-            let u = s.to_unit(v);
-            100.0 - u.iter().map(|x| (x - 0.2).powi(2)).sum::<f64>() * 100.0
-        });
-        let real = FnEvaluator::new("fn:real", space, move |v: &[f64]| {
-            let u = r.to_unit(v);
-            100.0 - u.iter().map(|x| (x - 0.6).powi(2)).sum::<f64>() * 100.0
-        });
+        // Two bowls on either side of the default gait: the simulation's
+        // optimum 0.1 of every range below it, the real one 0.1 above.
+        let schema = Behaviour::Walk.schema();
+        let space = SearchSpace::from_schema(&schema);
+        let defaults: Vec<f64> = schema.params.iter().map(|p| f64::from(p.default)).collect();
+        let centre = space.to_unit(&defaults);
+        let bowl = move |offset: f64| {
+            let (space, centre) = (space.clone(), centre.clone());
+            move |v: &[f64]| {
+                let u = space.to_unit(v);
+                let distance: f64 = u
+                    .iter()
+                    .zip(&centre)
+                    .map(|(x, c)| (x - c - offset).powi(2))
+                    .sum();
+                100.0 - distance * 100.0
+            }
+        };
+        let space = SearchSpace::from_schema(&schema);
+        let sim = FnEvaluator::new("fn:sim", space.clone(), bowl(-0.1));
+        let real = FnEvaluator::new("fn:real", space, bowl(0.1));
         (config, sim, real)
     }
 

@@ -396,17 +396,19 @@ fn a_hardware_in_the_loop_trial_is_the_in_process_trial() {
         hil.extend(["--hil", port]);
         assert_eq!(ok(&hil), in_process, "{behaviour} on {profile}");
     }
-    // A kick that tips over on the heavy robot: the robot's own fall
-    // detector (its accelerometer over the limit for 5 ticks) stops the
-    // lockstep trial before the simulation's pose check sees the fall, and
-    // the trial reports a fall at that tick.
+    // A kick that tips over on worn servos: the lockstep trial reports the
+    // fall too, and never later than the simulation's pose check sees it
+    // (the robot's own fall detector, its accelerometer over the limit for
+    // 5 ticks, may end it sooner; with the servo model of 2026-12-18 the two
+    // agree to the tick on every falling kick tried, seeds 0-4 of
+    // worn-servos and slippery-floor).
     let options = [
         "trial",
         "kick",
         "--profile",
-        "heavy-battery",
+        "worn-servos",
         "--seed",
-        "3",
+        "0",
         "--json",
     ];
     let fell_at = |json: &str| -> f64 {
@@ -419,7 +421,7 @@ fn a_hardware_in_the_loop_trial_is_the_in_process_trial() {
     hil.extend(["--hil", port]);
     let on_robot = fell_at(&ok(&hil));
     assert!(
-        on_robot < in_process,
+        on_robot <= in_process,
         "robot {on_robot} s, simulation {in_process} s"
     );
     drop(emulator);

@@ -1,0 +1,115 @@
+//! One gait on several worlds: mean and spread of its fitness over fresh
+//! trial seeds, falls, and how high each foot lifts in every step cycle.
+//!
+//! ```text
+//! cargo run --release -p gaitlab-sim --example gait_report -- walk [PARAMS.toml-values...]
+//! ```
+//!
+//! Used to design the default gaits and to check the stand-in robots; the
+//! `gaitlab` command line holds the user-facing trials.
+
+use fuzzy_nostd::{Behaviour, WalkParams};
+use gaitlab_sim::{Environment, Gait, Simulator, Trace};
+
+fn main() {
+    let sim = Simulator::robovie_m().expect("the shipped robot loads");
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let mut params = WalkParams::DEFAULT;
+    let mut seeds = 5u64;
+    let mut worlds: Vec<String> = vec![
+        "nominal".into(),
+        "worn-servos".into(),
+        "slippery-floor".into(),
+        "heavy-battery".into(),
+    ];
+    for arg in &args {
+        if let Some(n) = arg.strip_prefix("seeds=") {
+            seeds = n.parse().expect("seeds=N");
+        } else if let Some(list) = arg.strip_prefix("worlds=") {
+            worlds = list.split(',').map(str::to_owned).collect();
+        } else if let Some((name, value)) = arg.split_once('=') {
+            let value: f32 = value.parse().expect("NAME=VALUE");
+            let mut values = params.to_array();
+            let (index, _) = WalkParams::SCHEMA
+                .find(name)
+                .unwrap_or_else(|| panic!("no walking parameter {name}"));
+            values[index] = value;
+            params = WalkParams::from_slice(&values).expect("a value inside its bounds");
+        }
+    }
+    let gait = Gait::Walk(params);
+    for world in &worlds {
+        let environment = if world.ends_with(".toml") {
+            let text = std::fs::read_to_string(world).expect("profile file");
+            Environment::from_toml_str(&text, world.as_ref()).expect("profile")
+        } else {
+            Environment::named(world).expect("environment")
+        };
+        let n = if environment.trial_noise == Default::default() {
+            1
+        } else {
+            seeds
+        };
+        let mut fitness = Vec::new();
+        let mut falls = 0;
+        let mut worst_lift = f32::INFINITY;
+        let start = std::time::Instant::now();
+        for seed in 0..n {
+            let mut trace = Trace::default();
+            let result = sim.run_traced(&gait, &environment, seed, Some(&mut trace));
+            fitness.push(result.fitness);
+            if let Some(at) = result.fell_at_s {
+                falls += 1;
+                if std::env::var_os("SHOW_LIFT").is_some() {
+                    println!("  seed {seed} fell at {at:.2} s");
+                }
+            }
+            worst_lift = worst_lift.min(worst_cycle_lift(&sim, &trace, params.frequency));
+        }
+        let ms = start.elapsed().as_secs_f64() * 1e3 / n as f64;
+        let mean = fitness.iter().sum::<f64>() / n as f64;
+        let sd = (fitness.iter().map(|f| (f - mean).powi(2)).sum::<f64>() / (n.max(2) - 1) as f64)
+            .sqrt();
+        println!(
+            "{world:<16} {mean:8.1} ± {sd:6.1} mm  falls {falls}/{n}  worst cycle lift {:5.1} mm  ({ms:.0} ms/trial, {} DOF)",
+            worst_lift * 1e3,
+            sim.degrees_of_freedom(Behaviour::Walk, &environment)
+        );
+    }
+}
+
+/// The smallest, over both feet and every whole step cycle after the first,
+/// of the highest lift of that foot's lowest corner within the cycle, in m.
+fn worst_cycle_lift(sim: &Simulator, trace: &Trace, frequency: f32) -> f32 {
+    let period = 1.0 / frequency;
+    let heights: Vec<(f32, [f32; 2])> = trace
+        .rows
+        .iter()
+        .map(|row| (row.time_s, sim.model().sole_heights(row)))
+        .collect();
+    let Some(&(end, _)) = heights.last() else {
+        return 0.0;
+    };
+    let mut worst = f32::INFINITY;
+    let highest = heights
+        .iter()
+        .map(|(_, h)| h[0].max(h[1]))
+        .fold(0.0, f32::max);
+    if std::env::var_os("SHOW_LIFT").is_some() {
+        println!("  highest lift over the trial: {:.1} mm", highest * 1e3);
+    }
+    let mut cycle = 1;
+    while (cycle + 1) as f32 * period <= end {
+        let (from, to) = (cycle as f32 * period, (cycle + 1) as f32 * period);
+        for foot in 0..2 {
+            let best = heights
+                .iter()
+                .filter(|(t, _)| *t >= from && *t < to)
+                .map(|(_, h)| h[foot])
+                .fold(f32::NEG_INFINITY, f32::max);
+            worst = worst.min(best);
+        }
+        cycle += 1;
+    }
+    worst
+}
