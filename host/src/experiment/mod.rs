@@ -8,11 +8,17 @@
 //!   baselines over many seeds.
 //! - [`robot`]: the robot experiment of section V (Fig. 7 and its table)
 //!   on a reality profile, over many seeds;
+//! - [`fidelity`]: how well the learning simulation predicts the robot
+//!   (rank correlation, overfitting of the sim-only optimum, trial noise);
+//! - [`ceiling`]: the best gait a long search finds on the robot itself,
+//!   re-measured, the yardstick of every learner;
 //! - [`plot`]: PNG line plots without text (no font is shipped): each
 //!   image comes with a CSV of its data and a legend in the run's
 //!   `README.md`.
 
+pub mod ceiling;
 pub mod comparison;
+pub mod fidelity;
 pub mod one_d;
 pub mod plot;
 pub mod robot;

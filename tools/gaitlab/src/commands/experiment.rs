@@ -2,7 +2,9 @@
 //! [--sigma S] [--h H] [--rounds R] [--real-count K] [--start X] [--out DIR]`
 //! and `gaitlab experiment walk|kick [--config FILE] [--real reality:NAME]
 //! [--seeds N] [--first-seed S] [--model M]... [--out DIR]`: the paper's
-//! experiments, with tables and plots.
+//! experiments, with tables and plots; `gaitlab experiment ceiling|fidelity
+//! walk|kick [--config FILE] [--real reality:NAME] [--trials|--gaits N]
+//! [--out DIR]`: the yardsticks of the stand-in robot.
 
 use std::path::{Path, PathBuf};
 
@@ -11,6 +13,8 @@ use fuzzy_nostd::Behaviour;
 use gaitlab_host::HostError;
 use gaitlab_host::correction::ModelKind;
 use gaitlab_host::evaluator::SimEvaluator;
+use gaitlab_host::experiment::ceiling::{self, CeilingConfig};
+use gaitlab_host::experiment::fidelity::{self, FidelityConfig};
 use gaitlab_host::experiment::one_d::{self, OneDConfig};
 use gaitlab_host::experiment::robot::{self, RobotConfig};
 use gaitlab_host::interleave::{EvaluationEvent, Observer};
@@ -40,6 +44,75 @@ pub enum Experiment {
     Walk(RobotArgs),
     /// The same experiment for kicking.
     Kick(RobotArgs),
+    /// The ceiling: the best gait a long GA search finds directly on the
+    /// stand-in robot, re-measured on fresh trials.
+    Ceiling(CeilingArgs),
+    /// How well the learning simulation predicts the stand-in robot: rank
+    /// correlation of F_S and F_R over gaits drawn as the learner's initial
+    /// population, the default's and the sim-only optimum's F_R / F_S, and
+    /// the trial-to-trial noise.
+    Fidelity(FidelityArgs),
+}
+
+/// A behaviour named on the command line.
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+pub enum BehaviourArg {
+    /// Walking.
+    Walk,
+    /// Kicking.
+    Kick,
+}
+
+impl From<BehaviourArg> for Behaviour {
+    fn from(arg: BehaviourArg) -> Self {
+        match arg {
+            BehaviourArg::Walk => Behaviour::Walk,
+            BehaviourArg::Kick => Behaviour::Kick,
+        }
+    }
+}
+
+/// Where the ceiling and fidelity experiments run: the learner's
+/// configuration and the stand-in robot.
+#[derive(Debug, clap::Args)]
+pub struct StandInArgs {
+    /// The behaviour.
+    pub behaviour: BehaviourArg,
+    /// The learner's constants: a `gaitlab learn` configuration file (GA
+    /// operators, seed, simulation). [default: the built-in defaults]
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+    /// The reality profile standing in for the robot: reality:NAME
+    /// (worn-servos, slippery-floor, heavy-battery or a profile file).
+    /// [default: the config's `real`]
+    #[arg(long, value_name = "EVALUATOR")]
+    pub real: Option<String>,
+    /// The folder to write into (created; must be new or empty).
+    /// [default: runs/EXPERIMENT-BEHAVIOUR-YYYYMMDD-HHMMSS]
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+}
+
+/// Arguments of `gaitlab experiment ceiling`.
+#[derive(Debug, clap::Args)]
+pub struct CeilingArgs {
+    /// Behaviour, configuration, robot and output folder.
+    #[command(flatten)]
+    pub on: StandInArgs,
+    /// Real trials the search spends (then 5 finalists x 4 and 20 final trials).
+    #[arg(long, default_value_t = 2000)]
+    pub trials: usize,
+}
+
+/// Arguments of `gaitlab experiment fidelity`.
+#[derive(Debug, clap::Args)]
+pub struct FidelityArgs {
+    /// Behaviour, configuration, robot and output folder.
+    #[command(flatten)]
+    pub on: StandInArgs,
+    /// Gaits drawn, each tried once in simulation and once on the robot.
+    #[arg(long, default_value_t = 200)]
+    pub gaits: usize,
 }
 
 /// Arguments of `gaitlab experiment walk|kick`; the defaults are the
@@ -137,7 +210,126 @@ pub fn run(args: &Args) -> Result<()> {
         Experiment::OneD(a) => one_d(a),
         Experiment::Walk(a) => robot_experiment(Behaviour::Walk, a),
         Experiment::Kick(a) => robot_experiment(Behaviour::Kick, a),
+        Experiment::Ceiling(a) => ceiling_experiment(a),
+        Experiment::Fidelity(a) => fidelity_experiment(a),
     }
+}
+
+/// The stand-in robot `learner.real` names, refused before any trial unless
+/// it is a reality profile: `trials` real trials (per seed) are far too many
+/// for a robot on a bench or an operator.
+fn stand_in(learner: &RunConfig, simulator: &Simulator, trials: usize) -> Result<Environment> {
+    let profile = match learner.real_spec()? {
+        RealSpec::Reality(name) => Environment::named(&name)
+            .with_context(|| format!("the real evaluator `reality:{name}`"))?,
+        other => bail!(
+            "`{other}`: the experiment runs about {trials} real trials (per seed), so it takes a \
+             reality profile (--real reality:NAME); learn on the robot with `gaitlab learn`"
+        ),
+    };
+    simulator.check(&profile)?;
+    Ok(profile)
+}
+
+/// The learner's configuration with `--real` applied, checked for `behaviour`.
+fn learner_config(behaviour: Behaviour, args: &StandInArgs) -> Result<RunConfig> {
+    let mut learner = match &args.config {
+        Some(path) => RunConfig::read(path)?,
+        None => RunConfig::default(),
+    };
+    if let Some(real) = &args.real {
+        learner.real = real.clone();
+    }
+    learner.check_identity(behaviour)?;
+    learner.validate()?;
+    Ok(learner)
+}
+
+fn progress(total: u64, prefix: String) -> ProgressBar {
+    let bar = ProgressBar::new(total);
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{prefix} [{bar:30}] {pos}/{len} trials, {elapsed} (eta {eta})",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .progress_chars("=> "),
+    );
+    bar.set_prefix(prefix);
+    bar
+}
+
+fn output_dir(out: &Option<PathBuf>, name: &str, behaviour: Behaviour) -> Result<PathBuf> {
+    let dir = match out {
+        Some(dir) => dir.clone(),
+        None => Path::new("runs").join(format!("{name}-{}-{}", behaviour.name(), timestamp())),
+    };
+    prepare(&dir)?;
+    Ok(dir)
+}
+
+fn ceiling_experiment(args: &CeilingArgs) -> Result<()> {
+    let behaviour = Behaviour::from(args.on.behaviour);
+    let config = CeilingConfig {
+        trials: args.trials,
+        ..CeilingConfig::new(learner_config(behaviour, &args.on)?)
+    };
+    config.validate()?;
+    let simulator = Simulator::robovie_m()?;
+    let profile = stand_in(&config.learner, &simulator, config.real_trials())?;
+    let dir = output_dir(&args.on.out, "ceiling", behaviour)?;
+    let bar = progress(
+        config.real_trials() as u64,
+        format!("ceiling {}", behaviour.name()),
+    );
+    let space = gaitlab_host::space::SearchSpace::from_schema(&behaviour.schema());
+    let mut real = SimEvaluator::new(simulator, profile, behaviour);
+    let found = ceiling::search(
+        &config,
+        &space,
+        &mut real,
+        &mut Counter { bar: bar.clone() },
+    )?;
+    bar.finish_and_clear();
+    let command: Vec<String> = std::env::args().collect();
+    ceiling::write(&found, behaviour, &dir, &command.join(" "))?;
+    let mut text = found.table();
+    text.push_str(&format!("\nwrote {}\n", dir.display()));
+    output::stdout(&text).context("cannot write to standard output")?;
+    Ok(())
+}
+
+fn fidelity_experiment(args: &FidelityArgs) -> Result<()> {
+    let behaviour = Behaviour::from(args.on.behaviour);
+    let config = FidelityConfig {
+        gaits: args.gaits,
+        ..FidelityConfig::new(learner_config(behaviour, &args.on)?)
+    };
+    config.validate()?;
+    let space = gaitlab_host::space::SearchSpace::from_schema(&behaviour.schema());
+    let (sim_trials, real_trials) = config.trials(&space)?;
+    let simulator = Simulator::robovie_m()?;
+    let profile = stand_in(&config.learner, &simulator, real_trials)?;
+    let environment = Environment::named(&config.learner.simulation).with_context(|| {
+        format!(
+            "the config's `simulation` = {:?}",
+            config.learner.simulation
+        )
+    })?;
+    simulator.check(&environment)?;
+    let dir = output_dir(&args.on.out, "fidelity", behaviour)?;
+    eprintln!(
+        "fidelity {}: {sim_trials} simulated and {real_trials} real trials",
+        behaviour.name()
+    );
+    let mut sim = SimEvaluator::new(simulator.clone(), environment, behaviour);
+    let mut real = SimEvaluator::new(simulator, profile, behaviour);
+    let measured = fidelity::measure(&config, &space, &mut sim, &mut real)?;
+    let command: Vec<String> = std::env::args().collect();
+    fidelity::write(&measured, &dir, &command.join(" "))?;
+    let mut text = measured.table();
+    text.push_str(&format!("\nwrote {}\n", dir.display()));
+    output::stdout(&text).context("cannot write to standard output")?;
+    Ok(())
 }
 
 fn robot_experiment(behaviour: Behaviour, args: &RobotArgs) -> Result<()> {
@@ -161,16 +353,8 @@ fn robot_experiment(behaviour: Behaviour, args: &RobotArgs) -> Result<()> {
     };
     // Check everything before creating anything.
     config.validate()?;
-    let profile = match config.learner.real_spec()? {
-        RealSpec::Reality(name) => Environment::named(&name)
-            .with_context(|| format!("the real evaluator `reality:{name}`"))?,
-        other => bail!(
-            "`{other}`: the experiment runs about {} real trials per seed, so it takes a \
-             reality profile (--real reality:NAME); learn on the robot with `gaitlab learn`",
-            config.trials_per_seed()?.1
-        ),
-    };
     let simulator = Simulator::robovie_m()?;
+    let profile = stand_in(&config.learner, &simulator, config.trials_per_seed()?.1)?;
     let environment = Environment::named(&config.learner.simulation).with_context(|| {
         format!(
             "the config's `simulation` = {:?}",
@@ -178,24 +362,11 @@ fn robot_experiment(behaviour: Behaviour, args: &RobotArgs) -> Result<()> {
         )
     })?;
     simulator.check(&environment)?;
-    simulator.check(&profile)?;
-    let dir = match &args.out {
-        Some(dir) => dir.clone(),
-        None => Path::new("runs").join(format!("experiment-{}-{}", behaviour.name(), timestamp())),
-    };
-    prepare(&dir)?;
+    let dir = output_dir(&args.out, "experiment", behaviour)?;
 
     let (sim_trials, real_trials) = config.trials_per_seed()?;
     let total = (sim_trials + real_trials) as u64 * config.seeds;
-    let bar = ProgressBar::new(total);
-    bar.set_style(
-        ProgressStyle::with_template(
-            "{prefix} [{bar:30}] {pos}/{len} trials, {elapsed} (eta {eta})",
-        )
-        .unwrap_or_else(|_| ProgressStyle::default_bar())
-        .progress_chars("=> "),
-    );
-    bar.set_prefix(format!("experiment {}", behaviour.name()));
+    let bar = progress(total, format!("experiment {}", behaviour.name()));
     let mut sim = SimEvaluator::new(simulator.clone(), environment, behaviour);
     let mut real = SimEvaluator::new(simulator, profile, behaviour);
     let comparison = robot::compare(

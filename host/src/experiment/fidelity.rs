@@ -1,0 +1,419 @@
+//! How well the learning simulation predicts the robot (`gaitlab experiment
+//! fidelity`): gaits drawn the way the learner draws its initial population,
+//! each tried once in simulation (`F_S`) and once on the robot (`F_R`).
+//!
+//! Reported, as the stand-in robot issue asks:
+//! - the Spearman rank correlation of `F_S` and `F_R` over the drawn gaits
+//!   (does the simulation order gaits as the robot does?);
+//! - `F_R / F_S` of the default gait and of the sim-only optimum (the best
+//!   gait of a GA run on the simulation alone, with the learner's budget):
+//!   how much of what the simulation promises the robot delivers, and how
+//!   much a simulation-only learner overfits;
+//! - the re-measurement coefficient of variation (sd / mean of repeated
+//!   fresh trials of one gait) of the default, the sim-only optimum and a
+//!   few drawn gaits: how much of a single real trial is noise.
+//!
+//! Every `F_R` here is the mean of fresh trials of the gait (their seeds
+//! derive from the experiment seed), never a best-of.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+
+use super::{mean_sd, write_text};
+use crate::HostError;
+use crate::evaluator::{Candidate, Evaluation, Evaluator};
+use crate::ga::Ga;
+use crate::interleave::{NoObserver, sim_only};
+use crate::run::RunConfig;
+use crate::seed::{Stream, mix, trial_seed};
+use crate::space::SearchSpace;
+
+/// What `gaitlab experiment fidelity` measures.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FidelityConfig {
+    /// The learner whose initial population and budget are used (its
+    /// `seed` seeds the draw).
+    pub learner: RunConfig,
+    /// How many gaits are drawn (each tried once in each world).
+    pub gaits: usize,
+    /// Fresh real trials per re-measured gait.
+    pub repeats: usize,
+    /// How many of the drawn gaits are re-measured for the coefficient of
+    /// variation (besides the default and the sim-only optimum).
+    pub remeasured: usize,
+}
+
+impl FidelityConfig {
+    /// The defaults: 200 gaits, 10 repeats of the default, the sim-only
+    /// optimum and 10 drawn gaits.
+    pub fn new(learner: RunConfig) -> Self {
+        FidelityConfig {
+            learner,
+            gaits: 200,
+            repeats: 10,
+            remeasured: 10,
+        }
+    }
+
+    /// Checks the counts, naming the offending one.
+    pub fn validate(&self) -> Result<(), HostError> {
+        let bad = |key, message: &str| {
+            Err(HostError::InvalidConfig {
+                key,
+                message: message.to_owned(),
+            })
+        };
+        if self.gaits < 3 {
+            return bad(
+                "gaits",
+                "must be at least 3 (a rank correlation needs them)",
+            );
+        }
+        if self.repeats < 2 {
+            return bad("repeats", "must be at least 2 (a spread needs them)");
+        }
+        if self.remeasured > self.gaits {
+            return bad("remeasured", "cannot exceed `gaits`");
+        }
+        self.learner.validate()
+    }
+
+    /// Simulated and real trials the experiment spends.
+    pub fn trials(&self, space: &SearchSpace) -> Result<(usize, usize), HostError> {
+        let c = self.learner.interleave_config(space)?;
+        let sim_only = (c.simulated_generations() + 1) * c.ga.population;
+        Ok((
+            self.gaits + 1 + sim_only,
+            self.gaits + (2 + self.remeasured) * self.repeats,
+        ))
+    }
+}
+
+/// One gait re-measured on fresh real trials.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Remeasured {
+    /// `F_S` (the simulation is deterministic: one trial).
+    pub sim: f64,
+    /// Each fresh real trial's fitness.
+    pub real: Vec<f64>,
+    /// How many of them fell.
+    pub falls: usize,
+}
+
+impl Remeasured {
+    /// Mean and sample standard deviation of the real trials.
+    pub fn real_mean_sd(&self) -> (f64, f64) {
+        mean_sd(&self.real)
+    }
+
+    /// `F_R / F_S` (mean real over simulated); NaN when `F_S` is not positive.
+    pub fn ratio(&self) -> f64 {
+        if self.sim > 0.0 {
+            self.real_mean_sd().0 / self.sim
+        } else {
+            f64::NAN
+        }
+    }
+
+    /// Coefficient of variation of the real trials, sd / |mean|; NaN when
+    /// the mean is 0 (every trial fell).
+    pub fn cv(&self) -> f64 {
+        let (mean, sd) = self.real_mean_sd();
+        if mean == 0.0 {
+            f64::NAN
+        } else {
+            sd / mean.abs()
+        }
+    }
+}
+
+/// The measurements.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Fidelity {
+    /// The simulation's label.
+    pub simulation: String,
+    /// The robot's label.
+    pub real: String,
+    /// `(F_S, F_R)` of every drawn gait, one trial each.
+    pub drawn: Vec<(f64, f64)>,
+    /// The default gait.
+    pub default: Remeasured,
+    /// The sim-only optimum.
+    pub sim_only: Remeasured,
+    /// The first `remeasured` drawn gaits, re-measured.
+    pub sampled: Vec<Remeasured>,
+}
+
+impl Fidelity {
+    /// Spearman's rank correlation of `F_S` and `F_R` over the drawn gaits.
+    pub fn spearman(&self) -> f64 {
+        let (s, r): (Vec<f64>, Vec<f64>) = self.drawn.iter().copied().unzip();
+        spearman(&s, &r)
+    }
+
+    /// The median coefficient of variation of the re-measured drawn gaits
+    /// (those with a non-zero mean).
+    pub fn median_sampled_cv(&self) -> f64 {
+        let mut cvs: Vec<f64> = self
+            .sampled
+            .iter()
+            .map(Remeasured::cv)
+            .filter(|c| c.is_finite())
+            .collect();
+        cvs.sort_by(f64::total_cmp);
+        match cvs.len() {
+            0 => f64::NAN,
+            n if n % 2 == 1 => cvs[n / 2],
+            n => 0.5 * (cvs[n / 2 - 1] + cvs[n / 2]),
+        }
+    }
+
+    /// The table, as Markdown.
+    pub fn table(&self) -> String {
+        let mut t = String::new();
+        let _ = writeln!(
+            t,
+            "simulation `{}`, robot `{}`; {} gaits drawn as the learner's initial population\n",
+            self.simulation,
+            self.real,
+            self.drawn.len()
+        );
+        let _ = writeln!(t, "| measure | value |\n|---|---:|");
+        let falls = self.drawn.iter().filter(|(_, r)| *r == 0.0).count();
+        let _ = writeln!(
+            t,
+            "| Spearman ρ(F_S, F_R), one trial each | {:.2} |",
+            self.spearman()
+        );
+        let _ = writeln!(
+            t,
+            "| drawn gaits at F_R = 0 (fell, or exactly 0) | {falls} of {} |",
+            self.drawn.len()
+        );
+        for (name, m) in [
+            ("default gait", &self.default),
+            ("sim-only optimum", &self.sim_only),
+        ] {
+            let (mean, sd) = m.real_mean_sd();
+            let _ = writeln!(
+                t,
+                "| {name}: F_S / F_R (mean ± sd of {} fresh trials, falls) [mm] | {:.1} / {mean:.1} ± {sd:.1}, {} fell |",
+                m.real.len(),
+                m.sim,
+                m.falls
+            );
+            let _ = writeln!(t, "| {name}: F_R / F_S | {} |", fmt_ratio(m.ratio()));
+            let _ = writeln!(t, "| {name}: re-measurement CV | {} |", fmt_ratio(m.cv()));
+        }
+        let _ = writeln!(
+            t,
+            "| median re-measurement CV of {} drawn gaits | {} |",
+            self.sampled.len(),
+            fmt_ratio(self.median_sampled_cv())
+        );
+        t
+    }
+}
+
+fn fmt_ratio(value: f64) -> String {
+    if value.is_finite() {
+        format!("{value:.2}")
+    } else {
+        "-".to_owned()
+    }
+}
+
+/// Spearman's rank correlation (Pearson's correlation of the ranks, ties
+/// given their average rank); NaN for fewer than two points or no spread.
+pub fn spearman(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    if n < 2 {
+        return f64::NAN;
+    }
+    let (ra, rb) = (ranks(&a[..n]), ranks(&b[..n]));
+    let (ma, mb) = (mean_sd(&ra).0, mean_sd(&rb).0);
+    let (mut cov, mut va, mut vb) = (0.0, 0.0, 0.0);
+    for (x, y) in ra.iter().zip(&rb) {
+        cov += (x - ma) * (y - mb);
+        va += (x - ma) * (x - ma);
+        vb += (y - mb) * (y - mb);
+    }
+    cov / (va * vb).sqrt()
+}
+
+/// The rank of each value (1-based), ties given their average rank.
+fn ranks(values: &[f64]) -> Vec<f64> {
+    let mut order: Vec<usize> = (0..values.len()).collect();
+    order.sort_by(|&i, &j| values[i].total_cmp(&values[j]));
+    let mut ranks = vec![0.0; values.len()];
+    let mut start = 0;
+    while start < order.len() {
+        let mut end = start + 1;
+        while end < order.len() && values[order[end]] == values[order[start]] {
+            end += 1;
+        }
+        let average = (start + end + 1) as f64 / 2.0;
+        for &i in &order[start..end] {
+            ranks[i] = average;
+        }
+        start = end;
+    }
+    ranks
+}
+
+/// Runs the experiment.
+pub fn measure(
+    config: &FidelityConfig,
+    space: &SearchSpace,
+    sim: &mut dyn Evaluator,
+    real: &mut dyn Evaluator,
+) -> Result<Fidelity, HostError> {
+    config.validate()?;
+    let learner = config.learner.interleave_config(space)?;
+    let seed = learner.seed;
+    let ga = Ga::new(learner.ga.clone(), space.default_unit())?;
+    let mut drawn: Vec<Vec<f64>> = Vec::with_capacity(config.gaits);
+    let mut draw = 0;
+    while drawn.len() < config.gaits {
+        let mut rng = ChaCha8Rng::seed_from_u64(mix(&[seed, 0x6669_6465_6c69_7479, draw]));
+        drawn.extend(ga.initial(&mut rng));
+        draw += 1;
+    }
+    drawn.truncate(config.gaits);
+
+    let once = |evaluator: &mut dyn Evaluator, stream: Stream, points: &[Vec<f64>]| {
+        let batch: Vec<Candidate<'_>> = points
+            .iter()
+            .enumerate()
+            .map(|(i, x)| Candidate {
+                x,
+                seed: trial_seed(seed, stream, 0, i as u64),
+            })
+            .collect();
+        evaluator.evaluate(&batch)
+    };
+    let f_s = once(sim, Stream::Simulated, &drawn)?;
+    let f_r = once(real, Stream::Real, &drawn)?;
+
+    let optimum = sim_only(&learner, space.default_unit(), sim, real, &mut NoObserver)?;
+    let mut remeasure = |x: &[f64], which: u64| -> Result<Remeasured, HostError> {
+        let sim_trial = sim.evaluate(&[Candidate {
+            x,
+            seed: trial_seed(seed, Stream::Simulated, 1, which),
+        }])?;
+        let batch: Vec<Candidate<'_>> = (0..config.repeats as u64)
+            .map(|k| Candidate {
+                x,
+                seed: trial_seed(seed, Stream::Real, 1 + which, k),
+            })
+            .collect();
+        let trials: Vec<Evaluation> = real.evaluate(&batch)?;
+        Ok(Remeasured {
+            sim: sim_trial[0].fitness,
+            real: trials.iter().map(|e| e.fitness).collect(),
+            falls: trials.iter().filter(|e| e.fell).count(),
+        })
+    };
+    let default = remeasure(&space.default_unit(), 0)?;
+    let sim_only = remeasure(&optimum.returned.x, 1)?;
+    let mut sampled = Vec::with_capacity(config.remeasured);
+    for (i, x) in drawn.iter().take(config.remeasured).enumerate() {
+        sampled.push(remeasure(x, 2 + i as u64)?);
+    }
+    Ok(Fidelity {
+        simulation: sim.label(),
+        real: real.label(),
+        drawn: f_s
+            .iter()
+            .zip(&f_r)
+            .map(|(s, r)| (s.fitness, r.fitness))
+            .collect(),
+        default,
+        sim_only,
+        sampled,
+    })
+}
+
+/// Writes `fidelity` into `dir` (which must exist): `table.md`,
+/// `fidelity.json`, `drawn.csv` (every drawn gait's `F_S`, `F_R`) and a
+/// `README.md` naming `command`. Returns the files written.
+pub fn write(fidelity: &Fidelity, dir: &Path, command: &str) -> Result<Vec<PathBuf>, HostError> {
+    let table = fidelity.table();
+    let mut csv = String::from("gait,f_s_mm,f_r_mm\n");
+    for (i, (s, r)) in fidelity.drawn.iter().enumerate() {
+        let _ = writeln!(csv, "{i},{s},{r}");
+    }
+    // Plain structs and numbers (NaN becomes null): cannot fail.
+    let json = serde_json::to_string_pretty(fidelity).expect("the results serialise");
+    let readme = format!(
+        "# Simulation fidelity\n\nMade by `{command}`.\n\n{table}\n\
+         Every F_R of a re-measured gait is the mean of fresh trials; the drawn gaits \
+         are tried once in each world (`drawn.csv`). See host/src/experiment/fidelity.rs \
+         for what each line means.\n"
+    );
+    Ok(vec![
+        write_text(dir, "table.md", &table)?,
+        write_text(dir, "drawn.csv", &csv)?,
+        write_text(dir, "fidelity.json", &json)?,
+        write_text(dir, "README.md", &readme)?,
+    ])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::evaluator::FnEvaluator;
+    use fuzzy_nostd::Behaviour;
+
+    #[test]
+    fn spearman_is_one_for_any_increasing_map_and_averages_ties() {
+        let a = [1.0, 2.0, 3.0, 4.0, 5.0];
+        let b = [10.0, 200.0, 300.0, 4000.0, 50000.0];
+        assert!((spearman(&a, &b) - 1.0).abs() < 1e-12);
+        let reversed: Vec<f64> = b.iter().rev().copied().collect();
+        assert!((spearman(&a, &reversed) + 1.0).abs() < 1e-12);
+        assert_eq!(ranks(&[0.0, 5.0, 0.0, 0.0]), vec![2.0, 4.0, 2.0, 2.0]);
+        assert!(spearman(&[1.0, 1.0], &[2.0, 3.0]).is_nan(), "no spread");
+    }
+
+    #[test]
+    fn a_simulation_that_is_the_robot_has_full_rank_agreement() {
+        let schema = Behaviour::Walk.schema();
+        let space = SearchSpace::from_schema(&schema);
+        let f = |v: &[f64]| v.iter().sum::<f64>();
+        let mut sim = FnEvaluator::new("fn:sim", space.clone(), f);
+        let mut real = FnEvaluator::new("fn:real", space.clone(), move |v: &[f64]| 0.5 * f(v));
+        let mut config = FidelityConfig::new(RunConfig::default());
+        config.gaits = 30;
+        config.repeats = 2;
+        config.remeasured = 3;
+        let fidelity = measure(&config, &space, &mut sim, &mut real).unwrap();
+        assert_eq!(fidelity.drawn.len(), 30);
+        assert!((fidelity.spearman() - 1.0).abs() < 1e-12);
+        assert!((fidelity.default.ratio() - 0.5).abs() < 1e-12);
+        assert!((fidelity.sim_only.ratio() - 0.5).abs() < 1e-12);
+        assert_eq!(fidelity.default.cv(), 0.0, "a noiseless robot");
+        assert_eq!(fidelity.sampled.len(), 3);
+        let table = fidelity.table();
+        assert!(
+            table.contains("| Spearman ρ(F_S, F_R), one trial each | 1.00 |"),
+            "{table}"
+        );
+    }
+
+    #[test]
+    fn bad_counts_are_refused_by_name() {
+        let mut config = FidelityConfig::new(RunConfig::default());
+        config.gaits = 2;
+        let err = config.validate().unwrap_err().to_string();
+        assert!(err.contains("gaits"), "{err}");
+        config.gaits = 5;
+        config.remeasured = 6;
+        let err = config.validate().unwrap_err().to_string();
+        assert!(err.contains("remeasured"), "{err}");
+    }
+}
