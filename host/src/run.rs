@@ -1,7 +1,8 @@
 //! A learning run as `gaitlab learn` makes it: its configuration file
 //! ([`RunConfig`]), its folder ([`RunFolder`]: `config.toml`,
 //! `journal.jsonl`, and at the end `best.toml`, `best-real.toml`,
-//! `curve.png`, `curve.csv`, `real.csv`, `summary.md`), and [`execute`],
+//! `curve.png`, `curve.svg`, `curve.csv`, `real.csv`, the pictures the
+//! command adds (`best-filmstrip.png`), `summary.md`), and [`execute`],
 //! which runs Table I with a journal and resumes a killed run from it.
 //!
 //! **The configuration.** Every key has a default; the defaults are the
@@ -34,7 +35,7 @@ use serde::Deserialize;
 use crate::HostError;
 use crate::correction::ModelKind;
 use crate::evaluator::Evaluator;
-use crate::experiment::plot::{self, Panel, Series};
+use crate::experiment::plot::{self, Figure, Line, Marker, Panel, Series, Style};
 use crate::ga::{GaConfig, Initialisation};
 use crate::interleave::{EvaluationEvent, InterleaveConfig, Observer, Outcome, Role, interleaved};
 use crate::journal::{Entry, Journal, Replay};
@@ -53,6 +54,11 @@ pub mod files {
     pub const BEST_REAL: &str = "best-real.toml";
     /// The learning curve (the paper's Fig. 7).
     pub const CURVE_PNG: &str = "curve.png";
+    /// The learning curve as SVG (text stays text).
+    pub const CURVE_SVG: &str = "curve.svg";
+    /// `best.toml` in the learning simulation and on the robot's reality
+    /// profile, as filmstrips (drawn by `gaitlab learn`).
+    pub const BEST_FILMSTRIP: &str = "best-filmstrip.png";
     /// The learning curve's data, one row per iteration.
     pub const CURVE_CSV: &str = "curve.csv";
     /// Every real measurement.
@@ -741,6 +747,22 @@ pub struct ResultContext<'a> {
     pub command: &'a str,
     /// Trials answered from the journal.
     pub replayed: Replayed,
+    /// Pictures made outside this crate (the filmstrip of `best.toml`),
+    /// written into the folder and shown in the summary after the curve.
+    pub figures: Vec<ExtraFigure>,
+}
+
+/// A picture for the run folder and its summary.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExtraFigure {
+    /// The heading it goes under in the summary.
+    pub title: String,
+    /// Its file name in the folder.
+    pub file: String,
+    /// The file's bytes.
+    pub bytes: Vec<u8>,
+    /// What it shows (Markdown, one paragraph).
+    pub caption: String,
 }
 
 /// The best fitness values of a finished run, as the summary states them.
@@ -782,9 +804,77 @@ impl Headline {
     }
 }
 
-const RED: (u8, u8, u8) = (220, 30, 30);
-const GREEN: (u8, u8, u8) = (20, 160, 40);
-const BLUE: (u8, u8, u8) = (30, 60, 220);
+/// The learning curve as the paper's Fig. 7, its series named as
+/// `curve.csv`'s columns and the summary's table name them.
+fn curve_figure(
+    outcome: &Outcome,
+    context: &ResultContext<'_>,
+    headline: &Headline,
+    unit: &str,
+    reals: &[(usize, &crate::interleave::RealPoint)],
+    so_far: Vec<(f64, f64)>,
+) -> Figure {
+    let opt = |v: Option<f64>| v.map_or("-".to_owned(), |v| format!("{v:.1} {unit}"));
+    let real_points = |fell: bool| -> Vec<(f64, f64)> {
+        reals
+            .iter()
+            .filter(|(_, p)| p.fell == fell)
+            .map(|(i, p)| (*i as f64, p.real))
+            .collect()
+    };
+    let mut series = vec![
+        Series {
+            name: "best F_C per iteration".to_owned(),
+            points: outcome
+                .history
+                .iter()
+                .map(|r| (r.iteration as f64, r.best.fitness))
+                .collect(),
+            style: Style::new(plot::VERMILION, Line::Solid, Marker::None, 3),
+        },
+        Series {
+            name: "best F_R so far".to_owned(),
+            points: so_far,
+            style: Style::new(plot::BLUE, Line::Dashed, Marker::Square, 2),
+        },
+        Series {
+            name: "F_R of a real trial".to_owned(),
+            points: real_points(false),
+            style: Style::new(plot::GREEN, Line::None, Marker::Circle, 2),
+        },
+    ];
+    let fell = real_points(true);
+    if !fell.is_empty() {
+        series.push(Series {
+            name: "real trial that fell".to_owned(),
+            points: fell,
+            style: Style::new(plot::BLACK, Line::None, Marker::Cross, 2),
+        });
+    }
+    Figure {
+        title: format!(
+            "gaitlab learn {}: learning curve (seed {}, {} on {})",
+            context.behaviour.name(),
+            context.config.seed,
+            context.evaluators.0,
+            context.evaluators.1
+        ),
+        caption: format!(
+            "X* F_C {:.1} {unit}, F_R {}; best F_R measured {}; {} simulated and {} real trials",
+            headline.best_corrected,
+            opt(headline.returned_real),
+            opt(headline.best_real),
+            outcome.sim_trials,
+            outcome.real_trials
+        ),
+        x_label: "iteration (one simulated generation each)".to_owned(),
+        panels: vec![Panel {
+            y_label: format!("fitness [{unit}]"),
+            series,
+        }],
+        size: (1000, 600),
+    }
+}
 
 /// Writes the result files of a finished run (the summary last) and
 /// returns the headline numbers.
@@ -861,45 +951,20 @@ pub fn write_results(
         );
     }
     folder.write_new(files::REAL_CSV, real_csv.as_bytes())?;
-    let panel = Panel {
-        series: vec![
-            Series {
-                points: outcome
-                    .history
-                    .iter()
-                    .map(|r| (r.iteration as f64, r.best.fitness))
-                    .collect(),
-                colour: RED,
-                width: 2,
-                dots: false,
-            },
-            Series {
-                points: so_far_points,
-                colour: BLUE,
-                width: 1,
-                dots: false,
-            },
-            Series {
-                points: reals.iter().map(|(i, p)| (*i as f64, p.real)).collect(),
-                colour: GREEN,
-                width: 3,
-                dots: true,
-            },
-        ],
-    };
-    // Drawn into the partial file, then renamed, as every result.
-    let png_partial = folder.path(&format!(".partial-{}", files::CURVE_PNG));
-    plot::draw(&png_partial, 900, 500, &[panel])?;
-    let png = std::fs::read(&png_partial).map_err(io("read run file", &png_partial))?;
-    std::fs::remove_file(&png_partial).map_err(io("remove run file", &png_partial))?;
-    folder.write_new(files::CURVE_PNG, &png)?;
-
     let headline = Headline {
         best_corrected: outcome.returned.fitness,
         returned_real,
         returned_fell,
         best_real: outcome.best_real.as_ref().map(|b| b.fitness),
     };
+    let figure = curve_figure(outcome, context, &headline, unit, &reals, so_far_points);
+    let drawn = plot::render(&figure, files::CURVE_PNG)?;
+    folder.write_new(files::CURVE_PNG, &drawn.png)?;
+    folder.write_new(files::CURVE_SVG, drawn.svg.as_bytes())?;
+    for extra in &context.figures {
+        folder.write_new(&extra.file, &extra.bytes)?;
+    }
+
     let summary = summary(folder, outcome, context, &headline, unit);
     folder.write_new(files::SUMMARY, summary.as_bytes())?;
     Ok(headline)
@@ -988,6 +1053,26 @@ fn summary(
     }
     let _ = writeln!(
         s,
+        "\n## The learning curve\n\n![learning curve]({png})\n\n`{png}` (and `{svg}`): the \
+         paper's Fig. 7; x = iteration, y = fitness in {unit}: the best corrected fitness F_C of \
+         each iteration (solid), every real trial's F_R (circles; a cross when it fell), the \
+         best F_R so far (dashed, squares). Data: `{csv}` and `{real}`.",
+        png = files::CURVE_PNG,
+        svg = files::CURVE_SVG,
+        csv = files::CURVE_CSV,
+        real = files::REAL_CSV,
+    );
+    for figure in &context.figures {
+        let _ = writeln!(
+            s,
+            "\n## {title}\n\n![{file}]({file})\n\n{caption}",
+            title = figure.title,
+            file = figure.file,
+            caption = figure.caption
+        );
+    }
+    let _ = writeln!(
+        s,
         "\nPut the result on the robot:\n\n```sh\ngaitlab robot --port PORT upload --slot 0 \
          {dir}/{}\n```",
         files::BEST
@@ -996,16 +1081,15 @@ fn summary(
         s,
         "\nFiles: `{}` (X*), `{}` (the best measured for real), `{}` (the effective \
          configuration; `--resume` reads it), `{}` (every evaluation), `{}` and `{}` (data), \
-         `{}`: the learning curve as the paper's Fig. 7, x = iteration: best F_C per \
-         iteration red, every real measurement a green dot, the best real so far blue (no \
-         text in the image).",
+         `{}` and `{}` (the learning curve).",
         files::BEST,
         files::BEST_REAL,
         files::CONFIG,
         files::JOURNAL,
         files::CURVE_CSV,
         files::REAL_CSV,
-        files::CURVE_PNG
+        files::CURVE_PNG,
+        files::CURVE_SVG,
     );
     s
 }

@@ -6,6 +6,7 @@ use tiny_skia::{Color, Pixmap, PixmapPaint, Transform};
 
 use crate::RenderError;
 use crate::animation::Animation;
+use crate::font;
 
 /// Panels per row.
 const COLUMNS: u32 = 4;
@@ -45,6 +46,82 @@ pub fn filmstrip(animation: &Animation) -> Result<Vec<u8>, RenderError> {
             Transform::identity(),
             None,
         );
+    }
+    strip.encode_png().map_err(|e| RenderError::Encode {
+        format: "PNG",
+        message: e.to_string(),
+    })
+}
+
+/// The PNG file's bytes of several trials' filmstrips, one row each under
+/// its title (drawn with the built-in font, so capitals): every row shows
+/// the first animation's `filmstrip_frames` panels at the same times, `k /
+/// n` of the longest trial, so a column compares the trials at one moment
+/// (a trial that ended early, by a fall, holds its last moment). The
+/// animations must share their frame size and panel count.
+pub fn filmstrip_rows(rows: &[(&str, &Animation)]) -> Result<Vec<u8>, RenderError> {
+    let Some((_, first)) = rows.first() else {
+        return Err(RenderError::Options {
+            message: "a filmstrip of no trial".to_owned(),
+        });
+    };
+    let options = *first.options();
+    for (title, a) in rows {
+        let o = a.options();
+        if (o.width, o.height, o.filmstrip_frames)
+            != (options.width, options.height, options.filmstrip_frames)
+        {
+            return Err(RenderError::Options {
+                message: format!(
+                    "the row `{title}` has {} panels of {} x {} pixels, the first {} of {} x {}",
+                    o.filmstrip_frames,
+                    o.width,
+                    o.height,
+                    options.filmstrip_frames,
+                    options.width,
+                    options.height
+                ),
+            });
+        }
+    }
+    let n = options.filmstrip_frames;
+    let (w, h) = (options.width, options.height);
+    let scale = 2;
+    let title_height = font::line_height(scale) + 4 * scale;
+    let row_height = title_height + h + GAP;
+    let size = (n * w + (n - 1) * GAP, rows.len() as u32 * row_height);
+    let mut strip = Pixmap::new(size.0, size.1).ok_or_else(|| RenderError::Options {
+        message: format!("no filmstrip of {} x {} pixels", size.0, size.1),
+    })?;
+    strip.fill(Color::from_rgba8(20, 20, 20, 255));
+    let duration = rows
+        .iter()
+        .map(|(_, a)| a.time(a.len() - 1))
+        .fold(0.0f32, f32::max);
+    let mut panel = first.pixmap()?;
+    for (r, (title, animation)) in rows.iter().enumerate() {
+        let top = r as u32 * row_height;
+        font::draw_text(
+            &mut strip,
+            2 * scale,
+            top + 2 * scale,
+            scale,
+            title,
+            [235, 235, 235, 255],
+        );
+        let end = animation.time(animation.len() - 1);
+        for k in 0..n {
+            let time = (duration * (k + 1) as f32 / n as f32).min(end);
+            animation.draw_centred(time, ZOOM, &mut panel);
+            strip.draw_pixmap(
+                (k * (w + GAP)) as i32,
+                (top + title_height) as i32,
+                panel.as_ref(),
+                &PixmapPaint::default(),
+                Transform::identity(),
+                None,
+            );
+        }
     }
     strip.encode_png().map_err(|e| RenderError::Encode {
         format: "PNG",

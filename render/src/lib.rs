@@ -39,7 +39,7 @@ mod scene;
 
 pub use animation::Animation;
 pub use error::RenderError;
-pub use filmstrip::filmstrip;
+pub use filmstrip::{filmstrip, filmstrip_rows};
 pub use gif_out::{gif, gif_on_threads};
 pub use replay::{Ending, Replay, Status};
 

@@ -9,7 +9,7 @@
 
 use std::fmt::Write as _;
 
-use serde::Serialize;
+use serde::{Deserialize, Deserializer, Serialize};
 
 use super::mean_sd;
 use crate::HostError;
@@ -18,7 +18,7 @@ use crate::evaluator::Evaluator;
 use crate::interleave::{self, InterleaveConfig, Observer, Outcome};
 
 /// Which learner a row of a comparison is.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case", tag = "kind", content = "model")]
 pub enum Method {
     /// Table I with this correction model.
@@ -85,9 +85,25 @@ pub struct Afterwards {
     pub best_real_again: f64,
 }
 
+/// A JSON `null` (how serde_json writes `NaN`) read back as `NaN`.
+fn nan_or<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
+    let values: Vec<Option<f64>> = Deserialize::deserialize(d)?;
+    Ok(values.into_iter().map(|v| v.unwrap_or(f64::NAN)).collect())
+}
+
+/// [`nan_or`] for a vector of curves.
+fn nan_or_curves<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<Vec<f64>>, D::Error> {
+    let curves: Vec<Vec<Option<f64>>> = Deserialize::deserialize(d)?;
+    Ok(curves
+        .into_iter()
+        .map(|c| c.into_iter().map(|v| v.unwrap_or(f64::NAN)).collect())
+        .collect())
+}
+
 /// One method's results over every seed (each vector has one entry per
-/// seed, in seed order).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+/// seed, in seed order). Its JSON (`comparison.json`) reads back with
+/// `NaN` for `null`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct MethodResult {
     /// The method.
     pub method: Method,
@@ -95,18 +111,24 @@ pub struct MethodResult {
     pub seeds: Vec<u64>,
     /// The best `F_R` measured within the real budget (`NaN` when every
     /// real trial fell).
+    #[serde(deserialize_with = "nan_or")]
     pub best_real: Vec<f64>,
     /// `F_R` of the returned individual `X*`.
+    #[serde(deserialize_with = "nan_or")]
     pub returned_real: Vec<f64>,
     /// `F_S` of the returned individual `X*`.
+    #[serde(deserialize_with = "nan_or")]
     pub returned_sim: Vec<f64>,
     /// The best gait measured, measured again ([`Afterwards::best_real_again`]).
+    #[serde(deserialize_with = "nan_or")]
     pub best_real_again: Vec<f64>,
     /// The best `F_R` measured so far after each real trial, in the order
     /// the trials ran.
+    #[serde(deserialize_with = "nan_or_curves")]
     pub real_curves: Vec<Vec<f64>>,
     /// The best fitness the learner saw at each iteration (`F_C`, `F_R` or
     /// `F_S`: see [`crate::interleave::IterationRecord::best`]).
+    #[serde(deserialize_with = "nan_or_curves")]
     pub learner_curves: Vec<Vec<f64>>,
     /// Seeds whose correction diverged.
     pub diverged: usize,

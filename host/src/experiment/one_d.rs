@@ -41,7 +41,7 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 
 use super::comparison::{self, Afterwards, Method, MethodResult};
-use super::plot::{self, BLUE, GREEN, GREY, MAGENTA, Panel, RED, Series};
+use super::plot::{self, Figure, Line, Marker, Panel, Series, Style};
 use super::write_text;
 use crate::HostError;
 use crate::correction::ModelKind;
@@ -285,41 +285,70 @@ pub fn write_figures(
             (x, f_real(x))
         })
         .collect();
-    let line = |f: &dyn Fn(f64) -> f64, colour, width| Series {
+    let line = |name: &str, f: &dyn Fn(f64) -> f64, style| Series {
+        name: name.to_owned(),
         points: xs.iter().map(|&x| (x, f(x))).collect(),
-        colour,
-        width,
-        dots: false,
+        style,
     };
     let fc = |x: f64| {
         let i = ((x + 20.0) / 0.05).round() as usize;
         f_sim(x) + delta[i.min(delta.len() - 1)]
     };
+    let measured_count = measured.len();
     let top = Panel {
+        y_label: "fitness".to_owned(),
         series: vec![
-            line(&f_real, RED, 2),
-            line(&f_sim, GREEN, 2),
-            line(&fc, BLUE, 4),
+            line(
+                "F_R (real)",
+                &f_real,
+                Style::new(plot::VERMILION, Line::Solid, Marker::None, 2),
+            ),
+            line(
+                "F_S (simulated)",
+                &f_sim,
+                Style::new(plot::GREEN, Line::Dashed, Marker::None, 2),
+            ),
+            line(
+                "F_C = F_S + ΔF",
+                &fc,
+                Style::new(plot::BLUE, Line::Solid, Marker::None, 4),
+            ),
             Series {
+                name: "measured for real".to_owned(),
                 points: measured,
-                colour: GREY,
-                width: 2,
-                dots: true,
+                style: Style::new(plot::BLACK, Line::None, Marker::Circle, 1),
             },
         ],
     };
     let bottom = Panel {
+        y_label: "correction ΔF".to_owned(),
         series: vec![Series {
+            name: "ΔF".to_owned(),
             points: xs.iter().copied().zip(delta.iter().copied()).collect(),
-            colour: MAGENTA,
-            width: 2,
-            dots: false,
+            style: Style::new(plot::PURPLE, Line::Solid, Marker::None, 2),
         }],
     };
+    let best = |o: &Outcome| o.best_real.as_ref().map_or(f64::NAN, |b| b.fitness);
+    let headline = format!(
+        "best F_R measured {:.2} (real-only GA {:.2}); F_R(X*) {:.2}; {} real, {} simulated trials",
+        best(&out),
+        best(&real_only),
+        f_real(space.to_values(&out.returned.x)[0]),
+        out.real_trials,
+        out.sim_trials
+    );
+    let figure = Figure {
+        title: format!(
+            "Fig. 2: F_R, F_S and F_C after the last real evaluation ({} correction, seed {seed}, {measured_count} points measured)",
+            model.name()
+        ),
+        caption: headline.clone(),
+        x_label: "x".to_owned(),
+        panels: vec![top, bottom],
+        size: (1100, 800),
+    };
     files.push(write_text(dir, "fig2.csv", &csv)?);
-    let png = dir.join("fig2.png");
-    plot::draw(&png, 900, 700, &[top, bottom])?;
-    files.push(png);
+    files.extend(plot::write(&figure, dir, "fig2")?);
 
     // Fig. 3: best F_C per iteration, best F_R of each real step, and the
     // real-only run at the iterations of the same real steps.
@@ -365,41 +394,41 @@ pub fn write_figures(
         );
     }
     let panel = Panel {
+        y_label: "fitness".to_owned(),
         series: vec![
             Series {
+                name: "best F_C per iteration".to_owned(),
                 points: out
                     .history
                     .iter()
                     .map(|r| (r.iteration as f64, r.best.fitness))
                     .collect(),
-                colour: RED,
-                width: 2,
-                dots: false,
+                style: Style::new(plot::VERMILION, Line::Solid, Marker::None, 2),
             },
             Series {
-                points: real_points.clone(),
-                colour: GREEN,
-                width: 3,
-                dots: false,
-            },
-            Series {
+                name: "best F_R of each real evaluation".to_owned(),
                 points: real_points,
-                colour: GREEN,
-                width: 3,
-                dots: true,
+                style: Style::new(plot::GREEN, Line::Dashed, Marker::Circle, 2),
             },
             Series {
+                name: "real-only GA, best so far".to_owned(),
                 points: real_only_points,
-                colour: BLUE,
-                width: 2,
-                dots: false,
+                style: Style::new(plot::BLUE, Line::Dotted, Marker::Square, 2),
             },
         ],
     };
+    let figure = Figure {
+        title: format!(
+            "Fig. 3: learning with the {} correction against the real-only GA (seed {seed})",
+            model.name()
+        ),
+        caption: headline,
+        x_label: "iteration (one simulated generation each)".to_owned(),
+        panels: vec![panel],
+        size: (1100, 640),
+    };
     files.push(write_text(dir, "fig3.csv", &csv)?);
-    let png = dir.join("fig3.png");
-    plot::draw(&png, 900, 500, &[panel])?;
-    files.push(png);
+    files.extend(plot::write(&figure, dir, "fig3")?);
     Ok(files)
 }
 
@@ -427,12 +456,13 @@ pub fn run(config: &OneDConfig, dir: &Path, command: &str) -> Result<Report, Hos
          F_R(x) = 10 exp(-(x-8)^2/8) + 4 exp(-(x+10)^2/18); \
          F_S(x) = 12 exp(-(x+3)^2/18) + 7 exp(-(x-7)^2/12.5).\n\n\
          {table}\n\
-         Figures (seed {seed}, interleaved with the `{model}` correction; no text in the images):\n\n\
-         - `fig2.png` (Fig. 2): top: F_R red, F_S green, F_C = F_S + ΔF after the last round \
-         bold blue, grey dots the points measured for real; bottom: ΔF magenta. Data: `fig2.csv`.\n\
-         - `fig3.png` (Fig. 3): x = iteration; best F_C per iteration red, best F_R of each real \
-         evaluation green (dots), the real-only GA's best so far at the same real steps blue. \
-         Data: `fig3.csv`.\n",
+         Figures of seed {seed}, interleaved with the `{model}` correction (each also as SVG):\n\n\
+         ![Fig. 2](fig2.png)\n\n\
+         `fig2.png` (Fig. 2): top: F_R, F_S, F_C = F_S + ΔF after the last round, and the \
+         points measured for real; bottom: the correction ΔF. Data: `fig2.csv`.\n\n\
+         ![Fig. 3](fig3.png)\n\n\
+         `fig3.png` (Fig. 3): best F_C per iteration, best F_R of each real evaluation, and the \
+         real-only GA's best so far at the same real steps. Data: `fig3.csv`.\n",
         seed = config.first_seed,
         model = model.name(),
     );

@@ -22,10 +22,10 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use fuzzy_nostd::Behaviour;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::comparison::{self, Afterwards, Method, MethodResult};
-use super::plot::{self, BLACK, BLUE, CYAN, GREEN, MAGENTA, ORANGE, Panel, RED, Series};
+use super::plot::{self, Figure, Line, Marker, Panel, Series, Style};
 use super::write_text;
 use crate::HostError;
 use crate::correction::ModelKind;
@@ -110,11 +110,11 @@ impl RobotConfig {
     }
 }
 
-/// The experiment's results.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+/// The experiment's results (`comparison.json`, which reads back).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RobotComparison {
     /// The behaviour's name.
-    pub behaviour: &'static str,
+    pub behaviour: String,
     /// The simulation's label (`sim:nominal`).
     pub simulation: String,
     /// The real evaluator's label (`reality:heavy-battery`).
@@ -133,7 +133,7 @@ impl RobotComparison {
     }
 
     fn unit(&self) -> &'static str {
-        match Behaviour::from_name(self.behaviour) {
+        match Behaviour::from_name(&self.behaviour) {
             Some(Behaviour::Kick) => "mm·s",
             _ => "mm",
         }
@@ -243,7 +243,7 @@ pub fn compare(
         }
     }
     Ok(RobotComparison {
-        behaviour: config.behaviour.name(),
+        behaviour: config.behaviour.name().to_owned(),
         simulation: sim.label(),
         real: real.label(),
         learner: config.learner.to_toml(),
@@ -251,22 +251,70 @@ pub fn compare(
     })
 }
 
-fn colour(method: Method) -> (u8, u8, u8) {
-    match method {
-        Method::Interleaved(ModelKind::Interpolating) => RED,
-        Method::Interleaved(ModelKind::Sequential) => ORANGE,
-        Method::Interleaved(ModelKind::Paper) => MAGENTA,
-        Method::Interleaved(ModelKind::Calibrated) => BLACK,
-        Method::Interleaved(ModelKind::Cautious) => CYAN,
-        Method::RealOnly => BLUE,
-        Method::SimOnly => GREEN,
+/// Each method's line: a colour, and a line and marker of its own, so that
+/// a grey-scale print still tells them apart.
+pub fn style(method: Method) -> Style {
+    let (colour, line, marker) = match method {
+        Method::Interleaved(ModelKind::Interpolating) => {
+            (plot::VERMILION, Line::Solid, Marker::Circle)
+        }
+        Method::Interleaved(ModelKind::Sequential) => {
+            (plot::ORANGE, Line::Dashed, Marker::Triangle)
+        }
+        Method::Interleaved(ModelKind::Paper) => (plot::PURPLE, Line::Dotted, Marker::Diamond),
+        Method::Interleaved(ModelKind::Calibrated) => (plot::BLACK, Line::Dashed, Marker::Cross),
+        Method::Interleaved(ModelKind::Cautious) => (plot::SKY_BLUE, Line::Dotted, Marker::Square),
+        Method::RealOnly => (plot::BLUE, Line::Solid, Marker::None),
+        Method::SimOnly => (plot::GREEN, Line::Dashed, Marker::None),
+    };
+    let width = if method == Method::Interleaved(ModelKind::default()) || method == Method::RealOnly
+    {
+        3
+    } else {
+        2
+    };
+    Style::new(colour, line, marker, width)
+}
+
+impl RobotComparison {
+    /// The line under each figure's title: where the trials ran, the
+    /// budget, and the headline: each method's best gait measured again.
+    fn caption(&self) -> String {
+        let seeds = self.methods.first().map_or(0, |m| m.seeds.len());
+        let budget = self
+            .methods
+            .iter()
+            .map(|m| (m.real_trials, m.sim_trials))
+            .max()
+            .unwrap_or((0, 0));
+        let unit = self.unit();
+        let again: Vec<String> = self
+            .methods
+            .iter()
+            .filter(|m| {
+                m.method == Method::Interleaved(ModelKind::default())
+                    || m.method == Method::RealOnly
+            })
+            .map(|m| {
+                let (mean, _) = super::mean_sd(&m.best_real_again);
+                format!("{} {mean:.1} {unit}", m.method.name())
+            })
+            .collect();
+        format!(
+            "{} vs {}, {seeds} seeds, {} real + {} simulated trials per run; best again: {}",
+            self.simulation,
+            self.real,
+            budget.0,
+            budget.1,
+            again.join(", ")
+        )
     }
 }
 
 /// Writes the figures of `comparison` into `dir`: `fig7.png` (best real
 /// fitness found against real trials spent, mean over seeds) and
 /// `learning.png` (the learners' own best fitness per iteration), each with
-/// its CSV.
+/// an SVG and its CSV.
 fn write_figures(comparison: &RobotComparison, dir: &Path) -> Result<Vec<PathBuf>, HostError> {
     let mut files = Vec::new();
     let budget = comparison
@@ -275,6 +323,9 @@ fn write_figures(comparison: &RobotComparison, dir: &Path) -> Result<Vec<PathBuf
         .map(|m| m.real_trials)
         .max()
         .unwrap_or(1);
+    let unit = comparison.unit();
+    let seeds = comparison.methods.first().map_or(0, |m| m.seeds.len());
+    let caption = comparison.caption();
 
     let mut csv = String::from("method,real_trials,best_real_so_far_mean\n");
     let mut series = Vec::new();
@@ -284,31 +335,43 @@ fn write_figures(comparison: &RobotComparison, dir: &Path) -> Result<Vec<PathBuf
             let _ = writeln!(csv, "{},{},{v}", m.method.name(), k + 1);
         }
         // Sim-only spends one real trial: drawn as a level across the budget.
-        let points: Vec<(f64, f64)> = if m.method == Method::SimOnly {
+        let (name, points) = if m.method == Method::SimOnly {
             let level = curve.first().copied().unwrap_or(f64::NAN);
-            vec![(1.0, level), (budget as f64, level)]
+            (
+                format!("{} (its one real trial)", m.method.name()),
+                vec![(1.0, level), (budget as f64, level)],
+            )
         } else {
-            curve
-                .iter()
-                .enumerate()
-                .map(|(k, &v)| ((k + 1) as f64, v))
-                .collect()
+            (
+                m.method.name(),
+                curve
+                    .iter()
+                    .enumerate()
+                    .map(|(k, &v)| ((k + 1) as f64, v))
+                    .collect(),
+            )
         };
         series.push(Series {
+            name,
             points,
-            colour: colour(m.method),
-            width: if m.method == Method::Interleaved(ModelKind::default()) {
-                4
-            } else {
-                2
-            },
-            dots: false,
+            style: style(m.method),
         });
     }
     files.push(write_text(dir, "fig7.csv", &csv)?);
-    let png = dir.join("fig7.png");
-    plot::draw(&png, 900, 500, &[Panel { series }])?;
-    files.push(png);
+    let figure = Figure {
+        title: format!(
+            "Fig. 7, {}: best real fitness found so far vs real trials (mean of {seeds} seeds)",
+            comparison.behaviour
+        ),
+        caption: caption.clone(),
+        x_label: "real trials spent".to_owned(),
+        panels: vec![Panel {
+            y_label: format!("best F_R so far [{unit}]"),
+            series,
+        }],
+        size: (1100, 640),
+    };
+    files.extend(plot::write(&figure, dir, "fig7")?);
 
     let mut csv = String::from("method,iteration,best_learner_fitness_mean\n");
     let mut series = Vec::new();
@@ -322,20 +385,30 @@ fn write_figures(comparison: &RobotComparison, dir: &Path) -> Result<Vec<PathBuf
             let _ = writeln!(csv, "{},{i},{v}", m.method.name());
         }
         series.push(Series {
+            name: m.method.name(),
             points: curve
                 .iter()
                 .enumerate()
                 .map(|(i, &v)| (i as f64, v))
                 .collect(),
-            colour: colour(m.method),
-            width: 2,
-            dots: false,
+            style: style(m.method),
         });
     }
     files.push(write_text(dir, "learning.csv", &csv)?);
-    let png = dir.join("learning.png");
-    plot::draw(&png, 900, 500, &[Panel { series }])?;
-    files.push(png);
+    let figure = Figure {
+        title: format!(
+            "{}: the interleaved learner's best F_C per iteration (mean of {seeds} seeds)",
+            comparison.behaviour
+        ),
+        caption,
+        x_label: "iteration".to_owned(),
+        panels: vec![Panel {
+            y_label: format!("best F_C [{unit}]"),
+            series,
+        }],
+        size: (1100, 640),
+    };
+    files.extend(plot::write(&figure, dir, "learning")?);
     Ok(files)
 }
 
@@ -348,6 +421,47 @@ pub fn write(
     dir: &Path,
     command: &str,
 ) -> Result<Vec<PathBuf>, HostError> {
+    write_folder(comparison, dir, command, None)
+}
+
+/// The line of a folder's `README.md` that names the command that made it.
+const MADE_BY: &str = "Made by `";
+
+/// Draws the figures of the experiment folder `dir` again from its
+/// `comparison.json` (no trial is run) and rewrites its `README.md`,
+/// keeping the command that made the results and naming `command`, the
+/// one that drew the figures. Returns the files written.
+pub fn replot(dir: &Path, command: &str) -> Result<Vec<PathBuf>, HostError> {
+    let read = |name: &str| {
+        let path = dir.join(name);
+        std::fs::read_to_string(&path).map_err(|source| HostError::Io {
+            action: "read experiment file",
+            path,
+            source,
+        })
+    };
+    let json = read("comparison.json")?;
+    let comparison: RobotComparison = serde_json::from_str(&json).map_err(|e| HostError::Plot {
+        path: dir.join("comparison.json"),
+        message: format!("it is not a robot experiment's comparison.json: {e}"),
+    })?;
+    let made_by = read("README.md")
+        .ok()
+        .and_then(|readme| {
+            let line = readme.lines().find(|l| l.starts_with(MADE_BY))?;
+            let rest = &line[MADE_BY.len()..];
+            Some(rest[..rest.find('`')?].to_owned())
+        })
+        .unwrap_or_else(|| "(not recorded)".to_owned());
+    write_folder(&comparison, dir, &made_by, Some(command))
+}
+
+fn write_folder(
+    comparison: &RobotComparison,
+    dir: &Path,
+    command: &str,
+    drawn_by: Option<&str>,
+) -> Result<Vec<PathBuf>, HostError> {
     let mut files = write_figures(comparison, dir)?;
     let table = comparison.table();
     let per_seed = comparison::per_seed_table(&comparison.methods);
@@ -356,9 +470,10 @@ pub fn write(
     let json = serde_json::to_string_pretty(comparison).expect("a comparison serialises");
     files.push(write_text(dir, "comparison.json", &json)?);
     let seeds = comparison.methods.first().map_or(0, |m| m.seeds.len());
+    let drawn_by = drawn_by.map_or(String::new(), |c| format!(" Figures drawn by `{c}`."));
     let readme = format!(
         "# Robot experiment (paper, section V): {behaviour}\n\n\
-         Made by `{command}`.\n\n\
+         {MADE_BY}{command}`.{drawn_by}\n\n\
          Simulation `{sim}`, real trials on `{real}`, {seeds} seeds; fitness in {unit} per trial \
          (walking: forward minus sideways distance in a 20 s trial; 0 after a fall). \
          F_R(X*) and F_S(X*) measure each run's returned individual once more after the run; \
@@ -369,13 +484,13 @@ pub fn write(
          The paper (one run): interleaved 512 mm, real-only 130 mm (speed-up 3.94), \
          sim-only 668 mm in simulation and 488 mm for real (gap 180 mm).\n\n\
          Best F_R measured within the budget, per seed:\n\n{per_seed}\n\
-         Figures (no text in the images):\n\n\
-         - `fig7.png` (Fig. 7): x = real trials spent, y = best real fitness found so far, mean \
-         over seeds; interleaved with the interpolating correction bold red, sequential orange, \
-         paper magenta, calibrated black, cautious cyan; real-only blue; sim-only's one measurement green (a level). \
-         Data: `fig7.csv`.\n\
-         - `learning.png`: x = iteration, y = the interleaved learner's best F_C, mean over \
-         seeds, same colours. Data: `learning.csv`.\n\n\
+         ![Fig. 7](fig7.png)\n\n\
+         `fig7.png` (and `fig7.svg`; the paper's Fig. 7): the best real fitness found so far \
+         against real trials spent, mean over seeds, one line per row of the table; sim-only's \
+         one real trial is drawn as a level. Data: `fig7.csv`.\n\n\
+         ![learning](learning.png)\n\n\
+         `learning.png` (and `learning.svg`): the interleaved learners' own best F_C per \
+         iteration, mean over seeds. Data: `learning.csv`.\n\n\
          The learner's constants (a `gaitlab learn --config` file; seed and model vary):\n\n\
          ```toml\n{learner}```\n",
         behaviour = comparison.behaviour,

@@ -2,7 +2,8 @@
 //! [--sigma S] [--h H] [--rounds R] [--real-count K] [--start X] [--out DIR]`
 //! and `gaitlab experiment walk|kick [--config FILE] [--real reality:NAME]
 //! [--seeds N] [--first-seed S] [--model M]... [--out DIR]`: the paper's
-//! experiments, with tables and plots.
+//! experiments, with tables and plots; `gaitlab experiment plot DIR`
+//! draws a robot experiment's figures again from its `comparison.json`.
 
 use std::path::{Path, PathBuf};
 
@@ -40,6 +41,17 @@ pub enum Experiment {
     Walk(RobotArgs),
     /// The same experiment for kicking.
     Kick(RobotArgs),
+    /// Draw the figures of a robot experiment's folder again from its
+    /// comparison.json (no trial is run) and rewrite its README.md.
+    Plot(PlotArgs),
+}
+
+/// Arguments of `gaitlab experiment plot`.
+#[derive(Debug, clap::Args)]
+pub struct PlotArgs {
+    /// The folder of `gaitlab experiment walk|kick` (it holds comparison.json).
+    #[arg(value_name = "DIR")]
+    pub dir: PathBuf,
 }
 
 /// Arguments of `gaitlab experiment walk|kick`; the defaults are the
@@ -137,6 +149,13 @@ pub fn run(args: &Args) -> Result<()> {
         Experiment::OneD(a) => one_d(a),
         Experiment::Walk(a) => robot_experiment(Behaviour::Walk, a),
         Experiment::Kick(a) => robot_experiment(Behaviour::Kick, a),
+        Experiment::Plot(a) => {
+            let command = format!("gaitlab experiment plot {}", a.dir.display());
+            let files = robot::replot(&a.dir, &command)?;
+            let list: Vec<String> = files.iter().map(|f| f.display().to_string()).collect();
+            output::stdout(&format!("{}\n", list.join("\n")))
+                .context("cannot write to standard output")
+        }
     }
 }
 

@@ -21,9 +21,12 @@ use gaitlab_host::evaluator::{Candidate, Evaluation, Evaluator, SimEvaluator, Tr
 use gaitlab_host::interleave::{EvaluationEvent, Observer, Role};
 use gaitlab_host::journal::{Entry, Journal};
 use gaitlab_host::operator::OperatorEvaluator;
-use gaitlab_host::run::{self, RealSpec, ResultContext, RunConfig, RunFolder, files, param_file};
+use gaitlab_host::run::{
+    self, ExtraFigure, RealSpec, ResultContext, RunConfig, RunFolder, files, param_file,
+};
 use gaitlab_host::tracker::TrackerEvaluator;
-use gaitlab_sim::{Environment, Settings, Simulator};
+use gaitlab_render::{Animation, Replay};
+use gaitlab_sim::{Environment, Gait, Settings, Simulator, Trace};
 use indicatif::{ProgressBar, ProgressStyle};
 use onboard_protocol::host::Client;
 use onboard_protocol::{TrialEnd, TrialReport};
@@ -325,12 +328,15 @@ fn learn(
     );
     evaluators.bar.finish_and_clear();
     let (outcome, replayed) = result?;
+    let figure_start = Instant::now();
+    let filmstrip = best_filmstrip(config, behaviour, folder, &outcome.returned.x)?;
     let context = ResultContext {
         behaviour,
         config,
         evaluators: labels,
         command,
         replayed,
+        figures: vec![filmstrip],
     };
     let headline = run::write_results(folder, &outcome, &context)?;
     let unit = match behaviour {
@@ -358,6 +364,10 @@ fn learn(
         );
     }
     text += &format!(
+        "results and figures: {:.1} s (the filmstrip's two trials included)\n",
+        figure_start.elapsed().as_secs_f64()
+    );
+    text += &format!(
         "{} simulated and {} real trials in {:.1} s{}\n\
          upload: gaitlab robot --port PORT upload --slot 0 {dir}/{}\n\
          summary: {dir}/{}\n",
@@ -376,6 +386,99 @@ fn learn(
         files::SUMMARY
     );
     output::stdout(&text).context("cannot write to standard output")
+}
+
+/// The filmstrip of `best.toml` (`x`): one trial in the learning
+/// simulation and, when the real trials ran on a reality profile, one on
+/// it (the robot the gait was learned for), one row each at the same
+/// moments, with the caption that says what it shows.
+fn best_filmstrip(
+    config: &RunConfig,
+    behaviour: Behaviour,
+    folder: &RunFolder,
+    x: &[f64],
+) -> Result<ExtraFigure> {
+    const SEED: u64 = 0;
+    let values = param_file(behaviour, x)?.into_values();
+    let gait = Gait::from_values(behaviour, &values)?;
+    let simulator = Simulator::robovie_m()?;
+    let settings = simulator.settings();
+    let unit = match behaviour {
+        Behaviour::Walk => "mm",
+        Behaviour::Kick => "ms",
+    };
+    let mut places = vec![(
+        "the learning simulation",
+        Environment::named(&config.simulation)?,
+    )];
+    if let RealSpec::Reality(name) = config.real_spec()? {
+        places.push((
+            "the robot, as the reality profile",
+            Environment::named(&name)?,
+        ));
+    }
+    let mut replays = Vec::new();
+    let mut sentences = Vec::new();
+    for (what, environment) in &places {
+        let mut trace = Trace::default();
+        let result = simulator.run_traced(&gait, environment, SEED, Some(&mut trace));
+        let fall = result
+            .fell_at_s
+            .map_or(String::new(), |t| format!(", fell at {t:.1} s"));
+        let title = format!(
+            "{what} {}: {:.1} {unit}{fall}",
+            environment.name, result.fitness
+        );
+        sentences.push(format!(
+            "{what} `{}` ({:.1} {unit}{fall})",
+            environment.name, result.fitness
+        ));
+        replays.push((title, Replay::new(simulator.model(), trace, &settings)?));
+    }
+    let options = gaitlab_render::Options {
+        width: 256,
+        height: 200,
+        filmstrip_frames: 5,
+        ..gaitlab_render::Options::default()
+    };
+    let animations = replays
+        .iter()
+        .map(|(_, r)| Animation::new(r, None, &options))
+        .collect::<Result<Vec<_>, _>>()?;
+    let rows: Vec<(&str, &Animation)> = replays
+        .iter()
+        .zip(&animations)
+        .map(|((title, _), a)| (title.as_str(), a))
+        .collect();
+    let bytes = gaitlab_render::filmstrip_rows(&rows)?;
+    let again = places
+        .last()
+        .map_or("nominal".to_owned(), |(_, e)| e.name.clone());
+    let robot = if places.len() > 1 {
+        String::new()
+    } else {
+        " The real trials did not run on a reality profile, so there is no simulated robot to \
+         show the gait on; the journal has the robot's measurements."
+            .to_owned()
+    };
+    Ok(ExtraFigure {
+        title: format!("How {} moves", files::BEST),
+        file: files::BEST_FILMSTRIP.to_owned(),
+        bytes,
+        caption: format!(
+            "`{file}`: `{best}` (X*) in {places}, one row each, five moments of a {secs:.0}-s \
+             trial (seed {SEED}) at the same times in each column; the corner of each panel \
+             has the time and the fitness so far, the yellow line is the torso's trail.{robot} \
+             The same trial as an animation: `gaitlab trial {name} --params {dir}/{best} \
+             --profile {again} --seed {SEED} --render best.gif`.",
+            file = files::BEST_FILMSTRIP,
+            best = files::BEST,
+            places = sentences.join(" and on "),
+            secs = settings.trial_seconds(behaviour),
+            name = behaviour.name(),
+            dir = folder.dir().display(),
+        ),
+    })
 }
 
 /// The progress bar as an observer: one step per trial, the best real
