@@ -4,7 +4,9 @@
 //! always gives the same bytes.
 
 use fuzzy_nostd::{KickParams, WalkParams};
-use gaitlab_render::{Animation, Ending, Options, Replay, filmstrip, gif, gif_on_threads};
+use gaitlab_render::{
+    Animation, Ending, Options, Replay, filmstrip, filmstrip_rows, gif, gif_on_threads,
+};
 use gaitlab_sim::{Environment, Gait, RobotModel, Settings, Simulator, Trace};
 
 fn settings() -> Settings {
@@ -302,4 +304,66 @@ fn the_gif_decodes_to_the_drawn_frames() {
         index += 1;
     }
     assert_eq!(index, animation.len());
+}
+
+#[test]
+fn filmstrip_rows_put_trials_one_under_the_other_under_their_titles() {
+    let sim = simulator();
+    let model = sim.model().clone();
+    let walk = Replay::new(
+        &model,
+        trace_of(Gait::Walk(WalkParams::DEFAULT)),
+        &settings(),
+    )
+    .unwrap();
+    let fall = Replay::new(&model, falling_trace(&model), &settings()).unwrap();
+    let options = Options {
+        width: 160,
+        height: 120,
+        filmstrip_frames: 3,
+        ..Options::default()
+    };
+    let a = Animation::new(&walk, None, &options).unwrap();
+    let b = Animation::new(&fall, None, &options).unwrap();
+    let rows = [("nominal: 1.0 mm", &a), ("heavy-battery: fell", &b)];
+    let png = filmstrip_rows(&rows).unwrap();
+    assert_eq!(
+        png,
+        filmstrip_rows(&rows).unwrap(),
+        "the same rows, other bytes"
+    );
+    let strip = tiny_skia::Pixmap::decode_png(&png).unwrap();
+    // 3 panels of 160 x 120, 3 pixels apart; each row a 22-pixel title strip
+    // (7-pixel glyphs at scale 2, 4 pixels of margin), the panels, a gap.
+    let row = 22 + 120 + 3;
+    assert_eq!((strip.width(), strip.height()), (3 * 160 + 2 * 3, 2 * row));
+    let bright = |y0: u32, y1: u32| {
+        (y0..y1)
+            .flat_map(|y| (0..strip.width()).map(move |x| (x, y)))
+            .filter(|&(x, y)| {
+                strip
+                    .pixel(x, y)
+                    .is_some_and(|p| p.red() > 200 && p.green() > 200)
+            })
+            .count()
+    };
+    assert!(bright(0, 22) > 100, "no title over the first row");
+    assert!(bright(row, row + 22) > 100, "no title over the second row");
+    // The robot is in the panels of both rows.
+    for top in [22, row + 22] {
+        let robot = (top..top + 120)
+            .flat_map(|y| (0..160).map(move |x| (x, y)))
+            .filter(|&(x, y)| {
+                strip
+                    .pixel(x, y)
+                    .is_some_and(|p| is_robot(&[p.red(), p.green(), p.blue(), p.alpha()]))
+            })
+            .count();
+        assert!(robot > 50, "no robot in the row at {top}");
+    }
+
+    let other = Animation::new(&walk, None, &Options::default()).unwrap();
+    let error = filmstrip_rows(&[("a", &a), ("b", &other)]).unwrap_err();
+    assert!(error.to_string().contains("`b`"), "{error}");
+    assert!(filmstrip_rows(&[]).is_err());
 }

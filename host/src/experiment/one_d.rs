@@ -311,7 +311,7 @@ pub fn write_figures(
             line(
                 "F_C = F_S + ΔF",
                 &fc,
-                Style::new(plot::BLUE, Line::Solid, Marker::None, 4),
+                Style::new(plot::BLUE, Line::Solid, Marker::None, 3),
             ),
             Series {
                 name: "measured for real".to_owned(),
@@ -338,11 +338,12 @@ pub fn write_figures(
         out.sim_trials
     );
     let figure = Figure {
-        title: format!(
-            "Fig. 2: F_R, F_S and F_C after the last real evaluation ({} correction, seed {seed}, {measured_count} points measured)",
+        title: "Fig. 2: the real, simulated and corrected fitness after the last real evaluation"
+            .to_owned(),
+        caption: format!(
+            "{} correction, seed {seed}, {measured_count} points measured; {headline}",
             model.name()
         ),
-        caption: headline.clone(),
         x_label: "x".to_owned(),
         panels: vec![top, bottom],
         size: (1100, 800),
@@ -527,6 +528,17 @@ mod tests {
         for f in &files {
             assert!(std::fs::metadata(f).unwrap().len() > 100, "{}", f.display());
         }
+        let svg = std::fs::read_to_string(dir.join("fig2.svg")).unwrap();
+        for name in [
+            "F_R (real)",
+            "F_S (simulated)",
+            "F_C = F_S + ΔF",
+            "correction ΔF",
+        ] {
+            assert!(svg.contains(name), "fig2.svg lacks {name}");
+        }
+        let svg = std::fs::read_to_string(dir.join("fig3.svg")).unwrap();
+        assert!(svg.contains("real-only GA, best so far") && svg.contains("sequential correction"));
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -40,8 +40,14 @@ const CAPTION_SIZE: f64 = 17.0;
 const AXIS_SIZE: f64 = 18.0;
 const TICK_SIZE: f64 = 16.0;
 const LEGEND_SIZE: f64 = 16.0;
-/// The height of the band above the panels that holds the title and caption.
+/// The height of the band above the panels that holds the title and a
+/// one-line caption; each further line adds [`TITLE_LINE`] or
+/// [`CAPTION_LINE`].
 pub const TITLE_BAND: u32 = 64;
+/// The height of a caption line.
+pub const CAPTION_LINE: u32 = 21;
+/// The height of a title line (a long title is broken between words).
+pub const TITLE_LINE: u32 = 29;
 /// The width of the strip left of each panel that holds the y tick labels
 /// and the y axis label.
 pub const Y_LABEL_STRIP: u32 = 86;
@@ -449,7 +455,11 @@ fn draw_panel<DB: DrawingBackend>(
         if style.marker != Marker::None {
             // Every point of a short series; about fifteen of a long one,
             // each series shifted so that their marks do not pile up.
-            let step = (points.len() / 15).max(1);
+            let step = if style.line == Line::None {
+                1
+            } else {
+                (points.len() / 15).max(1)
+            };
             let first = if step > 1 { k * step / count } else { 0 };
             chart.draw_series(points.iter().skip(first).step_by(step).map(|&p| Mark {
                 at: p,
@@ -472,23 +482,63 @@ fn draw_panel<DB: DrawingBackend>(
     Ok(())
 }
 
+/// `text` broken between words into lines at most `width` pixels wide (a
+/// word wider than that gets a line of its own).
+fn wrap<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    text: &str,
+    style: &TextStyle,
+    width: u32,
+) -> Result<Vec<String>, DrawingAreaErrorKind<DB::ErrorType>> {
+    let mut lines: Vec<String> = Vec::new();
+    let mut line = String::new();
+    for word in text.split_whitespace() {
+        let candidate = if line.is_empty() {
+            word.to_owned()
+        } else {
+            format!("{line} {word}")
+        };
+        if line.is_empty() || area.estimate_text_size(&candidate, style)?.0 <= width {
+            line = candidate;
+        } else {
+            lines.push(std::mem::replace(&mut line, word.to_owned()));
+        }
+    }
+    lines.push(line);
+    Ok(lines)
+}
+
 fn draw_on<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, figure: &Figure) -> DrawResult<DB> {
     root.fill(&WHITE)?;
     let (width, _) = root.dim_in_pixel();
-    let (top, body) = root.split_vertically(TITLE_BAND);
+    let caption_style = font(CAPTION_SIZE).color(&RGBColor(60, 60, 60));
+    let title_style = font(TITLE_SIZE);
+    let room = width.saturating_sub(40);
+    let titles = wrap(root, &figure.title, &title_style, room)?;
+    let captions = wrap(root, &figure.caption, &caption_style, room)?;
+    let band = TITLE_BAND
+        + TITLE_LINE * (titles.len().max(1) as u32 - 1)
+        + CAPTION_LINE * (captions.len().max(1) as u32 - 1);
+    let (top, body) = root.split_vertically(band);
     let centre = width as i32 / 2;
-    top.draw(&Text::new(
-        figure.title.as_str(),
-        (centre, 8),
-        font(TITLE_SIZE).pos(Pos::new(HPos::Center, VPos::Top)),
-    ))?;
-    top.draw(&Text::new(
-        figure.caption.as_str(),
-        (centre, 12 + TITLE_SIZE as i32),
-        font(CAPTION_SIZE)
-            .color(&RGBColor(60, 60, 60))
-            .pos(Pos::new(HPos::Center, VPos::Top)),
-    ))?;
+    let mut y = 8;
+    for line in &titles {
+        top.draw(&Text::new(
+            line.as_str(),
+            (centre, y),
+            title_style.pos(Pos::new(HPos::Center, VPos::Top)),
+        ))?;
+        y += TITLE_LINE as i32;
+    }
+    y -= TITLE_LINE as i32 - (TITLE_SIZE as i32 + 4);
+    for line in &captions {
+        top.draw(&Text::new(
+            line.as_str(),
+            (centre, y),
+            caption_style.pos(Pos::new(HPos::Center, VPos::Top)),
+        ))?;
+        y += CAPTION_LINE as i32;
+    }
     let x_range = range(
         figure
             .panels

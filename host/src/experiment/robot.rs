@@ -301,7 +301,8 @@ impl RobotComparison {
             })
             .collect();
         format!(
-            "{} vs {}, {seeds} seeds, {} real + {} simulated trials per run; best again: {}",
+            "F_S on {}, F_R on {}; {seeds} seeds of {} real and {} simulated trials; the best \
+             gait measured again ({REPEATS} trials): {}",
             self.simulation,
             self.real,
             budget.0,
@@ -597,6 +598,50 @@ mod tests {
         }
         let readme = std::fs::read_to_string(dir.join("README.md")).unwrap();
         assert!(readme.contains("gaitlab experiment walk") && readme.contains("| seed |"));
+        assert!(
+            readme.contains("![Fig. 7](fig7.png)") && readme.contains("![learning](learning.png)")
+        );
+        // The legend names each method as the table does.
+        let svg = std::fs::read_to_string(dir.join("fig7.svg")).unwrap();
+        for m in &comparison.methods {
+            assert!(
+                svg.contains(&m.method.name()),
+                "fig7.svg lacks {}",
+                m.method.name()
+            );
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_folder_is_replotted_from_its_json_to_the_same_files() {
+        let (config, mut sim, mut real) = small();
+        let comparison = compare(&config, &mut sim, &mut real, &mut NoObserver).unwrap();
+        let dir = std::env::temp_dir().join(format!("gaitlab-robot-replot-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let files = write(&comparison, &dir, "gaitlab experiment walk --seeds 2").unwrap();
+        let before: Vec<Vec<u8>> = files.iter().map(|f| std::fs::read(f).unwrap()).collect();
+        let again = replot(&dir, "gaitlab experiment plot DIR").unwrap();
+        assert_eq!(again, files);
+        for (f, old) in files.iter().zip(&before) {
+            let new = std::fs::read(f).unwrap();
+            if f.ends_with("README.md") {
+                let text = String::from_utf8(new).unwrap();
+                assert!(
+                    text.contains(
+                        "Made by `gaitlab experiment walk --seeds 2`. Figures drawn by \
+                                   `gaitlab experiment plot DIR`."
+                    ),
+                    "{text}"
+                );
+            } else {
+                assert!(&new == old, "{} changed", f.display());
+            }
+        }
+        // A folder without a robot experiment's JSON is refused by name.
+        std::fs::write(dir.join("comparison.json"), "{\"config\": {}}").unwrap();
+        let error = replot(&dir, "x").unwrap_err().to_string();
+        assert!(error.contains("comparison.json"), "{error}");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -79,8 +79,10 @@ fn a_run_writes_its_folder_and_the_same_seed_gives_the_same_run() {
         "best-real.toml",
         "summary.md",
         "curve.png",
+        "curve.svg",
         "curve.csv",
         "real.csv",
+        "best-filmstrip.png",
     ] {
         let len = std::fs::metadata(a.join(file)).map_or(0, |m| m.len());
         assert!(len > 50, "{file}: {len} bytes");
@@ -99,6 +101,26 @@ fn a_run_writes_its_folder_and_the_same_seed_gives_the_same_run() {
         )),
         "{summary}"
     );
+    // The report shows its figures; the curve's text is text in its SVG
+    // (the font is built in: no system font is looked up).
+    for embedded in ["![learning curve](curve.png)", "(best-filmstrip.png)"] {
+        assert!(summary.contains(embedded), "{summary}");
+    }
+    assert!(
+        summary.contains("learning simulation `nominal`")
+            && summary.contains("reality profile `heavy-battery`"),
+        "{summary}"
+    );
+    let svg = std::fs::read_to_string(a.join("curve.svg")).unwrap();
+    for text in [
+        "gaitlab learn walk: learning curve (seed 3",
+        "4 real trials",
+        "fitness [mm]",
+        "best F_C per iteration",
+        "best F_R so far",
+    ] {
+        assert!(svg.contains(text), "curve.svg lacks {text}");
+    }
     let lines = journal(&a);
     assert_eq!(lines.len(), 12 + 4, "every evaluation is journaled");
 
@@ -112,10 +134,14 @@ fn a_run_writes_its_folder_and_the_same_seed_gives_the_same_run() {
         journal(&b),
         "the same journal, wall-clock times aside"
     );
-    assert_eq!(
-        std::fs::read(a.join("curve.png")).unwrap(),
-        std::fs::read(b.join("curve.png")).unwrap()
-    );
+    for same in ["curve.png", "curve.svg", "best-filmstrip.png", "summary.md"] {
+        let read = |dir: &Path| {
+            let text = std::fs::read(dir.join(same)).unwrap();
+            // The summary names its folder.
+            String::from_utf8_lossy(&text).replace(&dir.display().to_string(), "DIR")
+        };
+        assert!(read(&a) == read(&b), "{same} differs between the two runs");
+    }
 
     // A finished run is not run again, and nothing in it changes.
     let before = std::fs::read(a.join("journal.jsonl")).unwrap();

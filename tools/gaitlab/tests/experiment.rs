@@ -1,0 +1,59 @@
+//! `gaitlab experiment plot DIR` end to end on a copy of a committed
+//! experiment folder: the figures are drawn again from `comparison.json`
+//! with no trial run, the data files stay byte for byte, and a folder that
+//! is not an experiment's is refused by name.
+
+use std::path::Path;
+
+mod support;
+
+use support::{fails, ok, scratch};
+
+const FOLDER: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../../docs/experiments/walk-heavy-battery-table1"
+);
+
+#[test]
+fn a_committed_experiment_is_replotted_from_its_json() {
+    let dir = scratch("replot");
+    for name in [
+        "comparison.json",
+        "README.md",
+        "table.md",
+        "fig7.csv",
+        "learning.csv",
+    ] {
+        std::fs::copy(Path::new(FOLDER).join(name), dir.join(name)).unwrap();
+    }
+    let out = ok(&["experiment".as_ref(), "plot".as_ref(), dir.as_os_str()]);
+    for name in ["fig7.png", "fig7.svg", "learning.png", "learning.svg"] {
+        assert!(out.contains(name), "{out}");
+        let len = std::fs::metadata(dir.join(name)).map_or(0, |m| m.len());
+        assert!(len > 10_000, "{name}: {len} bytes");
+    }
+    for name in ["comparison.json", "table.md", "fig7.csv", "learning.csv"] {
+        assert!(
+            std::fs::read(dir.join(name)).unwrap()
+                == std::fs::read(Path::new(FOLDER).join(name)).unwrap(),
+            "{name} changed"
+        );
+    }
+    let svg = std::fs::read_to_string(dir.join("fig7.svg")).unwrap();
+    for text in [
+        "Fig. 7, walk",
+        "real trials spent",
+        "best F_R so far [mm]",
+        "interleaved (interpolating)",
+        "real-only GA",
+    ] {
+        assert!(svg.contains(text), "fig7.svg lacks {text}");
+    }
+    let readme = std::fs::read_to_string(dir.join("README.md")).unwrap();
+    assert!(readme.contains("Made by `./target/release/gaitlab experiment walk"));
+    assert!(readme.contains("Figures drawn by `gaitlab experiment plot"));
+
+    let empty = scratch("replot-empty");
+    let error = fails(&["experiment".as_ref(), "plot".as_ref(), empty.as_os_str()]);
+    assert!(error.contains("comparison.json"), "{error}");
+}
