@@ -36,17 +36,33 @@ pub fn filmstrip(animation: &Animation) -> Result<Vec<u8>, RenderError> {
     let duration = animation.time(animation.len() - 1);
     for k in 0..n {
         let time = duration * (k + 1) as f32 / n as f32;
-        animation.draw_centred(time, ZOOM, &mut panel);
-        let (x, y) = ((k % columns) * (w + GAP), (k / columns) * (h + GAP));
-        strip.draw_pixmap(
-            x as i32,
-            y as i32,
-            panel.as_ref(),
-            &PixmapPaint::default(),
-            Transform::identity(),
-            None,
-        );
+        let at = ((k % columns) * (w + GAP), (k / columns) * (h + GAP));
+        place(&mut strip, animation, time, &mut panel, at);
     }
+    encode(&strip)
+}
+
+/// Draws `animation` at `time` into `panel` and the panel into `strip` with
+/// its top-left corner at `(x, y)`.
+fn place(
+    strip: &mut Pixmap,
+    animation: &Animation,
+    time: f32,
+    panel: &mut Pixmap,
+    (x, y): (u32, u32),
+) {
+    animation.draw_centred(time, ZOOM, panel);
+    strip.draw_pixmap(
+        x as i32,
+        y as i32,
+        panel.as_ref(),
+        &PixmapPaint::default(),
+        Transform::identity(),
+        None,
+    );
+}
+
+fn encode(strip: &Pixmap) -> Result<Vec<u8>, RenderError> {
     strip.encode_png().map_err(|e| RenderError::Encode {
         format: "PNG",
         message: e.to_string(),
@@ -112,19 +128,9 @@ pub fn filmstrip_rows(rows: &[(&str, &Animation)]) -> Result<Vec<u8>, RenderErro
         let end = animation.time(animation.len() - 1);
         for k in 0..n {
             let time = (duration * (k + 1) as f32 / n as f32).min(end);
-            animation.draw_centred(time, ZOOM, &mut panel);
-            strip.draw_pixmap(
-                (k * (w + GAP)) as i32,
-                (top + title_height) as i32,
-                panel.as_ref(),
-                &PixmapPaint::default(),
-                Transform::identity(),
-                None,
-            );
+            let at = (k * (w + GAP), top + title_height);
+            place(&mut strip, animation, time, &mut panel, at);
         }
     }
-    strip.encode_png().map_err(|e| RenderError::Encode {
-        format: "PNG",
-        message: e.to_string(),
-    })
+    encode(&strip)
 }

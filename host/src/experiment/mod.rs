@@ -8,9 +8,9 @@
 //!   baselines over many seeds.
 //! - [`robot`]: the robot experiment of section V (Fig. 7 and its table)
 //!   on a reality profile, over many seeds;
-//! - [`plot`]: PNG line plots without text (no font is shipped): each
-//!   image comes with a CSV of its data and a legend in the run's
-//!   `README.md`.
+//! - [`plot`]: the figures, as PNG and SVG, with titles, labelled axes
+//!   and legends in a font built into the binary; each comes with a CSV of
+//!   its data.
 
 pub mod comparison;
 pub mod one_d;
@@ -21,8 +21,8 @@ use std::path::{Path, PathBuf};
 
 use crate::HostError;
 
-/// Writes `text` as `dir/name`; returns the path.
-fn write_text(dir: &Path, name: &str, text: &str) -> Result<PathBuf, HostError> {
+/// Writes `text` (or any bytes) as `dir/name`; returns the path.
+fn write_text(dir: &Path, name: &str, text: impl AsRef<[u8]>) -> Result<PathBuf, HostError> {
     let path = dir.join(name);
     std::fs::write(&path, text).map_err(|source| HostError::Io {
         action: "write experiment file",

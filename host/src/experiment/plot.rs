@@ -165,6 +165,24 @@ pub struct Figure {
     pub size: (u32, u32),
 }
 
+impl Figure {
+    /// A figure of one panel.
+    pub fn one_panel(
+        (title, caption): (String, String),
+        (x_label, y_label): (&str, String),
+        series: Vec<Series>,
+        size: (u32, u32),
+    ) -> Self {
+        Figure {
+            title,
+            caption,
+            x_label: x_label.to_owned(),
+            panels: vec![Panel { y_label, series }],
+            size,
+        }
+    }
+}
+
 /// A drawn figure.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Drawn {
@@ -522,22 +540,20 @@ fn draw_on<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, figure: &Figure) -
     let (top, body) = root.split_vertically(band);
     let centre = width as i32 / 2;
     let mut y = 8;
-    for line in &titles {
-        top.draw(&Text::new(
-            line.as_str(),
-            (centre, y),
-            title_style.pos(Pos::new(HPos::Center, VPos::Top)),
-        ))?;
-        y += TITLE_LINE as i32;
-    }
-    y -= TITLE_LINE as i32 - (TITLE_SIZE as i32 + 4);
-    for line in &captions {
-        top.draw(&Text::new(
-            line.as_str(),
-            (centre, y),
-            caption_style.pos(Pos::new(HPos::Center, VPos::Top)),
-        ))?;
-        y += CAPTION_LINE as i32;
+    for (lines, style, step) in [
+        (&titles, &title_style, TITLE_LINE),
+        (&captions, &caption_style, CAPTION_LINE),
+    ] {
+        for line in lines {
+            top.draw(&Text::new(
+                line.as_str(),
+                (centre, y),
+                style.pos(Pos::new(HPos::Center, VPos::Top)),
+            ))?;
+            y += step as i32;
+        }
+        // The caption starts just under the title's last line.
+        y -= TITLE_LINE as i32 - (TITLE_SIZE as i32 + 4);
     }
     let x_range = range(
         figure
@@ -609,20 +625,10 @@ pub fn render(figure: &Figure, name: &str) -> Result<Drawn, HostError> {
 /// Draws `figure` into `dir/STEM.png` and `dir/STEM.svg`; returns both paths.
 pub fn write(figure: &Figure, dir: &Path, stem: &str) -> Result<Vec<PathBuf>, HostError> {
     let drawn = render(figure, &format!("{stem}.png"))?;
-    let mut files = Vec::new();
-    for (name, bytes) in [
-        (format!("{stem}.png"), drawn.png.as_slice()),
-        (format!("{stem}.svg"), drawn.svg.as_bytes()),
-    ] {
-        let path = dir.join(name);
-        std::fs::write(&path, bytes).map_err(|source| HostError::Io {
-            action: "write figure",
-            path: path.clone(),
-            source,
-        })?;
-        files.push(path);
-    }
-    Ok(files)
+    Ok(vec![
+        super::write_text(dir, &format!("{stem}.png"), &drawn.png)?,
+        super::write_text(dir, &format!("{stem}.svg"), &drawn.svg)?,
+    ])
 }
 
 #[cfg(test)]

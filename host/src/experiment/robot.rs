@@ -25,7 +25,7 @@ use fuzzy_nostd::Behaviour;
 use serde::{Deserialize, Serialize};
 
 use super::comparison::{self, Afterwards, Method, MethodResult};
-use super::plot::{self, Figure, Line, Marker, Panel, Series, Style};
+use super::plot::{self, Figure, Line, Marker, Series, Style};
 use super::write_text;
 use crate::HostError;
 use crate::correction::ModelKind;
@@ -317,6 +317,7 @@ impl RobotComparison {
 /// `learning.png` (the learners' own best fitness per iteration), each with
 /// an SVG and its CSV.
 fn write_figures(comparison: &RobotComparison, dir: &Path) -> Result<Vec<PathBuf>, HostError> {
+    const SIZE: (u32, u32) = (1100, 640);
     let mut files = Vec::new();
     let budget = comparison
         .methods
@@ -359,19 +360,16 @@ fn write_figures(comparison: &RobotComparison, dir: &Path) -> Result<Vec<PathBuf
         });
     }
     files.push(write_text(dir, "fig7.csv", &csv)?);
-    let figure = Figure {
-        title: format!(
-            "Fig. 7, {}: best real fitness found so far vs real trials (mean of {seeds} seeds)",
-            comparison.behaviour
-        ),
-        caption: caption.clone(),
-        x_label: "real trials spent".to_owned(),
-        panels: vec![Panel {
-            y_label: format!("best F_R so far [{unit}]"),
-            series,
-        }],
-        size: (1100, 640),
-    };
+    let title = format!(
+        "Fig. 7, {}: best real fitness found so far vs real trials (mean of {seeds} seeds)",
+        comparison.behaviour
+    );
+    let figure = Figure::one_panel(
+        (title, caption.clone()),
+        ("real trials spent", format!("best F_R so far [{unit}]")),
+        series,
+        SIZE,
+    );
     files.extend(plot::write(&figure, dir, "fig7")?);
 
     let mut csv = String::from("method,iteration,best_learner_fitness_mean\n");
@@ -396,19 +394,16 @@ fn write_figures(comparison: &RobotComparison, dir: &Path) -> Result<Vec<PathBuf
         });
     }
     files.push(write_text(dir, "learning.csv", &csv)?);
-    let figure = Figure {
-        title: format!(
-            "{}: the interleaved learner's best F_C per iteration (mean of {seeds} seeds)",
-            comparison.behaviour
-        ),
-        caption,
-        x_label: "iteration".to_owned(),
-        panels: vec![Panel {
-            y_label: format!("best F_C [{unit}]"),
-            series,
-        }],
-        size: (1100, 640),
-    };
+    let title = format!(
+        "{}: the interleaved learner's best F_C per iteration (mean of {seeds} seeds)",
+        comparison.behaviour
+    );
+    let figure = Figure::one_panel(
+        (title, caption),
+        ("iteration", format!("best F_C [{unit}]")),
+        series,
+        SIZE,
+    );
     files.extend(plot::write(&figure, dir, "learning")?);
     Ok(files)
 }
