@@ -723,9 +723,17 @@ mod tests {
             (TITLE_BAND + MARGIN, axis_y),
         );
         assert!(y_ticks > 100, "{y_ticks} dark pixels in the y tick strip");
-        // A figure without text would leave those strips white.
+        // The count is of glyphs, not of the picture: the bottom margin has
+        // none, and neither has the title band of a figure without a title.
         let blank = dark(&rgb, w, (0, w), (h - 4, h));
         assert_eq!(blank, 0, "the bottom margin is empty");
+        let untitled = Figure {
+            title: String::new(),
+            caption: String::new(),
+            ..figure()
+        };
+        let (rgb, w, _) = pixels(&render(&untitled, "untitled.png").unwrap().png);
+        assert_eq!(dark(&rgb, w, (0, w), (0, TITLE_BAND)), 0);
     }
 
     /// The contents of the SVG's `<text>` elements, trimmed.
