@@ -4,7 +4,9 @@
 //! [--seeds N] [--first-seed S] [--model M]... [--out DIR]`: the paper's
 //! experiments, with tables and plots; `gaitlab experiment ceiling|fidelity
 //! walk|kick [--config FILE] [--real reality:NAME] [--trials|--gaits N]
-//! [--out DIR]`: the yardsticks of the stand-in robot.
+//! [--out DIR]`: the yardsticks of the stand-in robot; `gaitlab experiment
+//! plot DIR` draws a robot experiment's figures again from its
+//! `comparison.json`.
 
 use std::path::{Path, PathBuf};
 
@@ -52,6 +54,9 @@ pub enum Experiment {
     /// population, the default's and the sim-only optimum's F_R / F_S, and
     /// the trial-to-trial noise.
     Fidelity(FidelityArgs),
+    /// Draw the figures of a robot experiment's folder again from its
+    /// comparison.json (no trial is run) and rewrite its README.md.
+    Plot(PlotArgs),
 }
 
 /// A behaviour named on the command line.
@@ -113,6 +118,14 @@ pub struct FidelityArgs {
     /// Gaits drawn, each tried once in simulation and once on the robot.
     #[arg(long, default_value_t = 200)]
     pub gaits: usize,
+}
+
+/// Arguments of `gaitlab experiment plot`.
+#[derive(Debug, clap::Args)]
+pub struct PlotArgs {
+    /// The folder of `gaitlab experiment walk|kick` (it holds comparison.json).
+    #[arg(value_name = "DIR")]
+    pub dir: PathBuf,
 }
 
 /// Arguments of `gaitlab experiment walk|kick`; the defaults are the
@@ -212,6 +225,13 @@ pub fn run(args: &Args) -> Result<()> {
         Experiment::Kick(a) => robot_experiment(Behaviour::Kick, a),
         Experiment::Ceiling(a) => ceiling_experiment(a),
         Experiment::Fidelity(a) => fidelity_experiment(a),
+        Experiment::Plot(a) => {
+            let command = format!("gaitlab experiment plot {}", a.dir.display());
+            let files = robot::replot(&a.dir, &command)?;
+            let list: Vec<String> = files.iter().map(|f| f.display().to_string()).collect();
+            output::stdout(&format!("{}\n", list.join("\n")))
+                .context("cannot write to standard output")
+        }
     }
 }
 
