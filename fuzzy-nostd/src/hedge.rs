@@ -4,7 +4,7 @@
 //! proposition `x is h1 h2 term` the hedges apply right to left, the one
 //! nearest the term first: `h1(h2(term(x)))`.
 
-use crate::math;
+use crate::math::Real;
 
 /// A hedge, fuzzylite's six.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -35,26 +35,26 @@ impl Hedge {
     ];
 
     /// The hedge applied to a degree `d`. NaN stays NaN except under `any`.
-    pub fn apply(self, d: f32) -> f32 {
+    pub fn apply<R: Real>(self, d: R) -> R {
         match self {
-            Hedge::Any => 1.0,
+            Hedge::Any => R::ONE,
             Hedge::Extremely => {
-                if d <= 0.5 {
-                    2.0 * (d * d)
+                if d <= R::HALF {
+                    R::TWO * (d * d)
                 } else {
-                    let c = 1.0 - d;
-                    1.0 - 2.0 * (c * c)
+                    let c = R::ONE - d;
+                    R::ONE - R::TWO * (c * c)
                 }
             }
-            Hedge::Not => 1.0 - d,
+            Hedge::Not => R::ONE - d,
             Hedge::Seldom => {
-                if d <= 0.5 {
-                    math::sqrt(0.5 * d)
+                if d <= R::HALF {
+                    (R::HALF * d).sqrt()
                 } else {
-                    1.0 - math::sqrt(0.5 * (1.0 - d))
+                    R::ONE - (R::HALF * (R::ONE - d)).sqrt()
                 }
             }
-            Hedge::Somewhat => math::sqrt(d),
+            Hedge::Somewhat => d.sqrt(),
             Hedge::Very => d * d,
         }
     }

@@ -12,7 +12,10 @@
 //! - [`engine`]: a fixed-capacity fuzzy inference engine (Mamdani,
 //!   Takagi-Sugeno, Tsukamoto and hybrids) with fuzzylite's semantics and its
 //!   [`term`]s, [`norm`]s and [`hedge`]s, enough to run fuzzylite's example
-//!   controllers (read from FLL on the host by the `gaitlab-fll` crate);
+//!   controllers (read from FLL on the host by the `gaitlab-fll` crate),
+//!   computing in the [`Real`] type of the build: `f32` on the robot (every
+//!   type's default, so the controllers below are f32 engines), `f64` in the
+//!   host's FLL tools, fuzzylite's precision;
 //! - [`walk`] and [`kick`]: the paper's walking and kicking controllers,
 //!   rule bases on that engine, behind the [`Controller`] trait;
 //! - [`schema`]: each controller's tunable parameters with bounds, defaults
@@ -53,6 +56,7 @@ pub use controller::{Controller, Oscillator};
 pub use error::Error;
 pub use joints::{JOINT_COUNT, Joint, JointSet, JointTargets, Limits};
 pub use kick::{KickController, KickParams, KickState};
+pub use math::Real;
 pub use schema::{ParamSpec, Schema};
 pub use walk::{WalkController, WalkParams, WalkState};
 

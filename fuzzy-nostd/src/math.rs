@@ -1,13 +1,231 @@
-//! The only door to transcendental functions in this crate.
+//! The only door to transcendental functions in this crate, and the number
+//! type the engine computes in ([`Real`]).
 //!
 //! Every call goes to the pure-Rust `libm` crate built with soft floats, or,
-//! for the oscillator's sine and the cosine term, to the f32-only
+//! for the oscillator's sine and the f32 cosine term, to the f32-only
 //! [`sin_turns`] below (libm's
 //! `sinf` works in f64, which the Cortex-M4F emulates), so that the host and
 //! the Cortex-M4F compute the same bits. Never use the
 //! `f32` inherent methods (`sin`, `exp`, ...) here: with `std` they resolve to
 //! the platform's maths library. Never use fused multiply-add: fused and unfused
 //! results differ between targets.
+
+use core::fmt::{Debug, Display};
+use core::ops::{Add, AddAssign, Div, Mul, Neg, Sub};
+use core::str::FromStr;
+
+mod sealed {
+    /// Only this crate implements [`super::Real`].
+    pub trait Sealed {}
+    impl Sealed for f32 {}
+    impl Sealed for f64 {}
+}
+
+/// The number type of an engine: `f32` (the robot's, and every type's
+/// default) or `f64` (the host's FLL tools, fuzzylite's precision).
+///
+/// Sealed: implemented for `f32` and `f64` only. Every transcendental
+/// function goes through `libm` (soft floats), so a type computes the same
+/// bits on the host and on the robot; for `f32` each method is exactly the
+/// operation the engine used before it was generic (the golden digests pin
+/// this), for `f64` it is libm's double-precision function.
+pub trait Real:
+    sealed::Sealed
+    + Copy
+    + Default
+    + PartialEq
+    + PartialOrd
+    + Debug
+    + Display
+    + FromStr
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + Neg<Output = Self>
+    + AddAssign
+    + 'static
+{
+    /// Bits of the type (32 or 64).
+    const BITS: u32;
+    /// 0.
+    const ZERO: Self;
+    /// 1.
+    const ONE: Self;
+    /// 0.5.
+    const HALF: Self;
+    /// 2.
+    const TWO: Self;
+    /// 10.
+    const TEN: Self;
+    /// Not a number.
+    const NAN: Self;
+    /// Positive infinity.
+    const INFINITY: Self;
+    /// Negative infinity.
+    const NEG_INFINITY: Self;
+    /// How far below the highest sample a sample still counts as a maximum
+    /// (integral defuzzifiers; see `engine/defuzzify.rs`).
+    const MAXIMUM_TOLERANCE: Self;
+
+    /// `n`, exactly.
+    fn from_u16(n: u16) -> Self;
+    /// `x` rounded to the nearest value of the type (exact for `f64`).
+    fn from_f64(x: f64) -> Self;
+    /// The value as `f64` (exact).
+    fn to_f64(self) -> f64;
+    /// Whether the value is NaN.
+    fn is_nan(self) -> bool;
+    /// Whether the value is neither NaN nor infinite.
+    fn is_finite(self) -> bool;
+    /// `|x|`.
+    fn abs(self) -> Self;
+    /// `e^x`.
+    fn exp(self) -> Self;
+    /// The natural logarithm (Tsukamoto's inverse sigmoid).
+    fn ln(self) -> Self;
+    /// The square root; NaN below 0.
+    fn sqrt(self) -> Self;
+    /// `self` raised to the power `y`.
+    fn pow(self, y: Self) -> Self;
+    /// Largest integer not greater than the value.
+    fn floor(self) -> Self;
+    /// `cos(2 pi turns)` (the cosine term).
+    fn cos_turns(self) -> Self;
+}
+
+impl Real for f32 {
+    const BITS: u32 = 32;
+    const ZERO: f32 = 0.0;
+    const ONE: f32 = 1.0;
+    const HALF: f32 = 0.5;
+    const TWO: f32 = 2.0;
+    const TEN: f32 = 10.0;
+    const NAN: f32 = f32::NAN;
+    const INFINITY: f32 = f32::INFINITY;
+    const NEG_INFINITY: f32 = f32::NEG_INFINITY;
+    /// fuzzylite's C++ `Op::isEq` tolerance (`macheps`): in f32, samples
+    /// that are equal in exact arithmetic (the two midpoints either side of
+    /// a symmetric peak) come out a few units in the last place apart.
+    const MAXIMUM_TOLERANCE: f32 = 1e-6;
+
+    #[inline]
+    fn from_u16(n: u16) -> f32 {
+        f32::from(n)
+    }
+    #[inline]
+    fn from_f64(x: f64) -> f32 {
+        x as f32
+    }
+    #[inline]
+    fn to_f64(self) -> f64 {
+        f64::from(self)
+    }
+    #[inline]
+    fn is_nan(self) -> bool {
+        f32::is_nan(self)
+    }
+    #[inline]
+    fn is_finite(self) -> bool {
+        f32::is_finite(self)
+    }
+    #[inline]
+    fn abs(self) -> f32 {
+        f32::abs(self)
+    }
+    #[inline]
+    fn exp(self) -> f32 {
+        exp(self)
+    }
+    #[inline]
+    fn ln(self) -> f32 {
+        libm::logf(self)
+    }
+    #[inline]
+    fn sqrt(self) -> f32 {
+        libm::sqrtf(self)
+    }
+    #[inline]
+    fn pow(self, y: f32) -> f32 {
+        libm::powf(self, y)
+    }
+    #[inline]
+    fn floor(self) -> f32 {
+        floor(self)
+    }
+    /// [`sin_turns`] a quarter turn later: f32 only, and about 5 KiB less
+    /// flash than `libm::cosf` (which works in f64).
+    #[inline]
+    fn cos_turns(self) -> f32 {
+        sin_turns(self + 0.25)
+    }
+}
+
+impl Real for f64 {
+    const BITS: u32 = 64;
+    const ZERO: f64 = 0.0;
+    const ONE: f64 = 1.0;
+    const HALF: f64 = 0.5;
+    const TWO: f64 = 2.0;
+    const TEN: f64 = 10.0;
+    const NAN: f64 = f64::NAN;
+    const INFINITY: f64 = f64::INFINITY;
+    const NEG_INFINITY: f64 = f64::NEG_INFINITY;
+    /// pyfuzzylite compares the samples exactly in f64; this allows the last
+    /// few bits of rounding where its arithmetic and ours are ordered
+    /// differently, far below any difference a sample's position makes.
+    const MAXIMUM_TOLERANCE: f64 = 1e-12;
+
+    #[inline]
+    fn from_u16(n: u16) -> f64 {
+        f64::from(n)
+    }
+    #[inline]
+    fn from_f64(x: f64) -> f64 {
+        x
+    }
+    #[inline]
+    fn to_f64(self) -> f64 {
+        self
+    }
+    #[inline]
+    fn is_nan(self) -> bool {
+        f64::is_nan(self)
+    }
+    #[inline]
+    fn is_finite(self) -> bool {
+        f64::is_finite(self)
+    }
+    #[inline]
+    fn abs(self) -> f64 {
+        f64::abs(self)
+    }
+    #[inline]
+    fn exp(self) -> f64 {
+        libm::exp(self)
+    }
+    #[inline]
+    fn ln(self) -> f64 {
+        libm::log(self)
+    }
+    #[inline]
+    fn sqrt(self) -> f64 {
+        libm::sqrt(self)
+    }
+    #[inline]
+    fn pow(self, y: f64) -> f64 {
+        libm::pow(self, y)
+    }
+    #[inline]
+    fn floor(self) -> f64 {
+        libm::floor(self)
+    }
+    /// libm's double-precision cosine of `2 pi turns`.
+    #[inline]
+    fn cos_turns(self) -> f64 {
+        libm::cos(core::f64::consts::TAU * self)
+    }
+}
 
 /// `sin(2 pi turns)`, in f32 arithmetic only.
 ///
@@ -49,43 +267,18 @@ pub(crate) fn exp(x: f32) -> f32 {
     libm::expf(x)
 }
 
-/// `cos(2 pi turns)`, as [`sin_turns`] a quarter turn later: f32 only, and
-/// about 5 KiB less flash than `libm::cosf` (which works in f64).
-#[inline]
-pub(crate) fn cos_turns(turns: f32) -> f32 {
-    sin_turns(turns + 0.25)
-}
-
-/// The natural logarithm (Tsukamoto's inverse sigmoid).
-#[inline]
-pub(crate) fn ln(x: f32) -> f32 {
-    libm::logf(x)
-}
-
-/// The square root (ellipse and arc terms, some hedges); NaN below 0.
-#[inline]
-pub(crate) fn sqrt(x: f32) -> f32 {
-    libm::sqrtf(x)
-}
-
 /// Largest integer not greater than `x`.
 #[inline]
 pub(crate) fn floor(x: f32) -> f32 {
     libm::floorf(x)
 }
 
-/// `x` raised to the power `y`.
-#[inline]
-pub(crate) fn pow(x: f32, y: f32) -> f32 {
-    libm::powf(x, y)
-}
-
 /// `core`'s `f32::min` returns the other operand when one is NaN; fuzzylite's
 /// norms (numpy's `minimum`) propagate NaN. This is numpy's `minimum`.
 #[inline]
-pub(crate) fn nan_min(a: f32, b: f32) -> f32 {
+pub(crate) fn nan_min<R: Real>(a: R, b: R) -> R {
     if a.is_nan() || b.is_nan() {
-        f32::NAN
+        R::NAN
     } else if a < b {
         a
     } else {
@@ -95,9 +288,9 @@ pub(crate) fn nan_min(a: f32, b: f32) -> f32 {
 
 /// NaN-propagating maximum, as numpy's `maximum`.
 #[inline]
-pub(crate) fn nan_max(a: f32, b: f32) -> f32 {
+pub(crate) fn nan_max<R: Real>(a: R, b: R) -> R {
     if a.is_nan() || b.is_nan() {
-        f32::NAN
+        R::NAN
     } else if a > b {
         a
     } else {
@@ -108,7 +301,7 @@ pub(crate) fn nan_max(a: f32, b: f32) -> f32 {
 /// numpy's `clip`: NaN stays NaN, and unlike `f32::clamp` it never panics
 /// (with `minimum > maximum` the result is `maximum`, as in numpy).
 #[inline]
-pub(crate) fn clip(x: f32, minimum: f32, maximum: f32) -> f32 {
+pub(crate) fn clip<R: Real>(x: R, minimum: R, maximum: R) -> R {
     let raised = if x < minimum { minimum } else { x };
     if raised > maximum { maximum } else { raised }
 }

@@ -5,7 +5,7 @@
 //! do, while a norm that compares first (drastic, nilpotent) gives what the
 //! comparison gives, e.g. `DrasticSum(NaN, 0.5) = 1`.
 
-use crate::math::{nan_max, nan_min};
+use crate::math::{Real, nan_max, nan_min};
 
 /// A triangular norm: how the degrees of two propositions combine under AND,
 /// and how a rule's degree shapes its consequent under Mamdani implication.
@@ -30,31 +30,31 @@ pub enum TNorm {
 
 impl TNorm {
     /// Combines two degrees.
-    pub fn compute(self, a: f32, b: f32) -> f32 {
+    pub fn compute<R: Real>(self, a: R, b: R) -> R {
         match self {
             TNorm::Minimum => nan_min(a, b),
             TNorm::AlgebraicProduct => a * b,
-            TNorm::BoundedDifference => nan_max(0.0, a + b - 1.0),
+            TNorm::BoundedDifference => nan_max(R::ZERO, a + b - R::ONE),
             TNorm::DrasticProduct => {
-                if nan_max(a, b) == 1.0 {
+                if nan_max(a, b) == R::ONE {
                     nan_min(a, b)
                 } else {
-                    0.0
+                    R::ZERO
                 }
             }
-            TNorm::EinsteinProduct => (a * b) / (2.0 - (a + b - a * b)),
+            TNorm::EinsteinProduct => (a * b) / (R::TWO - (a + b - a * b)),
             TNorm::HamacherProduct => {
-                if a + b != 0.0 {
+                if a + b != R::ZERO {
                     (a * b) / (a + b - a * b)
                 } else {
-                    0.0
+                    R::ZERO
                 }
             }
             TNorm::NilpotentMinimum => {
-                if a + b > 1.0 {
+                if a + b > R::ONE {
                     nan_min(a, b)
                 } else {
-                    0.0
+                    R::ZERO
                 }
             }
         }
@@ -88,34 +88,34 @@ pub enum SNorm {
 
 impl SNorm {
     /// Combines two degrees.
-    pub fn compute(self, a: f32, b: f32) -> f32 {
+    pub fn compute<R: Real>(self, a: R, b: R) -> R {
         match self {
             SNorm::Maximum => nan_max(a, b),
             SNorm::AlgebraicSum => a + b - (a * b),
-            SNorm::BoundedSum => nan_min(1.0, a + b),
+            SNorm::BoundedSum => nan_min(R::ONE, a + b),
             SNorm::DrasticSum => {
-                if nan_min(a, b) == 0.0 {
+                if nan_min(a, b) == R::ZERO {
                     nan_max(a, b)
                 } else {
-                    1.0
+                    R::ONE
                 }
             }
-            SNorm::EinsteinSum => (a + b) / (1.0 + a * b),
+            SNorm::EinsteinSum => (a + b) / (R::ONE + a * b),
             SNorm::HamacherSum => {
-                if a * b != 1.0 {
-                    (a + b - 2.0 * a * b) / (1.0 - a * b)
+                if a * b != R::ONE {
+                    (a + b - R::TWO * a * b) / (R::ONE - a * b)
                 } else {
-                    1.0
+                    R::ONE
                 }
             }
             SNorm::NilpotentMaximum => {
-                if a + b < 1.0 {
+                if a + b < R::ONE {
                     nan_max(a, b)
                 } else {
-                    1.0
+                    R::ONE
                 }
             }
-            SNorm::NormalizedSum => (a + b) / nan_max(1.0, a + b),
+            SNorm::NormalizedSum => (a + b) / nan_max(R::ONE, a + b),
             SNorm::UnboundedSum => a + b,
         }
     }

@@ -315,8 +315,13 @@ proptest! {
             Term::SigmoidDifference { left: a, rising: b, falling: c, right: d },
             Term::Discrete { points: span },
             Term::Linear { coefficients: span },
+            Term::Function { formula: 0 },
         ];
-        let context = fuzzy_nostd::term::Context { pool: &pool, inputs: &inputs };
+        let context = fuzzy_nostd::term::Context {
+            pool: &pool,
+            inputs: &inputs,
+            functions: fuzzy_nostd::term::NoFunctions,
+        };
         for term in terms {
             let _ = term.membership_in(x, &context);
             let _ = term.tsukamoto(x);

@@ -6,6 +6,7 @@
 //! checks every row: equal within `tolerance` of the float64 reference (this
 //! crate computes in f32), and NaN exactly where fuzzylite gives NaN.
 
+use fuzzy_nostd::Real;
 use fuzzy_nostd::engine::{
     Antecedent, Defuzzifier, Engine, Inference, InputVariable, Operators, OutputVariable, Rule,
     Weighting,
@@ -22,6 +23,8 @@ struct Row<'a> {
     kind: &'a str,
     args: Vec<&'a str>,
     expected: Vec<f32>,
+    /// The text after `=`.
+    rhs: &'a str,
 }
 
 fn rows(kind: &str) -> Vec<Row<'_>> {
@@ -36,6 +39,7 @@ fn rows(kind: &str) -> Vec<Row<'_>> {
                 kind,
                 args: words.collect(),
                 expected: rhs.split_whitespace().map(number).collect(),
+                rhs,
             })
         })
         .collect();
@@ -61,7 +65,7 @@ fn assert_close(row: &Row<'_>, got: f32, expected: f32, tolerance: f32) {
     );
 }
 
-fn term(kind: &str, p: &[f32]) -> Term {
+fn term<R: Real>(kind: &str, p: &[R]) -> Term<R> {
     match (kind, p) {
         ("Triangle", &[left, top, right]) => Term::Triangle { left, top, right },
         ("Trapezoid", &[a, b, c, d]) => Term::Trapezoid {
@@ -139,6 +143,32 @@ fn every_term_matches_fuzzylite() {
     }
     // 34 shapes, 23 points each, in the fixture.
     assert_eq!(rows.len(), 34 * 23);
+}
+
+/// In f64, fuzzylite's precision, each term is fuzzylite's to the last few
+/// bits (the fixture prints 17 significant digits): 1e-12, where f32 needs
+/// 2e-6.
+#[test]
+fn every_term_matches_fuzzylite_to_1e_12_in_f64() {
+    for row in &rows("term") {
+        let (kind, rest) = row.args.split_first().expect("term kind");
+        let at = rest.iter().position(|w| *w == "@").expect("`@ x`");
+        let wide = |w: &&str| w.parse::<f64>().expect("a number");
+        let params: Vec<f64> = rest[..at].iter().map(wide).collect();
+        let x = wide(&rest[at + 1]);
+        let got = term(kind, &params).membership(x);
+        let expected = wide(&row.rhs);
+        let ok = if expected.is_nan() {
+            got.is_nan()
+        } else {
+            (got - expected).abs() <= 1e-12 * (1.0 + expected.abs())
+        };
+        assert!(
+            ok,
+            "fixture line {} ({:?}): got {got}, fuzzylite says {expected}",
+            row.line, row.args
+        );
+    }
 }
 
 #[test]

@@ -58,9 +58,9 @@ pub use rule::{CONCLUSION_HEDGES, Conclusion, Rule};
 pub use variable::{Defuzzifier, InputVariable, OutputVariable, Weighting};
 
 use crate::Error;
-use crate::math::clip;
+use crate::math::{Real, clip};
 use crate::norm::{SNorm, TNorm};
-use crate::term::{Context, Span, Term};
+use crate::term::{Context, Functions, NoFunctions, Span, Term};
 
 /// The operators of a rule block; `None` is FLL's `none` (the block's rules
 /// may then not use the operator: [`Engine::add_rule`] refuses them).
@@ -96,27 +96,28 @@ pub struct RuleBlock {
 
 /// What the engine concluded for one output.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Inference {
+pub struct Inference<R = f32> {
     /// The defuzzified value (after previous-value lock, default and range lock).
-    pub value: f32,
+    pub value: R,
     /// How strongly the output's rules fired: their activation degrees
     /// combined with the output's aggregation (a plain sum when it has none);
     /// 0 when none fired.
-    pub activation: f32,
+    pub activation: R,
 }
 
-impl Inference {
+impl<R: Real> Inference<R> {
     /// An empty result, for initialising output buffers.
-    pub const NONE: Inference = Inference {
-        value: f32::NAN,
-        activation: 0.0,
+    pub const NONE: Inference<R> = Inference {
+        value: R::NAN,
+        activation: R::ZERO,
     };
 }
 
 /// A fuzzy inference engine with at most `IN` inputs, `OUT` outputs, `TERMS`
 /// terms per variable, `RULES` rules, `TOKENS` tokens per antecedent,
 /// `CONCLUSIONS` conclusions per rule, `BLOCKS` rule blocks and `POOL` values
-/// in the pool of [`Term::Discrete`] and [`Term::Linear`].
+/// in the pool of [`Term::Discrete`] and [`Term::Linear`], computing in `R`
+/// (`f32`, the robot's, unless named; `f64` on the host, see [`Real`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Engine<
     const IN: usize,
@@ -127,19 +128,20 @@ pub struct Engine<
     const CONCLUSIONS: usize = 1,
     const BLOCKS: usize = 1,
     const POOL: usize = 0,
+    R = f32,
 > {
-    inputs: Vec<InputVariable<TERMS>, IN>,
-    outputs: Vec<OutputVariable<TERMS>, OUT>,
-    rules: Vec<Rule<TOKENS, CONCLUSIONS>, RULES>,
+    inputs: Vec<InputVariable<TERMS, R>, IN>,
+    outputs: Vec<OutputVariable<TERMS, R>, OUT>,
+    rules: Vec<Rule<TOKENS, CONCLUSIONS, R>, RULES>,
     blocks: Vec<RuleBlock, BLOCKS>,
-    pool: Vec<f32, POOL>,
+    pool: Vec<R, POOL>,
 }
 
 /// The running state of one evaluation: per output, the activation so far
 /// and the aggregated degree of each term (`None`: no rule concluded on it).
-struct Activations<const OUT: usize, const TERMS: usize> {
-    activation: [f32; OUT],
-    groups: [[Option<f32>; TERMS]; OUT],
+struct Activations<const OUT: usize, const TERMS: usize, R> {
+    activation: [R; OUT],
+    groups: [[Option<R>; TERMS]; OUT],
 }
 
 impl<
@@ -151,7 +153,8 @@ impl<
     const CONCLUSIONS: usize,
     const BLOCKS: usize,
     const POOL: usize,
-> Engine<IN, OUT, TERMS, RULES, TOKENS, CONCLUSIONS, BLOCKS, POOL>
+    R: Real,
+> Engine<IN, OUT, TERMS, RULES, TOKENS, CONCLUSIONS, BLOCKS, POOL, R>
 {
     /// An empty engine whose first rule block has the given operators
     /// (with `BLOCKS = 0` it has no block, and refuses every rule).
@@ -192,7 +195,7 @@ impl<
 
     /// Appends values to the pool and returns their span, for a
     /// [`Term::Discrete`] (pairs `x y`) or a [`Term::Linear`] (coefficients).
-    pub fn add_pool_values(&mut self, values: &[f32]) -> Result<Span, Error> {
+    pub fn add_pool_values(&mut self, values: &[R]) -> Result<Span, Error> {
         let full = Error::CapacityExceeded {
             what: "values in the term pool",
             capacity: POOL,
@@ -205,14 +208,14 @@ impl<
 
     /// Adds an input variable and returns its index; refuses a pool term
     /// whose span is not in the pool.
-    pub fn add_input(&mut self, variable: InputVariable<TERMS>) -> Result<u8, Error> {
+    pub fn add_input(&mut self, variable: InputVariable<TERMS, R>) -> Result<u8, Error> {
         self.check_spans(&variable.terms)?;
         push_indexed(&mut self.inputs, variable, "input variables")
     }
 
     /// Adds an output variable and returns its index; refuses an integral
     /// defuzzifier without aggregation, and a pool term outside the pool.
-    pub fn add_output(&mut self, variable: OutputVariable<TERMS>) -> Result<u8, Error> {
+    pub fn add_output(&mut self, variable: OutputVariable<TERMS, R>) -> Result<u8, Error> {
         if variable.defuzzifier.resolution().is_some() && variable.aggregation.is_none() {
             return Err(Error::MissingAggregation {
                 output: self.outputs.len(),
@@ -227,7 +230,7 @@ impl<
     /// the block has the operators the rule needs (a conjunction for `AND`,
     /// a disjunction for `OR`, an implication for a conclusion on an output
     /// with an integral defuzzifier), and that it concludes something.
-    pub fn add_rule(&mut self, rule: Rule<TOKENS, CONCLUSIONS>) -> Result<(), Error> {
+    pub fn add_rule(&mut self, rule: Rule<TOKENS, CONCLUSIONS, R>) -> Result<(), Error> {
         let Some(block) = self.blocks.last() else {
             return Err(Error::CapacityExceeded {
                 what: "rule blocks",
@@ -290,17 +293,17 @@ impl<
     }
 
     /// The input variables.
-    pub fn inputs(&self) -> &[InputVariable<TERMS>] {
+    pub fn inputs(&self) -> &[InputVariable<TERMS, R>] {
         &self.inputs
     }
 
     /// The output variables.
-    pub fn outputs(&self) -> &[OutputVariable<TERMS>] {
+    pub fn outputs(&self) -> &[OutputVariable<TERMS, R>] {
         &self.outputs
     }
 
     /// The rules, all blocks in order.
-    pub fn rules(&self) -> &[Rule<TOKENS, CONCLUSIONS>] {
+    pub fn rules(&self) -> &[Rule<TOKENS, CONCLUSIONS, R>] {
         &self.rules
     }
 
@@ -310,7 +313,7 @@ impl<
     }
 
     /// The rules of block `index` (empty for a block that does not exist).
-    pub fn block_rules(&self, index: usize) -> &[Rule<TOKENS, CONCLUSIONS>] {
+    pub fn block_rules(&self, index: usize) -> &[Rule<TOKENS, CONCLUSIONS, R>] {
         let start = self
             .blocks
             .get(index)
@@ -330,7 +333,7 @@ impl<
     }
 
     /// The pool of [`Term::Discrete`] points and [`Term::Linear`] coefficients.
-    pub fn pool(&self) -> &[f32] {
+    pub fn pool(&self) -> &[R] {
         &self.pool
     }
 
@@ -339,12 +342,25 @@ impl<
     /// are the previous ones (read by outputs that lock the previous value;
     /// start from [`Inference::NONE`]), on return the new ones. The only
     /// error is a slice of the wrong length; every value, NaN and infinities
-    /// included, gives a defined result (see the module docs).
-    pub fn evaluate(&self, inputs: &[f32], outputs: &mut [Inference]) -> Result<(), Error> {
+    /// included, gives a defined result (see the module docs). A
+    /// [`Term::Function`] is NaN here (see [`Engine::evaluate_with`]).
+    pub fn evaluate(&self, inputs: &[R], outputs: &mut [Inference<R>]) -> Result<(), Error> {
+        self.evaluate_with(inputs, outputs, NoFunctions)
+    }
+
+    /// [`Engine::evaluate`] with `functions` evaluating the formulas of the
+    /// [`Term::Function`] terms, and told each output's value as soon as it
+    /// is set ([`Functions::defuzzified`]).
+    pub fn evaluate_with<F: Functions<R>>(
+        &self,
+        inputs: &[R],
+        outputs: &mut [Inference<R>],
+        functions: F,
+    ) -> Result<(), Error> {
         check_length("inputs", self.inputs.len(), inputs.len())?;
         check_length("outputs", self.outputs.len(), outputs.len())?;
 
-        let mut values = [0.0f32; IN];
+        let mut values = [R::ZERO; IN];
         for ((value, &given), variable) in values.iter_mut().zip(inputs).zip(&self.inputs) {
             *value = variable.value_of(given);
         }
@@ -352,15 +368,16 @@ impl<
         let context = Context {
             pool: &self.pool,
             inputs: values,
+            functions,
         };
 
         // The rules fire in order; each conclusion's degree is kept for the
         // integral defuzzifiers, and each output's activation and term
         // groups are updated as fuzzylite's fuzzy output would be.
-        let mut degrees = [[0.0f32; CONCLUSIONS]; RULES];
+        let mut degrees = [[R::ZERO; CONCLUSIONS]; RULES];
         let mut state = Activations {
-            activation: [0.0f32; OUT],
-            groups: [[None::<f32>; TERMS]; OUT],
+            activation: [R::ZERO; OUT],
+            groups: [[None::<R>; TERMS]; OUT],
         };
         for (block_index, block) in self.blocks.iter().enumerate() {
             let rules = self.block_rules(block_index);
@@ -396,14 +413,15 @@ impl<
             } else {
                 value
             };
-            let activation = state.activation.get(index).copied().unwrap_or(0.0);
+            let activation = state.activation.get(index).copied().unwrap_or(R::ZERO);
             *out = Inference { value, activation };
+            context.functions.defuzzified(index, value);
         }
         Ok(())
     }
 
     /// Records that `conclusion` activated its term with `degree`.
-    fn activate(&self, state: &mut Activations<OUT, TERMS>, conclusion: &Conclusion, degree: f32) {
+    fn activate(&self, state: &mut Activations<OUT, TERMS, R>, conclusion: &Conclusion, degree: R) {
         let output = usize::from(conclusion.output);
         let grouping = self
             .outputs
@@ -425,14 +443,14 @@ impl<
         }
     }
 
-    fn antecedent_degree(
+    fn antecedent_degree<F: Functions<R>>(
         &self,
         antecedent: &Antecedent<TOKENS>,
-        context: &Context<'_>,
-        state: &Activations<OUT, TERMS>,
+        context: &Context<'_, R, F>,
+        state: &Activations<OUT, TERMS, R>,
         operators: Operators,
-    ) -> f32 {
-        let mut stack = [0.0f32; TOKENS];
+    ) -> R {
+        let mut stack = [R::ZERO; TOKENS];
         let mut depth = 0usize;
         for token in antecedent.tokens() {
             let pushed = match *token {
@@ -441,16 +459,16 @@ impl<
                         .get(usize::from(input))
                         .and_then(|variable| variable.terms.get(usize::from(term)))
                         .zip(context.inputs.get(usize::from(input)))
-                        .map_or(f32::NAN, |(term, &x)| term.membership_in(x, context)),
+                        .map_or(R::NAN, |(term, &x)| term.membership_in(x, context)),
                 ),
                 Token::OutputIs { output, term } => Some(
                     state
                         .groups
                         .get(usize::from(output))
                         .and_then(|terms| terms.get(usize::from(term)))
-                        .map_or(0.0, |group| group.unwrap_or(0.0)),
+                        .map_or(R::ZERO, |group| group.unwrap_or(R::ZERO)),
                 ),
-                Token::Any { .. } => Some(1.0),
+                Token::Any { .. } => Some(R::ONE),
                 Token::Hedge(hedge) => {
                     if let Some(top) = depth.checked_sub(1).and_then(|i| stack.get_mut(i)) {
                         *top = hedge.apply(*top);
@@ -462,18 +480,14 @@ impl<
                     let Some([a, b]) = depth
                         .checked_sub(2)
                         .and_then(|i| stack.get_mut(i..depth))
-                        .and_then(|pair| <&mut [f32; 2]>::try_from(pair).ok())
+                        .and_then(|pair| <&mut [R; 2]>::try_from(pair).ok())
                     else {
-                        return f32::NAN;
+                        return R::NAN;
                     };
                     *a = if *token == Token::And {
-                        operators
-                            .conjunction
-                            .map_or(f32::NAN, |t| t.compute(*a, *b))
+                        operators.conjunction.map_or(R::NAN, |t| t.compute(*a, *b))
                     } else {
-                        operators
-                            .disjunction
-                            .map_or(f32::NAN, |s| s.compute(*a, *b))
+                        operators.disjunction.map_or(R::NAN, |s| s.compute(*a, *b))
                     };
                     depth -= 1;
                     None
@@ -487,22 +501,22 @@ impl<
             }
         }
         match depth {
-            1 => stack.first().copied().unwrap_or(f32::NAN),
-            _ => f32::NAN,
+            1 => stack.first().copied().unwrap_or(R::NAN),
+            _ => R::NAN,
         }
     }
 
     /// One output's raw result (before previous value, default and range lock).
-    fn defuzzify(
+    fn defuzzify<F: Functions<R>>(
         &self,
         index: usize,
-        variable: &OutputVariable<TERMS>,
-        degrees: &[[f32; CONCLUSIONS]; RULES],
-        state: &Activations<OUT, TERMS>,
-        context: &Context<'_>,
-    ) -> f32 {
+        variable: &OutputVariable<TERMS, R>,
+        degrees: &[[R; CONCLUSIONS]; RULES],
+        state: &Activations<OUT, TERMS, R>,
+        context: &Context<'_, R, F>,
+    ) -> R {
         let Some(groups) = state.groups.get(index) else {
-            return f32::NAN;
+            return R::NAN;
         };
         match variable.defuzzifier {
             Defuzzifier::WeightedAverage(weighting) | Defuzzifier::WeightedSum(weighting) => {
@@ -511,8 +525,8 @@ impl<
             }
             integral => {
                 let grouping = variable.aggregation.unwrap_or(SNorm::UnboundedSum);
-                let mu = |x: f32| {
-                    let mut y = 0.0f32;
+                let mu = |x: R| {
+                    let mut y = R::ZERO;
                     for (block_index, block) in self.blocks.iter().enumerate() {
                         let implication = block.operators.implication;
                         let rules = self.block_rules(block_index);
@@ -523,9 +537,9 @@ impl<
                                     continue;
                                 }
                                 let term = variable.terms.get(usize::from(conclusion.term));
-                                let mu = term.map_or(f32::NAN, |t| t.membership_in(x, context));
+                                let mu = term.map_or(R::NAN, |t| t.membership_in(x, context));
                                 let activated =
-                                    implication.map_or(f32::NAN, |t| t.compute(degree, mu));
+                                    implication.map_or(R::NAN, |t| t.compute(degree, mu));
                                 y = grouping.compute(y, activated);
                             }
                         }
@@ -537,7 +551,7 @@ impl<
         }
     }
 
-    fn check_spans(&self, terms: &[Term]) -> Result<(), Error> {
+    fn check_spans(&self, terms: &[Term<R>]) -> Result<(), Error> {
         for span in terms.iter().filter_map(Term::span) {
             if span.of(&self.pool).is_none() {
                 return Err(Error::UnknownReference {
@@ -553,11 +567,11 @@ impl<
 
 /// The degree with which a rule activates its term: fuzzylite's
 /// `Activated.degree`, which reads NaN and -inf as 0 and +inf as 1.
-fn activation_degree(degree: f32) -> f32 {
-    if degree.is_nan() || degree == f32::NEG_INFINITY {
-        0.0
-    } else if degree == f32::INFINITY {
-        1.0
+fn activation_degree<R: Real>(degree: R) -> R {
+    if degree.is_nan() || degree == R::NEG_INFINITY {
+        R::ZERO
+    } else if degree == R::INFINITY {
+        R::ONE
     } else {
         degree
     }

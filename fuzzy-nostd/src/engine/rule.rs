@@ -4,6 +4,7 @@ use heapless::Vec;
 
 use super::antecedent::{Antecedent, DEFAULT_ANTECEDENT_TOKENS};
 use crate::hedge::Hedge;
+use crate::math::Real;
 
 /// How many hedges one conclusion may carry (`then y is very high`).
 pub const CONCLUSION_HEDGES: usize = 2;
@@ -34,16 +35,16 @@ impl Conclusion {
 
 /// A rule with at most `C` conclusions, usually one.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Rule<const N: usize = DEFAULT_ANTECEDENT_TOKENS, const C: usize = 1> {
+pub struct Rule<const N: usize = DEFAULT_ANTECEDENT_TOKENS, const C: usize = 1, R = f32> {
     /// The condition.
     pub antecedent: Antecedent<N>,
     /// What the rule concludes, in order.
     pub conclusions: Vec<Conclusion, C>,
     /// Multiplies the antecedent's degree (fuzzylite's `with w`); usually 1.
-    pub weight: f32,
+    pub weight: R,
 }
 
-impl<const N: usize, const C: usize> Rule<N, C> {
+impl<const N: usize, const C: usize, R: Real> Rule<N, C, R> {
     /// `if antecedent then output is term`, with weight 1 (with `C = 0`,
     /// a rule without conclusion, which the engine refuses).
     pub fn new(antecedent: Antecedent<N>, output: u8, term: u8) -> Self {
@@ -52,7 +53,7 @@ impl<const N: usize, const C: usize> Rule<N, C> {
         Rule {
             antecedent,
             conclusions,
-            weight: 1.0,
+            weight: R::ONE,
         }
     }
 
@@ -69,12 +70,12 @@ impl<const N: usize, const C: usize> Rule<N, C> {
         Some(Rule {
             antecedent,
             conclusions: list,
-            weight: 1.0,
+            weight: R::ONE,
         })
     }
 
     /// The same rule with another weight.
-    pub fn with_weight(mut self, weight: f32) -> Self {
+    pub fn with_weight(mut self, weight: R) -> Self {
         self.weight = weight;
         self
     }

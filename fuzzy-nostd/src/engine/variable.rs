@@ -3,26 +3,26 @@
 use heapless::Vec;
 
 use crate::Error;
-use crate::math::clip;
+use crate::math::{Real, clip};
 use crate::norm::SNorm;
 use crate::term::Term;
 
 /// An input variable: a range and the terms that describe it.
 #[derive(Debug, Clone, PartialEq)]
-pub struct InputVariable<const T: usize> {
+pub struct InputVariable<const T: usize, R = f32> {
     /// Lower end of the range.
-    pub minimum: f32,
+    pub minimum: R,
     /// Upper end of the range.
-    pub maximum: f32,
+    pub maximum: R,
     /// Clip input values to the range before fuzzifying them.
     pub lock_range: bool,
     /// The terms, referred to by index in rules.
-    pub terms: Vec<Term, T>,
+    pub terms: Vec<Term<R>, T>,
 }
 
-impl<const T: usize> InputVariable<T> {
+impl<const T: usize, R: Real> InputVariable<T, R> {
     /// A variable over `[minimum, maximum]` without terms and without range lock.
-    pub const fn new(minimum: f32, maximum: f32) -> Self {
+    pub const fn new(minimum: R, maximum: R) -> Self {
         InputVariable {
             minimum,
             maximum,
@@ -32,13 +32,13 @@ impl<const T: usize> InputVariable<T> {
     }
 
     /// Adds a term and returns its index.
-    pub fn add_term(&mut self, term: Term) -> Result<u8, Error> {
+    pub fn add_term(&mut self, term: Term<R>) -> Result<u8, Error> {
         super::push_indexed(&mut self.terms, term, "terms of a variable")
     }
 
     /// The value the engine reads for the input value `given`: clipped to
     /// the range if the variable locks it (NaN stays NaN), else `given`.
-    pub fn value_of(&self, given: f32) -> f32 {
+    pub fn value_of(&self, given: R) -> R {
         if self.lock_range {
             clip(given, self.minimum, self.maximum)
         } else {
@@ -118,11 +118,11 @@ impl Defuzzifier {
 /// An output variable: a range, the terms rules conclude with, and how the
 /// result is formed.
 #[derive(Debug, Clone, PartialEq)]
-pub struct OutputVariable<const T: usize> {
+pub struct OutputVariable<const T: usize, R = f32> {
     /// Lower end of the range (integral defuzzifiers sample from here).
-    pub minimum: f32,
+    pub minimum: R,
     /// Upper end of the range (integral defuzzifiers sample to here).
-    pub maximum: f32,
+    pub maximum: R,
     /// Clip the result to the range.
     pub lock_range: bool,
     /// When the result is NaN, keep the value of the previous evaluation
@@ -130,26 +130,26 @@ pub struct OutputVariable<const T: usize> {
     pub lock_previous: bool,
     /// The value when the result is (still) NaN (no rule fired, or a NaN
     /// input); NaN keeps the NaN, as fuzzylite's default does.
-    pub default_value: f32,
+    pub default_value: R,
     /// How the result is formed.
     pub defuzzifier: Defuzzifier,
     /// How activated terms combine (required by the integral defuzzifiers;
     /// for the weighted ones `None` means a plain sum).
     pub aggregation: Option<SNorm>,
     /// The terms, referred to by index in rules.
-    pub terms: Vec<Term, T>,
+    pub terms: Vec<Term<R>, T>,
 }
 
-impl<const T: usize> OutputVariable<T> {
+impl<const T: usize, R: Real> OutputVariable<T, R> {
     /// An output over `[minimum, maximum]` with the given defuzzifier, no
     /// terms, NaN default, no aggregation, no range lock, no previous lock.
-    pub const fn new(minimum: f32, maximum: f32, defuzzifier: Defuzzifier) -> Self {
+    pub const fn new(minimum: R, maximum: R, defuzzifier: Defuzzifier) -> Self {
         OutputVariable {
             minimum,
             maximum,
             lock_range: false,
             lock_previous: false,
-            default_value: f32::NAN,
+            default_value: R::NAN,
             defuzzifier,
             aggregation: None,
             terms: Vec::new(),
@@ -157,7 +157,7 @@ impl<const T: usize> OutputVariable<T> {
     }
 
     /// Adds a term and returns its index.
-    pub fn add_term(&mut self, term: Term) -> Result<u8, Error> {
+    pub fn add_term(&mut self, term: Term<R>) -> Result<u8, Error> {
         super::push_indexed(&mut self.terms, term, "terms of a variable")
     }
 }
