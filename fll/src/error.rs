@@ -25,6 +25,16 @@ pub enum FllError {
         /// What is supported in its place.
         supported: String,
     },
+    /// Valid FLL that runs on the host but not on the robot (in `f32`): a
+    /// `Function` term.
+    NotOnRobot {
+        /// The line, from 1.
+        line: usize,
+        /// The construct (the term and its kind).
+        construct: String,
+        /// Why the robot cannot run it.
+        why: String,
+    },
     /// The engine refused what the line builds (a capacity, a reference, an
     /// operator the rule block lacks).
     Engine {
@@ -54,6 +64,14 @@ impl fmt::Display for FllError {
             } => write!(
                 f,
                 "line {line}: `{construct}` is not supported; supported: {supported}"
+            ),
+            FllError::NotOnRobot {
+                line,
+                construct,
+                why,
+            } => write!(
+                f,
+                "line {line}: {construct} cannot run on the robot (f32): {why}"
             ),
             FllError::Engine { line, source } => write!(f, "line {line}: {source}"),
             FllError::NotExpressible { what } => write!(f, "cannot be written as FLL: {what}"),

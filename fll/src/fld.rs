@@ -2,6 +2,8 @@
 //! whitespace-separated numbers per evaluation, inputs then outputs; and the
 //! check of an engine against such a table within fuzzylite's tolerance.
 
+use fuzzy_nostd::Real;
+
 use crate::{Evaluator, FllEngine, FllError};
 
 /// fuzzylite's tolerance when its tests compare against an FLD table:
@@ -9,7 +11,7 @@ use crate::{Evaluator, FllEngine, FllError};
 pub const TOLERANCE: f64 = 1e-3;
 
 /// The header line of an engine's FLD table: input names, then output names.
-pub fn header(engine: &FllEngine) -> String {
+pub fn header<R>(engine: &FllEngine<R>) -> String {
     let names = &engine.names;
     let all: Vec<&str> = names
         .inputs
@@ -21,14 +23,14 @@ pub fn header(engine: &FllEngine) -> String {
 }
 
 /// One FLD row: each value with nine decimals, `nan`, `inf` or `-inf`.
-pub fn row(values: &[f32]) -> String {
+pub fn row<R: Real>(values: &[R]) -> String {
     let words: Vec<String> = values
         .iter()
         .map(|&x| {
             if x.is_nan() {
                 "nan".to_owned()
-            } else if x.is_infinite() {
-                if x > 0.0 { "inf" } else { "-inf" }.to_owned()
+            } else if !x.is_finite() {
+                if x > R::ZERO { "inf" } else { "-inf" }.to_owned()
             } else {
                 format!("{x:.9}")
             }
@@ -89,7 +91,9 @@ pub struct Conformance {
 
 /// Evaluates `engine` on every row of the FLD table `fld` (in order, so
 /// that previous values carry over as in fuzzylite) and compares.
-pub fn check(engine: &FllEngine, fld: &str) -> Result<Conformance, FllError> {
+/// In `f64`, fuzzylite's precision (compiled here, optimised, whoever calls
+/// it; [`crate::compare`] holds the `f32` side).
+pub fn check(engine: &FllEngine<f64>, fld: &str) -> Result<Conformance, FllError> {
     let inputs = engine.engine.inputs().len();
     let outputs = engine.engine.outputs().len();
     let mut evaluator = Evaluator::new(engine);
@@ -116,21 +120,21 @@ pub fn check(engine: &FllEngine, fld: &str) -> Result<Conformance, FllError> {
                 values.len()
             )));
         }
-        let given: Vec<f32> = values[..inputs].iter().map(|&x| x as f32).collect();
-        let got = evaluator.evaluate(&given)?;
+        let given = &values[..inputs];
+        let got = evaluator.evaluate(given)?;
         report.rows += 1;
         let mismatch = got
             .iter()
             .zip(&values[inputs..])
             .zip(&engine.names.outputs)
-            .find(|((g, e), _)| !close(f64::from(**g), **e));
+            .find(|((g, e), _)| !close(**g, **e));
         match mismatch {
             None => report.passed += 1,
             Some(((&got, &expected), output)) => {
                 report.first_mismatch.get_or_insert(Mismatch {
                     line: index + 1,
                     output: output.name.clone(),
-                    got: f64::from(got),
+                    got,
                     expected,
                 });
             }

@@ -6,10 +6,18 @@
 //! fuzzy-nostd engine ([`read`]), prints an engine back as FLL ([`write`]),
 //! and evaluates it over rows of inputs as fuzzylite does ([`Evaluator`]).
 //!
+//! An engine computes in `f64` unless asked otherwise: fuzzylite's
+//! precision, so that the host gives fuzzylite's numbers. [`read_as`] with
+//! `f32` builds what the robot would compute for the same controller, and
+//! [`compare`] evaluates both and names the cause of each row where they
+//! part. `Function` terms (formulas, [`formula`]) are evaluated on the host
+//! with the `exmex` crate; in `f32` they are refused with the term's line and
+//! why ([`FllError::NotOnRobot`]).
+//!
 //! What fuzzy-nostd does not implement is refused with the line, the
 //! construct and what is supported instead ([`FllError::Unsupported`]):
-//! `Function` terms, term heights other than 1, activation methods other than
-//! `General`, disabled variables or blocks. Nothing is approximated.
+//! term heights other than 1, activation methods other than `General`,
+//! disabled variables or blocks. Nothing is approximated.
 //!
 //! ```
 //! let fll = "\
@@ -41,8 +49,10 @@
 
 #![forbid(unsafe_code)]
 
+pub mod compare;
 mod error;
 pub mod fld;
+pub mod formula;
 mod model;
 mod reader;
 mod rule_text;
@@ -54,6 +64,6 @@ pub use model::{
     BlockNames, CONCLUSIONS, Evaluator, FllEngine, HostEngine, HostRule, Names, TOKENS,
     VariableNames,
 };
-pub use reader::read;
+pub use reader::{read, read_as};
 pub use vocabulary::number;
 pub use writer::write;

@@ -1,15 +1,18 @@
 //! An engine read from FLL: the fuzzy-nostd engine and the names FLL gives
 //! its parts, which the engine itself (indices only) does not keep.
 
+use fuzzy_nostd::Real;
 use fuzzy_nostd::engine::{Engine, Inference, Rule};
 
 use crate::FllError;
+use crate::formula::{Bindings, Formula};
 
 /// The capacity of an FLL engine: 16 inputs, 16 outputs, 64 terms per
 /// variable, 256 rules in 8 blocks, 8192 pool values; fuzzylite's example
 /// suite needs at most 7 inputs, 4 outputs, 49 terms, 49 rules and 202
-/// values for one discrete term. Boxed, as it is large.
-pub type HostEngine = Engine<16, 16, 64, 256, TOKENS, CONCLUSIONS, 8, 8192>;
+/// values for one discrete term. Boxed, as it is large. In `f64` unless
+/// named: fuzzylite's precision (`f32` is the robot's).
+pub type HostEngine<R = f64> = Engine<16, 16, 64, 256, TOKENS, CONCLUSIONS, 8, 8192, R>;
 
 /// Tokens per antecedent of a [`HostEngine`] rule.
 pub const TOKENS: usize = 64;
@@ -18,7 +21,7 @@ pub const TOKENS: usize = 64;
 pub const CONCLUSIONS: usize = 8;
 
 /// A rule of a [`HostEngine`].
-pub type HostRule = Rule<TOKENS, CONCLUSIONS>;
+pub type HostRule<R = f64> = Rule<TOKENS, CONCLUSIONS, R>;
 
 /// The names and descriptions of one variable and its terms.
 #[derive(Debug, Clone, PartialEq, Eq, Default)]
@@ -56,38 +59,47 @@ pub struct Names {
 }
 
 /// A fuzzy-nostd engine with its FLL names: what [`crate::read`] builds and
-/// [`crate::write`] prints.
+/// [`crate::write`] prints, in `f64` (fuzzylite's precision) unless named.
 #[derive(Debug, Clone, PartialEq)]
-pub struct FllEngine {
+pub struct FllEngine<R = f64> {
     /// The engine.
-    pub engine: Box<HostEngine>,
+    pub engine: Box<HostEngine<R>>,
     /// The names of its parts.
     pub names: Names,
+    /// The formulas of its `Function` terms, by
+    /// [`Term::Function`](fuzzy_nostd::term::Term::Function) index (none in
+    /// an `f32` engine: the robot has no formulas).
+    pub formulas: Vec<Formula>,
 }
 
 /// Evaluates an FLL engine row after row, carrying the previous outputs from
 /// one row to the next (for outputs with `lock-previous: true`), as
 /// fuzzylite does over a data set.
 #[derive(Debug, Clone)]
-pub struct Evaluator<'a> {
-    engine: &'a HostEngine,
-    outputs: Vec<Inference>,
+pub struct Evaluator<'a, R = f64> {
+    engine: &'a FllEngine<R>,
+    outputs: Vec<Inference<R>>,
 }
 
-impl<'a> Evaluator<'a> {
+impl<'a, R: Real> Evaluator<'a, R> {
     /// An evaluator at the start of a data set (previous outputs NaN).
-    pub fn new(engine: &'a FllEngine) -> Self {
+    pub fn new(engine: &'a FllEngine<R>) -> Self {
         Evaluator {
-            engine: &engine.engine,
+            engine,
             outputs: vec![Inference::NONE; engine.engine.outputs().len()],
         }
     }
 
     /// The output values for one row of input values.
-    pub fn evaluate(&mut self, inputs: &[f32]) -> Result<Vec<f32>, FllError> {
-        self.engine
-            .evaluate(inputs, &mut self.outputs)
-            .map_err(FllError::Evaluate)?;
+    pub fn evaluate(&mut self, inputs: &[R]) -> Result<Vec<R>, FllError> {
+        let engine = &self.engine.engine;
+        if self.engine.formulas.is_empty() {
+            engine.evaluate(inputs, &mut self.outputs)
+        } else {
+            let bindings = Bindings::new(&self.engine.formulas, &self.outputs);
+            engine.evaluate_with(inputs, &mut self.outputs, &bindings)
+        }
+        .map_err(FllError::Evaluate)?;
         Ok(self.outputs.iter().map(|o| o.value).collect())
     }
 }

@@ -6,9 +6,11 @@
 //! rule blocks (each in file order), so that rules and `Linear` terms may
 //! refer to any variable.
 
+use fuzzy_nostd::Real;
 use fuzzy_nostd::engine::{Defuzzifier, InputVariable, Operators, OutputVariable, Weighting};
 use fuzzy_nostd::term::Term;
 
+use crate::formula::Formula;
 use crate::model::{BlockNames, FllEngine, HostEngine, Names, VariableNames};
 use crate::vocabulary::{self as words, DEFAULT_RESOLUTION, parse_number};
 use crate::{FllError, rule_text};
@@ -29,12 +31,40 @@ struct Section<'a> {
 
 const SECTIONS: [&str; 4] = ["Engine", "InputVariable", "OutputVariable", "RuleBlock"];
 
-/// Reads an engine from FLL text.
-pub fn read(text: &str) -> Result<FllEngine, FllError> {
+/// Reads an engine from FLL text, in `f64`: fuzzylite's precision, what
+/// the host's FLL tools compute in.
+pub fn read(text: &str) -> Result<FllEngine<f64>, FllError> {
+    read_as::<f64>(text)
+}
+
+/// Reads an engine from FLL text, computing in `R`: `f32` is what the robot
+/// would compute for the same controller, and refuses `Function` terms
+/// ([`FllError::NotOnRobot`]): the robot's engine has no formula evaluator.
+pub fn read_as<R: Real>(text: &str) -> Result<FllEngine<R>, FllError> {
     let sections = sections(text)?;
-    let mut engine = Box::new(HostEngine::without_blocks());
+    let mut engine = Box::new(HostEngine::<R>::without_blocks());
     let mut names = Names::default();
+    let mut formulas = Vec::new();
     let of = |kind: &'static str| sections.iter().filter(move |s| s.header.key == kind);
+    // Every variable's name, for formulas that name variables read later.
+    let variable_names = |kind| {
+        of(kind)
+            .map(|s| VariableNames {
+                name: s.header.value.to_owned(),
+                ..VariableNames::default()
+            })
+            .collect()
+    };
+    let all = Names {
+        inputs: variable_names("InputVariable"),
+        outputs: variable_names("OutputVariable"),
+        ..Names::default()
+    };
+    let mut terms = Terms {
+        engine: &mut engine,
+        formulas: &mut formulas,
+        names: &all,
+    };
 
     for section in of("Engine") {
         names.engine = section.header.value.to_owned();
@@ -45,15 +75,20 @@ pub fn read(text: &str) -> Result<FllEngine, FllError> {
             }
         }
     }
-    let input_count = of("InputVariable").count();
     for section in of("InputVariable") {
-        let (variable, variable_names) = input(section, &mut engine, input_count)?;
-        engine.add_input(variable).map_err(at(section.header))?;
+        let (variable, variable_names) = input(section, &mut terms)?;
+        terms
+            .engine
+            .add_input(variable)
+            .map_err(at(section.header))?;
         names.inputs.push(variable_names);
     }
     for section in of("OutputVariable") {
-        let (variable, variable_names) = output(section, &mut engine, input_count)?;
-        engine.add_output(variable).map_err(at(section.header))?;
+        let (variable, variable_names) = output(section, &mut terms)?;
+        terms
+            .engine
+            .add_output(variable)
+            .map_err(at(section.header))?;
         names.outputs.push(variable_names);
     }
     for section in of("RuleBlock") {
@@ -65,7 +100,19 @@ pub fn read(text: &str) -> Result<FllEngine, FllError> {
             engine.add_rule(rule).map_err(at(line))?;
         }
     }
-    Ok(FllEngine { engine, names })
+    Ok(FllEngine {
+        engine,
+        names,
+        formulas,
+    })
+}
+
+/// What a `term:` line adds to besides its variable: the engine's pool, the
+/// formulas; and every variable's name (for `Linear` and `Function`).
+struct Terms<'a, R> {
+    engine: &'a mut HostEngine<R>,
+    formulas: &'a mut Vec<Formula>,
+    names: &'a Names,
 }
 
 /// Splits the text into sections of `key: value` lines.
@@ -110,16 +157,15 @@ fn sections(text: &str) -> Result<Vec<Section<'_>>, FllError> {
 }
 
 /// The input variable of a section and its names.
-fn input(
+fn input<R: Real>(
     section: &Section<'_>,
-    engine: &mut HostEngine,
-    input_count: usize,
-) -> Result<(InputVariable<64>, VariableNames), FllError> {
+    terms: &mut Terms<'_, R>,
+) -> Result<(InputVariable<64, R>, VariableNames), FllError> {
     let mut names = VariableNames {
         name: section.header.value.to_owned(),
         ..VariableNames::default()
     };
-    let mut variable = InputVariable::new(f32::NEG_INFINITY, f32::INFINITY);
+    let mut variable = InputVariable::new(R::NEG_INFINITY, R::INFINITY);
     for line in &section.lines {
         match line.key {
             "description" => names.description = Some(line.value.to_owned()),
@@ -127,7 +173,7 @@ fn input(
             "range" => (variable.minimum, variable.maximum) = range(line)?,
             "lock-range" => variable.lock_range = boolean(line)?,
             "term" => {
-                let (name, term) = term(line, engine, input_count)?;
+                let (name, term) = term(line, terms)?;
                 variable.add_term(term).map_err(at(*line))?;
                 names.terms.push(name);
             }
@@ -144,18 +190,17 @@ fn input(
 }
 
 /// The output variable of a section and its names.
-fn output(
+fn output<R: Real>(
     section: &Section<'_>,
-    engine: &mut HostEngine,
-    input_count: usize,
-) -> Result<(OutputVariable<64>, VariableNames), FllError> {
+    terms: &mut Terms<'_, R>,
+) -> Result<(OutputVariable<64, R>, VariableNames), FllError> {
     let mut names = VariableNames {
         name: section.header.value.to_owned(),
         ..VariableNames::default()
     };
     let mut variable = OutputVariable::new(
-        f32::NEG_INFINITY,
-        f32::INFINITY,
+        R::NEG_INFINITY,
+        R::INFINITY,
         Defuzzifier::WeightedAverage(Weighting::Automatic),
     );
     let mut has_defuzzifier = false;
@@ -180,7 +225,7 @@ fn output(
                 has_defuzzifier = true;
             }
             "term" => {
-                let (name, term) = term(line, engine, input_count)?;
+                let (name, term) = term(line, terms)?;
                 variable.add_term(term).map_err(at(*line))?;
                 names.terms.push(name);
             }
@@ -276,11 +321,7 @@ fn block<'a>(section: &Section<'a>) -> Result<(Operators, BlockNames, Vec<Line<'
 
 /// `term: NAME KIND PARAMETERS...`: the term's name and the term, its pool
 /// values (if any) appended to the engine's pool.
-fn term(
-    line: &Line<'_>,
-    engine: &mut HostEngine,
-    input_count: usize,
-) -> Result<(String, Term), FllError> {
+fn term<R: Real>(line: &Line<'_>, terms: &mut Terms<'_, R>) -> Result<(String, Term<R>), FllError> {
     let mut parts = line.value.split_whitespace();
     let (Some(name), Some(kind)) = (parts.next(), parts.next()) else {
         return Err(FllError::Syntax {
@@ -292,16 +333,20 @@ fn term(
         });
     };
     let parameters: Vec<&str> = parts.collect();
+    if kind == words::FUNCTION {
+        return function(line, name, terms);
+    }
     let known =
         words::POOL_TERMS.contains(&kind) || words::find(words::FIXED_TERMS, kind).is_some();
     if !known {
-        // `Function` (a formula) above all: fuzzy-nostd has no expression evaluator.
         return Err(unsupported(line, kind, words::term_kinds()));
     }
+    let input_count = terms.names.inputs.len();
+    let engine = &mut *terms.engine;
     let mut values = parameters
         .iter()
         .map(|w| number(line, w))
-        .collect::<Result<Vec<f32>, _>>()?;
+        .collect::<Result<Vec<R>, _>>()?;
     let parameter_error = |expected: String| FllError::Syntax {
         line: line.number,
         message: format!(
@@ -344,10 +389,50 @@ fn term(
     Ok((name.to_owned(), term))
 }
 
+/// `term: NAME Function FORMULA`: refused in `f32` (the robot's precision),
+/// else the formula parsed and kept in the engine's formulas.
+fn function<R: Real>(
+    line: &Line<'_>,
+    name: &str,
+    terms: &mut Terms<'_, R>,
+) -> Result<(String, Term<R>), FllError> {
+    if R::BITS == 32 {
+        return Err(FllError::NotOnRobot {
+            line: line.number,
+            construct: format!("term `{name}` (Function)"),
+            why: "a formula needs an expression parser and an allocator, which the robot's \
+                  no_std engine does not have; it runs on the host, in f64"
+                .into(),
+        });
+    }
+    let text = line
+        .value
+        .trim_start()
+        .strip_prefix(name)
+        .map(str::trim_start)
+        .and_then(|rest| rest.strip_prefix(words::FUNCTION))
+        .map(str::trim)
+        .unwrap_or("");
+    if text.is_empty() {
+        return Err(FllError::Syntax {
+            line: line.number,
+            message: format!("term `{name}`: Function takes a formula"),
+        });
+    }
+    let formula = u16::try_from(terms.formulas.len()).map_err(|_| FllError::Syntax {
+        line: line.number,
+        message: "more Function terms than an engine holds (65536)".into(),
+    })?;
+    terms
+        .formulas
+        .push(Formula::parse(text, terms.names, line.number)?);
+    Ok((name.to_owned(), Term::Function { formula }))
+}
+
 /// Removes a trailing height, which must be 1 (fuzzy-nostd has no heights).
-fn strip_height(line: &Line<'_>, values: &mut Vec<f32>) -> Result<(), FllError> {
+fn strip_height<R: Real>(line: &Line<'_>, values: &mut Vec<R>) -> Result<(), FllError> {
     match values.pop() {
-        Some(1.0) => Ok(()),
+        Some(height) if height == R::ONE => Ok(()),
         Some(height) => Err(unsupported(
             line,
             &format!("term height {height}"),
@@ -421,7 +506,7 @@ fn boolean(line: &Line<'_>) -> Result<bool, FllError> {
     }
 }
 
-fn range(line: &Line<'_>) -> Result<(f32, f32), FllError> {
+fn range<R: Real>(line: &Line<'_>) -> Result<(R, R), FllError> {
     let parts: Vec<&str> = line.value.split_whitespace().collect();
     match parts[..] {
         [minimum, maximum] => Ok((number(line, minimum)?, number(line, maximum)?)),
@@ -432,7 +517,7 @@ fn range(line: &Line<'_>) -> Result<(f32, f32), FllError> {
     }
 }
 
-fn number(line: &Line<'_>, word: &str) -> Result<f32, FllError> {
+fn number<R: Real>(line: &Line<'_>, word: &str) -> Result<R, FllError> {
     parse_number(word).ok_or_else(|| FllError::Syntax {
         line: line.number,
         message: format!("`{word}` is not a number"),

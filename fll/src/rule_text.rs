@@ -6,6 +6,7 @@
 //! both left-associative, with parentheses; as fuzzylite's
 //! `Function.infix_to_postfix` reads it.
 
+use fuzzy_nostd::Real;
 use fuzzy_nostd::engine::{Antecedent, CONCLUSION_HEDGES, Conclusion, Rule, Token};
 use fuzzy_nostd::hedge::Hedge;
 
@@ -14,7 +15,7 @@ use crate::model::{CONCLUSIONS, HostRule, Names, TOKENS, VariableNames};
 use crate::vocabulary::number;
 
 /// Reads the text of a rule (without the `rule:` key) on line `line`.
-pub fn parse(text: &str, names: &Names, line: usize) -> Result<HostRule, FllError> {
+pub fn parse<R: Real>(text: &str, names: &Names, line: usize) -> Result<HostRule<R>, FllError> {
     let syntax = |message: String| FllError::Syntax { line, message };
     let spaced = text.replace('(', " ( ").replace(')', " ) ");
     let words: Vec<&str> = spaced.split_whitespace().collect();
@@ -32,7 +33,7 @@ pub fn parse(text: &str, names: &Names, line: usize) -> Result<HostRule, FllErro
     let antecedent_words = &words[1..then];
     let consequent_words = &words[then + 1..with.unwrap_or(words.len())];
     let weight = match with {
-        None => 1.0,
+        None => R::ONE,
         Some(w) => match &words[w + 1..] {
             [weight] => crate::vocabulary::parse_number(weight)
                 .ok_or_else(|| syntax(format!("the weight `{weight}` is not a number")))?,
@@ -287,7 +288,7 @@ impl Printed {
 }
 
 /// Prints a rule as FLL (without the `rule:` key).
-pub fn print(rule: &HostRule, names: &Names) -> Result<String, FllError> {
+pub fn print<R: Real>(rule: &HostRule<R>, names: &Names) -> Result<String, FllError> {
     let missing = |what: &str| FllError::NotExpressible {
         what: format!("a rule refers to a {what} that has no name"),
     };
@@ -385,7 +386,7 @@ pub fn print(rule: &HostRule, names: &Names) -> Result<String, FllError> {
         consequent.push(words.join(" "));
     }
     let mut text = format!("if {antecedent} then {}", consequent.join(" and "));
-    if rule.weight != 1.0 {
+    if rule.weight != R::ONE {
         text.push_str(&format!(" with {}", number(rule.weight)));
     }
     Ok(text)

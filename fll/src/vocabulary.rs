@@ -1,6 +1,7 @@
 //! FLL's words for fuzzy-nostd's norms, defuzzifiers and terms, in one place
 //! for the reader and the writer.
 
+use fuzzy_nostd::Real;
 use fuzzy_nostd::engine::{Defuzzifier, Weighting};
 use fuzzy_nostd::norm::{SNorm, TNorm};
 use fuzzy_nostd::term::{Span, Term};
@@ -100,6 +101,9 @@ pub const FIXED_TERMS: &[(&str, usize)] = &[
 /// The term kinds whose values live in the engine's pool.
 pub const POOL_TERMS: &[&str] = &["Discrete", "Linear"];
 
+/// The term kind of a formula (host only, see [`crate::formula`]).
+pub const FUNCTION: &str = "Function";
+
 /// The name of `value` in a `(name, value)` table.
 pub fn name_of<T: PartialEq + Copy>(table: &[(&'static str, T)], value: T) -> Option<&'static str> {
     table.iter().find(|(_, v)| *v == value).map(|(n, _)| *n)
@@ -119,13 +123,14 @@ pub fn names<T>(table: &[(&str, T)]) -> String {
 pub fn term_kinds() -> String {
     let mut all: Vec<&str> = FIXED_TERMS.iter().map(|(n, _)| *n).collect();
     all.extend(POOL_TERMS);
+    all.push(FUNCTION);
     all.sort_unstable();
     all.join(", ")
 }
 
 /// The fixed-parameter term `kind` with parameters `p` (their count checked
 /// against [`FIXED_TERMS`] by the caller).
-pub fn fixed_term(kind: &str, p: &[f32]) -> Option<Term> {
+pub fn fixed_term<R: Real>(kind: &str, p: &[R]) -> Option<Term<R>> {
     Some(match (kind, p) {
         ("Arc", &[start, end]) => Term::Arc { start, end },
         ("Bell", &[center, width, slope]) => Term::Bell {
@@ -187,15 +192,17 @@ pub fn fixed_term(kind: &str, p: &[f32]) -> Option<Term> {
 
 /// What the writer prints for a term: its kind and its parameters, or for a
 /// pool term its kind and its span of the pool.
-pub enum TermParts {
+pub enum TermParts<R> {
     /// A fixed-parameter term.
-    Fixed(&'static str, Vec<f32>),
+    Fixed(&'static str, Vec<R>),
     /// A pool term.
     Pool(&'static str, Span),
+    /// A `Function` term: its index among the engine's formulas.
+    Function(u16),
 }
 
 /// A term's FLL kind and parameters; `None` for a kind FLL has no word for.
-pub fn term_parts(term: &Term) -> Option<TermParts> {
+pub fn term_parts<R: Real>(term: &Term<R>) -> Option<TermParts<R>> {
     use TermParts::{Fixed, Pool};
     Some(match *term {
         Term::Arc { start, end } => Fixed("Arc", vec![start, end]),
@@ -261,19 +268,20 @@ pub fn term_parts(term: &Term) -> Option<TermParts> {
         Term::ZShape { start, end } => Fixed("ZShape", vec![start, end]),
         Term::Discrete { points } => Pool("Discrete", points),
         Term::Linear { coefficients } => Pool("Linear", coefficients),
+        Term::Function { formula } => TermParts::Function(formula),
         _ => return None,
     })
 }
 
 /// A number as FLL writes it: `nan`, `inf`, `-inf`, or the shortest decimal
-/// that reads back as the same `f32`, with at least three decimals as
-/// fuzzylite prints them (`0.500`).
-pub fn number(x: f32) -> String {
+/// that reads back as the same value (`f32` or `f64`), with at least three
+/// decimals as fuzzylite prints them (`0.500`).
+pub fn number<R: Real>(x: R) -> String {
     if x.is_nan() {
         return "nan".to_owned();
     }
-    if x.is_infinite() {
-        return if x > 0.0 { "inf" } else { "-inf" }.to_owned();
+    if !x.is_finite() {
+        return if x > R::ZERO { "inf" } else { "-inf" }.to_owned();
     }
     let shortest = format!("{x}");
     if shortest.contains('e') {
@@ -288,11 +296,11 @@ pub fn number(x: f32) -> String {
 }
 
 /// Reads an FLL number (`nan`, `inf`, `-inf` included).
-pub fn parse_number(word: &str) -> Option<f32> {
+pub fn parse_number<R: Real>(word: &str) -> Option<R> {
     match word {
-        "nan" | "NaN" => Some(f32::NAN),
-        "inf" | "+inf" => Some(f32::INFINITY),
-        "-inf" => Some(f32::NEG_INFINITY),
-        _ => word.parse().ok().filter(|x: &f32| !x.is_nan()),
+        "nan" | "NaN" => Some(R::NAN),
+        "inf" | "+inf" => Some(R::INFINITY),
+        "-inf" => Some(R::NEG_INFINITY),
+        _ => word.parse().ok().filter(|x: &R| !x.is_nan()),
     }
 }

@@ -2,6 +2,7 @@
 
 use std::fmt::Write as _;
 
+use fuzzy_nostd::Real;
 use fuzzy_nostd::engine::{Defuzzifier, Weighting};
 use fuzzy_nostd::term::Term;
 
@@ -11,7 +12,7 @@ use crate::{FllError, rule_text};
 
 /// Prints an engine as FLL; [`crate::read`] reads it back to an engine with
 /// the same outputs bit for bit (numbers are written exactly).
-pub fn write(fll: &FllEngine) -> Result<String, FllError> {
+pub fn write<R: Real>(fll: &FllEngine<R>) -> Result<String, FllError> {
     let engine = &fll.engine;
     let names = &fll.names;
     let mut out = String::new();
@@ -20,7 +21,7 @@ pub fn write(fll: &FllEngine) -> Result<String, FllError> {
     for (variable, variable_names) in engine.inputs().iter().zip(&names.inputs) {
         let bounds = (variable.minimum, variable.maximum, variable.lock_range);
         variable_header(&mut out, "InputVariable", variable_names, bounds);
-        terms(&mut out, &variable.terms, variable_names, engine.pool())?;
+        terms(&mut out, &variable.terms, variable_names, fll)?;
     }
     for (variable, variable_names) in engine.outputs().iter().zip(&names.outputs) {
         let bounds = (variable.minimum, variable.maximum, variable.lock_range);
@@ -47,7 +48,7 @@ pub fn write(fll: &FllEngine) -> Result<String, FllError> {
             "lock-previous",
             &variable.lock_previous.to_string(),
         );
-        terms(&mut out, &variable.terms, variable_names, engine.pool())?;
+        terms(&mut out, &variable.terms, variable_names, fll)?;
     }
     for (index, block) in engine.blocks().iter().enumerate() {
         let block_names = names.blocks.get(index);
@@ -90,11 +91,11 @@ pub fn write(fll: &FllEngine) -> Result<String, FllError> {
 
 /// A variable's first lines: its kind and name, description, `enabled`,
 /// `range` and `lock-range` (`bounds` = minimum, maximum, lock-range).
-fn variable_header(
+fn variable_header<R: Real>(
     out: &mut String,
     kind: &str,
     names: &VariableNames,
-    (minimum, maximum, lock_range): (f32, f32, bool),
+    (minimum, maximum, lock_range): (R, R, bool),
 ) {
     line(out, 0, kind, &names.name);
     description(out, names.description.as_deref());
@@ -118,7 +119,7 @@ fn description(out: &mut String, description: Option<&str>) {
     }
 }
 
-fn range(minimum: f32, maximum: f32) -> String {
+fn range<R: Real>(minimum: R, maximum: R) -> String {
     format!("{} {}", number(minimum), number(maximum))
 }
 
@@ -161,12 +162,14 @@ fn defuzzifier(defuzzifier: Defuzzifier) -> Result<String, FllError> {
     })
 }
 
-fn terms(
+/// A variable's `term:` lines; pool terms and formulas are read from `fll`.
+fn terms<R: Real>(
     out: &mut String,
-    terms: &[Term],
+    terms: &[Term<R>],
     names: &VariableNames,
-    pool: &[f32],
+    fll: &FllEngine<R>,
 ) -> Result<(), FllError> {
+    let (pool, formulas) = (fll.engine.pool(), &fll.formulas);
     for (index, term) in terms.iter().enumerate() {
         let name = names
             .terms
@@ -174,13 +177,26 @@ fn terms(
             .ok_or_else(|| FllError::NotExpressible {
                 what: format!("term {index} of `{}` has no name", names.name),
             })?;
-        let (kind, values): (&str, Vec<f32>) = match words::term_parts(term) {
+        let (kind, values): (&str, Vec<R>) = match words::term_parts(term) {
             Some(TermParts::Fixed(kind, values)) => (kind, values),
             Some(TermParts::Pool(kind, span)) => {
                 let values = span.of(pool).ok_or_else(|| FllError::NotExpressible {
                     what: format!("term `{name}` refers outside the pool"),
                 })?;
                 (kind, values.to_vec())
+            }
+            Some(TermParts::Function(index)) => {
+                let formula =
+                    formulas
+                        .get(usize::from(index))
+                        .ok_or_else(|| FllError::NotExpressible {
+                            what: format!(
+                                "term `{name}` refers to formula {index}, which is missing"
+                            ),
+                        })?;
+                let text = format!("{name} {} {}", words::FUNCTION, formula.text());
+                line(out, 2, "term", &text);
+                continue;
             }
             None => {
                 return Err(FllError::NotExpressible {

@@ -1,7 +1,9 @@
 //! gaitlab's own FLL fixtures (`fixtures/*.fll`) against the outputs
 //! fuzzylite computes for them (`fixtures/*.fld`, see `fixtures/generate.py`),
-//! and the round trip FLL -> engine -> FLL -> engine.
+//! in f64 (and, where f32 parts from them, why), and the round trip FLL ->
+//! engine -> FLL -> engine.
 
+use gaitlab_fll::compare::{self, Cause};
 use gaitlab_fll::{Evaluator, FllEngine, fld};
 
 const FIXTURES: &[(&str, &str, &str)] = &[
@@ -25,23 +27,33 @@ const FIXTURES: &[(&str, &str, &str)] = &[
         include_str!("fixtures/lock_previous.fll"),
         include_str!("fixtures/lock_previous.fld"),
     ),
+    (
+        "random0",
+        include_str!("fixtures/random0.fll"),
+        include_str!("fixtures/random0.fld"),
+    ),
+    (
+        "function",
+        include_str!("fixtures/function.fll"),
+        include_str!("fixtures/function.fld"),
+    ),
 ];
 
 /// The input columns of every row of an FLD table.
-fn input_rows(engine: &FllEngine, table: &str) -> Vec<Vec<f32>> {
+fn input_rows<R: fuzzy_nostd::Real>(engine: &FllEngine<R>, table: &str) -> Vec<Vec<f64>> {
     let inputs = engine.engine.inputs().len();
     table
         .lines()
         .skip(1)
         .map(|line| {
             let row = fld::parse_row(line).expect("a row of numbers");
-            row[..inputs].iter().map(|&x| x as f32).collect()
+            row[..inputs].to_vec()
         })
         .collect()
 }
 
 /// The outputs of `engine` over `rows`, evaluated in order, as bits.
-fn output_bits(engine: &FllEngine, rows: &[Vec<f32>]) -> Vec<Vec<u32>> {
+fn output_bits(engine: &FllEngine, rows: &[Vec<f64>]) -> Vec<Vec<u64>> {
     let mut evaluator = Evaluator::new(engine);
     rows.iter()
         .map(|row| {
@@ -63,6 +75,76 @@ fn every_fixture_matches_fuzzylite_on_every_row() {
             report.first_mismatch
         );
     }
+}
+
+/// Issue 17's engine drawn at random: for `in0` from 3.56 to 3.91, f32
+/// printed `nan` where fuzzylite gives 0.5660, because `t1` (a Bell) is
+/// 0.99999995 in f64 and exactly 1 in f32 (so `not t1` is 0) and `t2` (a
+/// Gaussian) is 4e-58, below f32's range (so `somewhat t2` is 0): no rule
+/// fires. In f64 every row is fuzzylite's (the test above); in f32 exactly
+/// those 26 rows part, each named for its cause: rounding to 1 in `t1`, or
+/// where `t1` is 1 in f64 as well, the underflow of `t2`.
+#[test]
+fn the_random_engine_parts_in_f32_on_26_rows_for_known_causes() {
+    let (_, fll, table) = FIXTURES[4];
+    let wide = gaitlab_fll::read(fll).unwrap();
+    let narrow = gaitlab_fll::read_as::<f32>(fll).unwrap();
+    let rows = input_rows(&wide, table);
+    assert_eq!(rows.len(), 401);
+    let compared = compare::compare(&wide, &narrow, &rows).unwrap();
+    let differing: Vec<(f64, &compare::Row)> = rows
+        .iter()
+        .zip(&compared)
+        .filter(|(_, row)| row.cause.is_some())
+        .map(|(inputs, row)| (inputs[0], row))
+        .collect();
+    assert_eq!(differing.len(), 26);
+    let mut rounding = 0;
+    for (x, row) in differing {
+        assert!((3.56..=3.91).contains(&x), "in0 = {x}");
+        assert!(
+            row.narrow[0].is_nan() && !row.wide[0].is_nan(),
+            "in0 = {x}: {row:?}"
+        );
+        match &row.cause {
+            // `not t1` is 0 in f32; in f64 it fires with 5e-8.
+            Some(Cause::RoundingToOne {
+                proposition,
+                degree,
+            }) if proposition == "in0 is t1" && 1.0 - degree < 1e-6 => rounding += 1,
+            // Where t1 is 1 in f64 too (at its centre), `somewhat t2` still
+            // fires in f64 (its square root is 1e-31), not in f32.
+            Some(Cause::Underflow {
+                proposition,
+                degree,
+            }) if proposition == "in0 is t2" && *degree < 1e-38 => {}
+            cause => panic!("in0 = {x}: {cause:?}"),
+        }
+    }
+    assert!(rounding >= 20, "{rounding} of 26 rows for rounding to 1");
+}
+
+/// f32 is what the robot computes: a controller with a `Function` term is
+/// refused for it, with the term's line and why.
+#[test]
+fn a_function_term_is_refused_in_f32_with_its_line() {
+    let fll = FIXTURES[0].1.replace(
+        "  term: poor Gaussian 0.000 1.500\n",
+        "  term: poor Function 1 - x / 10\n",
+    );
+    assert!(gaitlab_fll::read(&fll).is_ok());
+    let error = gaitlab_fll::read_as::<f32>(&fll).unwrap_err();
+    let gaitlab_fll::FllError::NotOnRobot { line, .. } = &error else {
+        panic!("{error}");
+    };
+    assert_eq!(
+        fll.lines().nth(*line - 1),
+        Some("  term: poor Function 1 - x / 10")
+    );
+    assert!(
+        error.to_string().contains("cannot run on the robot (f32)"),
+        "{error}"
+    );
 }
 
 #[test]

@@ -19,8 +19,8 @@ fn read_with(tail: &str) -> FllError {
 }
 
 #[test]
-fn a_function_term_is_refused_with_its_line_and_the_supported_terms() {
-    let error = read_with("  term: f Function x * 2\n");
+fn an_unknown_term_kind_is_refused_with_its_line_and_the_supported_terms() {
+    let error = read_with("  term: f Polynomial 1 2 3\n");
     let FllError::Unsupported {
         line,
         construct,
@@ -29,14 +29,56 @@ fn a_function_term_is_refused_with_its_line_and_the_supported_terms() {
     else {
         panic!("{error:?}")
     };
-    assert_eq!((*line, construct.as_str()), (9, "Function"));
-    for kind in ["Triangle", "Discrete", "Linear", "SigmoidDifference", "Arc"] {
+    assert_eq!((*line, construct.as_str()), (9, "Polynomial"));
+    for kind in [
+        "Triangle",
+        "Discrete",
+        "Linear",
+        "SigmoidDifference",
+        "Arc",
+        "Function",
+    ] {
         assert!(supported.contains(kind), "{supported}");
     }
     assert!(
         error
             .to_string()
-            .starts_with("line 9: `Function` is not supported; supported: Arc, Bell")
+            .starts_with("line 9: `Polynomial` is not supported; supported: Arc, Bell")
+    );
+}
+
+/// A `Function` term is read in f64 (the host's FLL tools) and refused in
+/// f32, the robot's precision, with its line and why; a formula that does
+/// not parse, or names what is not a variable, is refused with its line.
+#[test]
+fn a_function_term_is_refused_for_the_robot_and_checked_on_the_host() {
+    let text = format!("{HEAD}  term: f Function 2 * x + y\n");
+    assert!(gaitlab_fll::read(&text).is_ok());
+    let error = gaitlab_fll::read_as::<f32>(&text).unwrap_err();
+    assert!(
+        matches!(error, FllError::NotOnRobot { line: 9, .. }),
+        "{error:?}"
+    );
+    assert!(
+        error.to_string().starts_with(
+            "line 9: term `f` (Function) cannot run on the robot (f32): a formula needs"
+        ),
+        "{error}"
+    );
+    let error = read_with("  term: f Function 2 * (x +\n");
+    assert!(
+        matches!(error, FllError::Syntax { line: 9, .. }),
+        "{error:?}"
+    );
+    let error = read_with("  term: f Function 2 * z\n");
+    assert_eq!(
+        error.to_string(),
+        "line 9: the formula `2 * z` names `z`, which is neither `x` nor a variable"
+    );
+    let error = read_with("  term: f Function max(x, y, 1)\n");
+    assert!(
+        error.to_string().contains("`max` takes two arguments"),
+        "{error}"
     );
 }
 

@@ -8,14 +8,26 @@ const FIXTURES: &[&str] = &[
     include_str!("fixtures/chained.fll"),
     include_str!("fixtures/tsukamoto.fll"),
     include_str!("fixtures/lock_previous.fll"),
+    include_str!("fixtures/random0.fll"),
+    include_str!("fixtures/function.fll"),
 ];
 
-/// Reads `text`; if it builds an engine, evaluates it on `inputs` (padded or
-/// cut to the engine's input count) and writes it back.
+/// Reads `text` in f64 and in f32; if it builds an engine, evaluates it on
+/// `inputs` (padded or cut to the engine's input count) and writes it back.
 fn exercise(text: &str, inputs: &[f32]) {
-    if let Ok(engine) = gaitlab_fll::read(text) {
+    exercise_as::<f64>(text, inputs);
+    exercise_as::<f32>(text, inputs);
+}
+
+fn exercise_as<R: fuzzy_nostd::Real>(text: &str, inputs: &[f32]) {
+    if let Ok(engine) = gaitlab_fll::read_as::<R>(text) {
         let count = engine.engine.inputs().len();
-        let row: Vec<f32> = inputs.iter().copied().cycle().take(count).collect();
+        let row: Vec<R> = inputs
+            .iter()
+            .map(|&x| R::from_f64(f64::from(x)))
+            .cycle()
+            .take(count)
+            .collect();
         let mut evaluator = gaitlab_fll::Evaluator::new(&engine);
         if count == 0 || !row.is_empty() {
             let _ = evaluator.evaluate(&row);

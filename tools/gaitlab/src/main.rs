@@ -19,9 +19,11 @@
 //! - `gaitlab robot --port PATH info | list | upload | download | erase |
 //!   run | stop`: the robot's motion table over the serial link;
 //!   `gaitlab robot emulate`: a simulated robot behind a pseudo-terminal.
-//! - `gaitlab fuzzy eval FILE.fll` / `gaitlab fuzzy export FILE.fll`: a
-//!   fuzzylite (FLL) controller on fuzzy-nostd's engine, evaluated over rows
-//!   from standard input, or printed back as FLL.
+//! - `gaitlab fuzzy eval FILE.fll` / `gaitlab fuzzy compare FILE.fll` /
+//!   `gaitlab fuzzy export FILE.fll`: a fuzzylite (FLL) controller on
+//!   fuzzy-nostd's engine, evaluated over rows from standard input in f64
+//!   (or `--precision f32`, the robot's), in both side by side, or printed
+//!   back as FLL.
 
 #![forbid(unsafe_code)]
 
@@ -65,7 +67,8 @@ enum Command {
     /// erase, run, stop), or emulate one on a pseudo-terminal.
     Robot(commands::robot::Args),
     /// Run a fuzzylite (FLL) controller on fuzzy-nostd's engine: evaluate it
-    /// on rows of inputs from standard input, or print it back as FLL.
+    /// on rows of inputs from standard input (in f64 or f32, or both side by
+    /// side), or print it back as FLL.
     Fuzzy(commands::fuzzy::Args),
 }
 
