@@ -217,7 +217,14 @@ impl Formula {
                 let find = |variables: &[crate::VariableNames]| {
                     variables.iter().position(|v| &v.name == name)
                 };
-                if name == "x" {
+                let variable = find(&names.inputs).is_some() || find(&names.outputs).is_some();
+                if name == "x" && variable {
+                    // fuzzylite refuses it too (`x` is reserved).
+                    Err(syntax(format!(
+                        "the formula `{text}` names `x`, the term's own value, which a variable \
+                         of this engine is also called"
+                    )))
+                } else if name == "x" {
                     Ok(Source::X)
                 } else if let Some(index) = find(&names.inputs) {
                     Ok(Source::Input(index))

@@ -52,7 +52,7 @@ fn an_unknown_term_kind_is_refused_with_its_line_and_the_supported_terms() {
 /// not parse, or names what is not a variable, is refused with its line.
 #[test]
 fn a_function_term_is_refused_for_the_robot_and_checked_on_the_host() {
-    let text = format!("{HEAD}  term: f Function 2 * x + y\n");
+    let text = format!("{HEAD}  term: f Function 2 * y + 1\n");
     assert!(gaitlab_fll::read(&text).is_ok());
     let error = gaitlab_fll::read_as::<f32>(&text).unwrap_err();
     assert!(
@@ -75,7 +75,14 @@ fn a_function_term_is_refused_for_the_robot_and_checked_on_the_host() {
         error.to_string(),
         "line 9: the formula `2 * z` names `z`, which is neither `x` nor a variable"
     );
-    let error = read_with("  term: f Function max(x, y, 1)\n");
+    let error = read_with("  term: f Function 2 * x\n");
+    assert!(
+        error
+            .to_string()
+            .contains("names `x`, the term's own value"),
+        "{error}"
+    );
+    let error = read_with("  term: f Function max(y, y, 1)\n");
     assert!(
         error.to_string().contains("`max` takes two arguments"),
         "{error}"
