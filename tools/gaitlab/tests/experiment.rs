@@ -57,3 +57,39 @@ fn a_committed_experiment_is_replotted_from_its_json() {
     let error = fails(&["experiment".as_ref(), "plot".as_ref(), empty.as_os_str()]);
     assert!(error.contains("comparison.json"), "{error}");
 }
+
+/// `ceiling` and `fidelity` spend thousands of real trials: a robot over
+/// a serial link or an operator is refused before any trial or folder, and
+/// a profile that does not exist is named.
+#[test]
+fn the_stand_in_experiments_refuse_a_real_robot_before_any_trial() {
+    let dir = scratch("stand-in-refused");
+    let out = dir.join("out");
+    for experiment in ["ceiling", "fidelity"] {
+        for real in ["serial:/dev/ttyUSB0", "operator"] {
+            let args = [
+                "experiment".as_ref(),
+                experiment.as_ref(),
+                "walk".as_ref(),
+                "--real".as_ref(),
+                real.as_ref(),
+                "--out".as_ref(),
+                out.as_os_str(),
+            ];
+            let err = fails(&args);
+            assert!(
+                err.contains("reality profile"),
+                "{experiment} {real}: {err}"
+            );
+            assert!(!out.exists(), "{experiment} {real} created its folder");
+        }
+        let err = fails(&[
+            "experiment",
+            experiment,
+            "kick",
+            "--real",
+            "reality:no-such-robot",
+        ]);
+        assert!(err.contains("no-such-robot"), "{experiment}: {err}");
+    }
+}
