@@ -278,6 +278,20 @@ fn progress(total: u64, prefix: String) -> ProgressBar {
     bar
 }
 
+/// The learning simulation the learner's config names, checked.
+fn learning_simulation(learner: &RunConfig, simulator: &Simulator) -> Result<Environment> {
+    let environment = Environment::named(&learner.simulation)
+        .with_context(|| format!("the config's `simulation` = {:?}", learner.simulation))?;
+    simulator.check(&environment)?;
+    Ok(environment)
+}
+
+/// Prints an experiment's table and where its folder is.
+fn print_table(table: String, dir: &Path) -> Result<()> {
+    output::stdout(&format!("{table}\nwrote {}\n", dir.display()))
+        .context("cannot write to standard output")
+}
+
 fn output_dir(out: &Option<PathBuf>, name: &str, behaviour: Behaviour) -> Result<PathBuf> {
     let dir = match out {
         Some(dir) => dir.clone(),
@@ -312,10 +326,7 @@ fn ceiling_experiment(args: &CeilingArgs) -> Result<()> {
     bar.finish_and_clear();
     let command: Vec<String> = std::env::args().collect();
     ceiling::write(&found, behaviour, &dir, &command.join(" "))?;
-    let mut text = found.table();
-    text.push_str(&format!("\nwrote {}\n", dir.display()));
-    output::stdout(&text).context("cannot write to standard output")?;
-    Ok(())
+    print_table(found.table(), &dir)
 }
 
 fn fidelity_experiment(args: &FidelityArgs) -> Result<()> {
@@ -329,13 +340,7 @@ fn fidelity_experiment(args: &FidelityArgs) -> Result<()> {
     let (sim_trials, real_trials) = config.trials(&space)?;
     let simulator = Simulator::robovie_m()?;
     let profile = stand_in(&config.learner, &simulator, real_trials)?;
-    let environment = Environment::named(&config.learner.simulation).with_context(|| {
-        format!(
-            "the config's `simulation` = {:?}",
-            config.learner.simulation
-        )
-    })?;
-    simulator.check(&environment)?;
+    let environment = learning_simulation(&config.learner, &simulator)?;
     let dir = output_dir(&args.on.out, "fidelity", behaviour)?;
     eprintln!(
         "fidelity {}: {sim_trials} simulated and {real_trials} real trials",
@@ -346,10 +351,7 @@ fn fidelity_experiment(args: &FidelityArgs) -> Result<()> {
     let measured = fidelity::measure(&config, &space, &mut sim, &mut real)?;
     let command: Vec<String> = std::env::args().collect();
     fidelity::write(&measured, &dir, &command.join(" "))?;
-    let mut text = measured.table();
-    text.push_str(&format!("\nwrote {}\n", dir.display()));
-    output::stdout(&text).context("cannot write to standard output")?;
-    Ok(())
+    print_table(measured.table(), &dir)
 }
 
 fn robot_experiment(behaviour: Behaviour, args: &RobotArgs) -> Result<()> {
@@ -375,13 +377,7 @@ fn robot_experiment(behaviour: Behaviour, args: &RobotArgs) -> Result<()> {
     config.validate()?;
     let simulator = Simulator::robovie_m()?;
     let profile = stand_in(&config.learner, &simulator, config.trials_per_seed()?.1)?;
-    let environment = Environment::named(&config.learner.simulation).with_context(|| {
-        format!(
-            "the config's `simulation` = {:?}",
-            config.learner.simulation
-        )
-    })?;
-    simulator.check(&environment)?;
+    let environment = learning_simulation(&config.learner, &simulator)?;
     let dir = output_dir(&args.out, "experiment", behaviour)?;
 
     let (sim_trials, real_trials) = config.trials_per_seed()?;
@@ -398,10 +394,7 @@ fn robot_experiment(behaviour: Behaviour, args: &RobotArgs) -> Result<()> {
     bar.finish_and_clear();
     let command: Vec<String> = std::env::args().collect();
     robot::write(&comparison, &dir, &command.join(" "))?;
-    let mut text = comparison.table();
-    text.push_str(&format!("\nwrote {}\n", dir.display()));
-    output::stdout(&text).context("cannot write to standard output")?;
-    Ok(())
+    print_table(comparison.table(), &dir)
 }
 
 /// Counts the experiment's trials on a progress bar.
@@ -443,10 +436,7 @@ fn one_d(args: &OneDArgs) -> Result<()> {
     prepare(&dir)?;
     let command: Vec<String> = std::env::args().collect();
     let report = one_d::run(&config, &dir, &command.join(" "))?;
-    let mut text = report.comparison.table();
-    text.push_str(&format!("\nwrote {}\n", dir.display()));
-    output::stdout(&text).context("cannot write to standard output")?;
-    Ok(())
+    print_table(report.comparison.table(), &dir)
 }
 
 /// Creates `dir`, refusing one that holds anything (nothing is overwritten).
