@@ -86,9 +86,13 @@ impl FidelityConfig {
     pub fn trials(&self, space: &SearchSpace) -> Result<(usize, usize), HostError> {
         let c = self.learner.interleave_config(space)?;
         let sim_only = (c.simulated_generations() + 1) * c.ga.population;
+        // The default, the sim-only optimum and the sampled gaits each get one
+        // simulated trial and `repeats` real ones; sim-only measures its
+        // optimum once for real itself.
+        let remeasured = 2 + self.remeasured;
         Ok((
-            self.gaits + 1 + sim_only,
-            self.gaits + (2 + self.remeasured) * self.repeats,
+            self.gaits + sim_only + remeasured,
+            self.gaits + 1 + remeasured * self.repeats,
         ))
     }
 }
@@ -369,6 +373,23 @@ mod tests {
     use crate::evaluator::FnEvaluator;
     use fuzzy_nostd::Behaviour;
 
+    /// Counts the trials an evaluator is asked for.
+    struct Counting<E> {
+        inner: E,
+        trials: usize,
+    }
+
+    impl<E: Evaluator> Evaluator for Counting<E> {
+        fn label(&self) -> String {
+            self.inner.label()
+        }
+
+        fn evaluate(&mut self, batch: &[Candidate<'_>]) -> Result<Vec<Evaluation>, HostError> {
+            self.trials += batch.len();
+            self.inner.evaluate(batch)
+        }
+    }
+
     #[test]
     fn spearman_is_one_for_any_increasing_map_and_averages_ties() {
         let a = [1.0, 2.0, 3.0, 4.0, 5.0];
@@ -385,8 +406,14 @@ mod tests {
         let schema = Behaviour::Walk.schema();
         let space = SearchSpace::from_schema(&schema);
         let f = |v: &[f64]| v.iter().sum::<f64>();
-        let mut sim = FnEvaluator::new("fn:sim", space.clone(), f);
-        let mut real = FnEvaluator::new("fn:real", space.clone(), move |v: &[f64]| 0.5 * f(v));
+        let mut sim = Counting {
+            inner: FnEvaluator::new("fn:sim", space.clone(), f),
+            trials: 0,
+        };
+        let mut real = Counting {
+            inner: FnEvaluator::new("fn:real", space.clone(), move |v: &[f64]| 0.5 * f(v)),
+            trials: 0,
+        };
         let mut config = FidelityConfig::new(RunConfig::default());
         config.gaits = 30;
         config.repeats = 2;
@@ -398,6 +425,8 @@ mod tests {
         assert!((fidelity.sim_only.ratio() - 0.5).abs() < 1e-12);
         assert_eq!(fidelity.default.cv(), 0.0, "a noiseless robot");
         assert_eq!(fidelity.sampled.len(), 3);
+        let (sim_trials, real_trials) = config.trials(&space).unwrap();
+        assert_eq!((sim.trials, real.trials), (sim_trials, real_trials));
         let table = fidelity.table();
         assert!(
             table.contains("| Spearman ρ(F_S, F_R), one trial each | 1.00 |"),
