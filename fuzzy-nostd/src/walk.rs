@@ -10,8 +10,8 @@
 //!
 //! | variable | joints                                             |
 //! |----------|----------------------------------------------------|
-//! | `left_leg`, `right_leg`   | `left_hip_pitch`, `right_hip_pitch` |
-//! | `left_foot`, `right_foot` | `left_ankle_pitch`, `right_ankle_pitch` (plus the knee, below) |
+//! | `left_leg`, `right_leg`   | `left_hip_pitch`, `right_hip_pitch` (plus half the knee, deviation 2) |
+//! | `left_foot`, `right_foot` | `left_ankle_pitch`, `right_ankle_pitch` (plus half the knee) |
 //! | `torso`  | `waist_pitch` (bending ahead)                      |
 //! | `arm`    | `left_shoulder_pitch` = `arm`, `right_shoulder_pitch` = `-arm` |
 //! | `left_knee`, `right_knee` | `left_knee_pitch`, `right_knee_pitch` (deviation 2) |
