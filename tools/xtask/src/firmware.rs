@@ -980,8 +980,8 @@ pub fn bench(root: &Path) -> Result<()> {
         );
     }
     println!(
-        "  (a walking tick calls libm::sinf once (the oscillator) and libm::expf once per \
-         control variable (6))"
+        "  (for scale: a walking tick calls libm::expf once per control variable; its \
+         oscillator is fuzzy-nostd's own polynomial, not libm::sinf)"
     );
     println!(
         "  (robot state: handler, motion table and storage, in main's frame, which never \
