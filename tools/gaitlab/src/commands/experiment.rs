@@ -24,7 +24,7 @@ use gaitlab_host::run::{RealSpec, RunConfig};
 use gaitlab_sim::{Environment, Simulator};
 use indicatif::{ProgressBar, ProgressStyle};
 
-use crate::output;
+use crate::{args, output};
 
 /// Arguments of `gaitlab experiment`.
 #[derive(Debug, clap::Args)]
@@ -59,30 +59,13 @@ pub enum Experiment {
     Plot(PlotArgs),
 }
 
-/// A behaviour named on the command line.
-#[derive(Debug, Clone, Copy, clap::ValueEnum)]
-pub enum BehaviourArg {
-    /// Walking.
-    Walk,
-    /// Kicking.
-    Kick,
-}
-
-impl From<BehaviourArg> for Behaviour {
-    fn from(arg: BehaviourArg) -> Self {
-        match arg {
-            BehaviourArg::Walk => Behaviour::Walk,
-            BehaviourArg::Kick => Behaviour::Kick,
-        }
-    }
-}
-
 /// Where the ceiling and fidelity experiments run: the learner's
 /// configuration and the stand-in robot.
 #[derive(Debug, clap::Args)]
 pub struct StandInArgs {
     /// The behaviour.
-    pub behaviour: BehaviourArg,
+    #[arg(value_parser = args::behaviour())]
+    pub behaviour: Behaviour,
     /// The learner's constants: a `gaitlab learn` configuration file (GA
     /// operators, seed, simulation). [default: the built-in defaults]
     #[arg(long, value_name = "FILE")]
@@ -302,7 +285,7 @@ fn output_dir(out: &Option<PathBuf>, name: &str, behaviour: Behaviour) -> Result
 }
 
 fn ceiling_experiment(args: &CeilingArgs) -> Result<()> {
-    let behaviour = Behaviour::from(args.on.behaviour);
+    let behaviour = args.on.behaviour;
     let config = CeilingConfig {
         trials: args.trials,
         ..CeilingConfig::new(learner_config(behaviour, &args.on)?)
@@ -330,7 +313,7 @@ fn ceiling_experiment(args: &CeilingArgs) -> Result<()> {
 }
 
 fn fidelity_experiment(args: &FidelityArgs) -> Result<()> {
-    let behaviour = Behaviour::from(args.on.behaviour);
+    let behaviour = args.on.behaviour;
     let config = FidelityConfig {
         gaits: args.gaits,
         ..FidelityConfig::new(learner_config(behaviour, &args.on)?)
