@@ -27,6 +27,13 @@ use crate::run::{RunConfig, param_file};
 use crate::seed::{Stream, trial_seed};
 use crate::space::SearchSpace;
 
+/// Fresh trials take generation numbers far above the search's own:
+/// finalist `k` the number `FRESH + k`, the chosen gait `FRESH + FINAL`.
+const FRESH: u64 = u64::MAX - 16;
+const FINAL: u64 = 15;
+/// The finalists that have a generation number of their own below `FINAL`.
+const MAX_FINALISTS: usize = FINAL as usize;
+
 /// How the ceiling is searched.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CeilingConfig {
@@ -80,6 +87,12 @@ impl CeilingConfig {
             return bad(
                 "finalists",
                 "finalists and their trials must be at least 1".to_owned(),
+            );
+        }
+        if self.finalists > MAX_FINALISTS {
+            return bad(
+                "finalists",
+                format!("must be at most {MAX_FINALISTS}, found {}", self.finalists),
             );
         }
         if self.final_trials < 2 {
@@ -201,7 +214,7 @@ pub fn search(
         let batch: Vec<Candidate<'_>> = (0..count as u64)
             .map(|k| Candidate {
                 x,
-                seed: trial_seed(seed, Stream::Real, u64::MAX - 16 + which, k),
+                seed: trial_seed(seed, Stream::Real, FRESH + which, k),
             })
             .collect();
         real.evaluate(&batch)
@@ -217,7 +230,7 @@ pub fn search(
         .max_by(|a, b| a.2.total_cmp(&b.2))
         .map(|f| (f.0.clone(), f.1))
         .unwrap_or_else(|| (space.default_unit(), f64::NAN));
-    let trials = fresh(&chosen.0, 15, config.final_trials)?;
+    let trials = fresh(&chosen.0, FINAL, config.final_trials)?;
     Ok(Ceiling {
         real: real.label(),
         search_trials: outcome.real_trials,
@@ -305,5 +318,9 @@ mod tests {
         config.trials = 5;
         let err = config.validate().unwrap_err().to_string();
         assert!(err.contains("trials"), "{err}");
+        config.trials = 2000;
+        config.finalists = MAX_FINALISTS + 1;
+        let err = config.validate().unwrap_err().to_string();
+        assert!(err.contains("finalists"), "{err}");
     }
 }
