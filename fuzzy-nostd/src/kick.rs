@@ -27,6 +27,15 @@
 //! soles kept flat.
 //!
 //! Every other joint holds the upright standing pose (0).
+//!
+//! The defaults are a quick kick (a 2 Hz swing, goal in about 0.6 s) chosen
+//! on the simulation alone: `gait_search kick` (sim/examples) kept the
+//! candidates that score, without falling, in the learning simulation, on
+//! the full 22-joint robot, on 8 trials of the full robot with a lab's
+//! trial-to-trial noise, and with every parameter moved by up to 2 % of its
+//! range. The paper's slower kick (1.58 Hz, wind-up and sway) scored in the
+//! learning simulation but fell on the full robot, whose undriven joints
+//! give under the kick's reaction instead of being rigid.
 
 use crate::Error;
 use crate::controller::{
@@ -40,51 +49,51 @@ parameter_set! {
     /// The tunable parameters of the kicking controller.
     pub struct KickParams for "kick" {
         /// Amplitude A of the torso oscillator
-        amplitude: "rad" in [0.02, 0.35], default 0.27, step 0.01;
+        amplitude: "rad" in [0.02, 0.35], default 0.32, step 0.01;
         /// Frequency omega of the torso oscillator
-        frequency: "Hz" in [0.1, 2.0], default 1.58, step 0.05;
+        frequency: "Hz" in [0.1, 2.0], default 2.0, step 0.05;
         /// Half width of the body_center triangle
-        center_width: "rad" in [0.005, 0.3], default 0.11, step 0.01;
+        center_width: "rad" in [0.005, 0.3], default 0.15, step 0.01;
         /// Angle where body_left and body_right start rising
-        side_start: "rad" in [0.0, 0.25], default 0.07, step 0.01;
+        side_start: "rad" in [0.0, 0.25], default 0.12, step 0.01;
         /// Width of the ramp of body_left and body_right
-        side_ramp: "rad" in [0.005, 0.3], default 0.06, step 0.01;
+        side_ramp: "rad" in [0.005, 0.3], default 0.12, step 0.01;
         /// Lateral sway of both legs (hip and ankle roll) per radian of J_b
-        sway: "rad/rad" in [0.0, 1.5], default 0.26, step 0.05;
+        sway: "rad/rad" in [0.0, 1.5], default 0.01, step 0.05;
         /// Gain of the kicking hip
-        hip_gain: "1/s" in [0.5, 60.0], default 12.0, step 0.5;
+        hip_gain: "1/s" in [0.5, 60.0], default 21.5, step 0.5;
         /// Gain of the knee, ankle and arms
-        leg_gain: "1/s" in [0.5, 60.0], default 36.4, step 0.5;
+        leg_gain: "1/s" in [0.5, 60.0], default 40.5, step 0.5;
         /// Half width of the leg_straight triangle
-        leg_center_width: "rad" in [0.01, 0.5], default 0.41, step 0.01;
+        leg_center_width: "rad" in [0.01, 0.5], default 0.46, step 0.01;
         /// Hip angle where leg_forward and leg_backward start rising
-        leg_side_start: "rad" in [0.0, 0.4], default 0.29, step 0.01;
+        leg_side_start: "rad" in [0.0, 0.4], default 0.33, step 0.01;
         /// Width of the ramp of leg_forward and leg_backward
-        leg_side_ramp: "rad" in [0.01, 0.5], default 0.26, step 0.01;
+        leg_side_ramp: "rad" in [0.01, 0.5], default 0.35, step 0.01;
         /// Hip pitch while the body is centred (wind-up)
-        hip_windup: "rad" in [-0.8, 0.2], default -0.15, step 0.02;
+        hip_windup: "rad" in [-0.8, 0.2], default -0.07, step 0.02;
         /// Hip pitch while the body is left (the kick)
-        hip_kick: "rad" in [0.0, 1.2], default 0.6, step 0.02;
+        hip_kick: "rad" in [0.0, 1.2], default 0.75, step 0.02;
         /// Hip pitch while the body is right
-        hip_stand: "rad" in [-0.3, 0.3], default 0.03, step 0.01;
+        hip_stand: "rad" in [-0.3, 0.3], default 0.18, step 0.01;
         /// Knee pitch while the leg is back
-        knee_back: "rad" in [0.0, 1.4], default 0.71, step 0.02;
+        knee_back: "rad" in [0.0, 1.4], default 0.99, step 0.02;
         /// Knee pitch while the leg is straight
-        knee_straight: "rad" in [-0.05, 0.8], default -0.04, step 0.02;
+        knee_straight: "rad" in [-0.05, 0.8], default 0.09, step 0.02;
         /// Knee pitch while the leg is forward
-        knee_forward: "rad" in [-0.05, 0.8], default 0.43, step 0.02;
+        knee_forward: "rad" in [-0.05, 0.8], default 0.23, step 0.02;
         /// Ankle pitch while the leg is back
-        ankle_back: "rad" in [-0.6, 0.6], default -0.31, step 0.02;
+        ankle_back: "rad" in [-0.6, 0.6], default -0.53, step 0.02;
         /// Ankle pitch while the leg is straight
-        ankle_straight: "rad" in [-0.4, 0.4], default 0.02, step 0.02;
+        ankle_straight: "rad" in [-0.4, 0.4], default -0.01, step 0.02;
         /// Ankle pitch while the leg is forward
-        ankle_forward: "rad" in [-0.6, 0.6], default 0.15, step 0.02;
+        ankle_forward: "rad" in [-0.6, 0.6], default -0.12, step 0.02;
         /// Shoulder pitch of the left arm while the leg is back
-        arm_back: "rad" in [-1.0, 1.0], default 0.76, step 0.02;
+        arm_back: "rad" in [-1.0, 1.0], default 0.68, step 0.02;
         /// Shoulder pitch of the left arm while the leg is straight
-        arm_straight: "rad" in [-0.5, 0.5], default -0.28, step 0.02;
+        arm_straight: "rad" in [-0.5, 0.5], default -0.3, step 0.02;
         /// Shoulder pitch of the left arm while the leg is forward
-        arm_forward: "rad" in [-1.0, 1.0], default 0.83, step 0.02;
+        arm_forward: "rad" in [-1.0, 1.0], default 0.86, step 0.02;
     }
 }
 

@@ -2,19 +2,27 @@
 //! trial seeds, falls, and how high each foot lifts in every step cycle.
 //!
 //! ```text
-//! cargo run --release -p gaitlab-sim --example gait_report -- walk [PARAMS.toml-values...]
+//! cargo run --release -p gaitlab-sim --example gait_report -- [kick] [seeds=N] [worlds=a,b,file.toml] [NAME=VALUE...]
 //! ```
+//!
+//! Walking (the default) prints mm in 20 s and the lowest per-cycle foot
+//! lift; `kick` prints goals, falls and the mean fitness in ms.
 //!
 //! Used to design the default gaits and to check the stand-in robots; the
 //! `gaitlab` command line holds the user-facing trials.
 
-use fuzzy_nostd::{Behaviour, WalkParams};
+use fuzzy_nostd::{Behaviour, KickParams, WalkParams};
 use gaitlab_sim::{Environment, Gait, Simulator, Trace};
 
 fn main() {
     let sim = Simulator::robovie_m().expect("the shipped robot loads");
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let mut params = WalkParams::DEFAULT;
+    let behaviour = if args.first().map(String::as_str) == Some("kick") {
+        Behaviour::Kick
+    } else {
+        Behaviour::Walk
+    };
+    let mut values: Vec<f32> = Gait::default_for(behaviour).values();
     let mut seeds = 5u64;
     let mut worlds: Vec<String> = vec![
         "nominal".into(),
@@ -22,22 +30,23 @@ fn main() {
         "slippery-floor".into(),
         "heavy-battery".into(),
     ];
-    for arg in &args {
+    for arg in args.iter().filter(|a| *a != "kick") {
         if let Some(n) = arg.strip_prefix("seeds=") {
             seeds = n.parse().expect("seeds=N");
         } else if let Some(list) = arg.strip_prefix("worlds=") {
             worlds = list.split(',').map(str::to_owned).collect();
         } else if let Some((name, value)) = arg.split_once('=') {
-            let value: f32 = value.parse().expect("NAME=VALUE");
-            let mut values = params.to_array();
-            let (index, _) = WalkParams::SCHEMA
+            let schema = match behaviour {
+                Behaviour::Walk => WalkParams::SCHEMA,
+                Behaviour::Kick => KickParams::SCHEMA,
+            };
+            let (index, _) = schema
                 .find(name)
-                .unwrap_or_else(|| panic!("no walking parameter {name}"));
-            values[index] = value;
-            params = WalkParams::from_slice(&values).expect("a value inside its bounds");
+                .unwrap_or_else(|| panic!("no {behaviour:?} parameter {name}"));
+            values[index] = value.parse().expect("NAME=VALUE");
         }
     }
-    let gait = Gait::Walk(params);
+    let gait = Gait::from_values(behaviour, &values).expect("values inside their bounds");
     for world in &worlds {
         let environment = if world.ends_with(".toml") {
             let text = std::fs::read_to_string(world).expect("profile file");
@@ -52,29 +61,38 @@ fn main() {
         };
         let mut fitness = Vec::new();
         let mut falls = 0;
+        let mut goals = 0;
         let mut worst_lift = f32::INFINITY;
         let start = std::time::Instant::now();
         for seed in 0..n {
             let mut trace = Trace::default();
             let result = sim.run_traced(&gait, &environment, seed, Some(&mut trace));
             fitness.push(result.fitness);
+            goals += usize::from(result.fitness > 0.0);
             if let Some(at) = result.fell_at_s {
                 falls += 1;
                 if std::env::var_os("SHOW_LIFT").is_some() {
                     println!("  seed {seed} fell at {at:.2} s");
                 }
             }
-            worst_lift = worst_lift.min(worst_cycle_lift(&sim, &trace, params.frequency));
+            if let Gait::Walk(params) = &gait {
+                worst_lift = worst_lift.min(worst_cycle_lift(&sim, &trace, params.frequency));
+            }
         }
         let ms = start.elapsed().as_secs_f64() * 1e3 / n as f64;
         let mean = fitness.iter().sum::<f64>() / n as f64;
         let sd = (fitness.iter().map(|f| (f - mean).powi(2)).sum::<f64>() / (n.max(2) - 1) as f64)
             .sqrt();
-        println!(
-            "{world:<16} {mean:8.1} ± {sd:6.1} mm  falls {falls}/{n}  worst cycle lift {:5.1} mm  ({ms:.0} ms/trial, {} DOF)",
-            worst_lift * 1e3,
-            sim.degrees_of_freedom(Behaviour::Walk, &environment)
-        );
+        let dof = sim.degrees_of_freedom(behaviour, &environment);
+        match behaviour {
+            Behaviour::Walk => println!(
+                "{world:<16} {mean:8.1} ± {sd:6.1} mm  falls {falls}/{n}  worst cycle lift {:5.1} mm  ({ms:.0} ms/trial, {dof} DOF)",
+                worst_lift * 1e3,
+            ),
+            Behaviour::Kick => println!(
+                "{world:<16} goals {goals}/{n}  falls {falls}/{n}  {mean:7.1} ± {sd:6.1} ms  ({ms:.0} ms/trial, {dof} DOF)"
+            ),
+        }
     }
 }
 

@@ -1,16 +1,17 @@
 //! Random search, on the learning simulation only, for walking gaits that
-//! step: every step cycle lifts each foot clear of the floor, and the robot
-//! never falls. A design aid for the default gait (the paper's "stable, but
-//! not very effective" starting point); it never looks at a reality profile.
+//! step (every step cycle lifts each foot clear of the floor, and the robot
+//! never falls) or kicks that score. A design aid for the default gaits (the
+//! paper's "stable, but not very effective" starting point); it never looks
+//! at a reality profile.
 //!
 //! ```text
-//! cargo run --release -p gaitlab-sim --example gait_search -- [samples] [seed] [spread] [NAME=VALUE...]
+//! cargo run --release -p gaitlab-sim --example gait_search -- [kick] [samples] [seed] [spread] [NAME=VALUE...]
 //!
 //! Each parameter is drawn uniformly within `spread` (a fraction of its
 //! range, default 1: anywhere) of the default, or of `NAME=VALUE`.
 //! ```
 
-use fuzzy_nostd::WalkParams;
+use fuzzy_nostd::{Behaviour, KickParams, WalkParams};
 use gaitlab_sim::{Environment, Gait, Simulator, Trace};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -18,27 +19,37 @@ use rayon::prelude::*;
 
 fn main() {
     let sim = Simulator::robovie_m().expect("the shipped robot loads");
-    let mut args = std::env::args().skip(1);
+    let mut args = std::env::args().skip(1).peekable();
+    let behaviour = if args.next_if_eq("kick").is_some() {
+        Behaviour::Kick
+    } else {
+        Behaviour::Walk
+    };
+    let schema = match behaviour {
+        Behaviour::Walk => WalkParams::SCHEMA,
+        Behaviour::Kick => KickParams::SCHEMA,
+    };
     let samples: usize = args.next().map_or(64, |a| a.parse().expect("samples"));
     let seed: u64 = args.next().map_or(0, |a| a.parse().expect("seed"));
     let spread: f32 = args.next().map_or(1.0, |a| a.parse().expect("spread"));
-    let mut centre = WalkParams::DEFAULT.to_array();
+    let mut centre: Vec<f32> = Gait::default_for(behaviour).values();
     for arg in args {
         let (name, value) = arg.split_once('=').expect("NAME=VALUE");
-        let (index, _) = WalkParams::SCHEMA.find(name).expect("a walking parameter");
+        let (index, _) = schema.find(name).expect("a parameter of the behaviour");
         centre[index] = value.parse().expect("a number");
     }
     let nominal = Environment::nominal();
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let candidates: Vec<WalkParams> = (0..samples)
-        .map(|_| {
-            let mut values = centre;
-            for (value, spec) in values.iter_mut().zip(WalkParams::SCHEMA.params) {
-                let unit: f32 = rng.random_range(-1.0..1.0);
-                *value = (*value + unit * spread * (spec.max - spec.min)).clamp(spec.min, spec.max);
-            }
-            WalkParams::from_slice(&values).expect("inside the bounds")
-        })
+    let jittered = |centre: &[f32], rng: &mut ChaCha8Rng, spread: f32| -> Gait {
+        let mut values = centre.to_vec();
+        for (value, spec) in values.iter_mut().zip(schema.params) {
+            let unit: f32 = rng.random_range(-1.0..1.0);
+            *value = (*value + unit * spread * (spec.max - spec.min)).clamp(spec.min, spec.max);
+        }
+        Gait::from_values(behaviour, &values).expect("inside the bounds")
+    };
+    let candidates: Vec<Gait> = (0..samples)
+        .map(|_| jittered(&centre, &mut rng, spread))
         .collect();
     // ROBUST=N,R: also try N copies of each candidate with every parameter
     // moved by up to R of its range, and score the worst of them: a default
@@ -48,20 +59,36 @@ fn main() {
         (n.parse().expect("N"), r.parse().expect("R"))
     });
     // FULL=1: score on the simulation's full 22-joint model (no profile, no
-    // noise) as well, and keep the worse of the two.
-    let mut worlds = vec![nominal];
+    // noise) as well, and keep the worse of the two. LAB=N: also on N trials
+    // of the full model with a lab's trial-to-trial noise (servo strength
+    // with the battery's charge, placement by hand, dust on the floor), the
+    // same noise every reality profile draws, without any profile's
+    // systematic change.
+    let mut worlds = vec![(nominal, 0)];
     if std::env::var_os("FULL").is_some() {
         let full = Environment::from_toml_str("model = \"full\"", "full".as_ref())
             .expect("the full model");
-        worlds.push(full);
+        worlds.push((full, 0));
     }
-    let score = |params: &WalkParams| {
+    let lab_trials: u64 = std::env::var("LAB").map_or(0, |n| n.parse().expect("LAB=N"));
+    let lab = Environment::from_toml_str(
+        "model = \"full\"\n[trial_noise]\nstrength = 0.05\nstart_yaw = 0.02\n\
+         start_xy = 0.003\nfoot_friction = 0.08\n",
+        "lab".as_ref(),
+    )
+    .expect("the lab's noise");
+    worlds.extend((0..lab_trials).map(|seed| (lab.clone(), seed)));
+    let score = |gait: &Gait| {
         let mut worst = (f64::INFINITY, f32::INFINITY);
-        for world in &worlds {
+        for (world, seed) in &worlds {
             let mut trace = Trace::default();
-            let result = sim.run_traced(&Gait::Walk(*params), world, 0, Some(&mut trace));
-            let lift = lowest_cycle_lift(&sim, &trace, params.frequency);
-            let fitness = if result.fell() {
+            let result = sim.run_traced(gait, world, *seed, Some(&mut trace));
+            let lift = match gait {
+                Gait::Walk(params) => lowest_cycle_lift(&sim, &trace, params.frequency),
+                Gait::Kick(_) => f32::INFINITY,
+            };
+            let missed = matches!(gait, Gait::Kick(_)) && result.fitness <= 0.0;
+            let fitness = if result.fell() || missed {
                 f64::NEG_INFINITY
             } else {
                 result.fitness
@@ -73,35 +100,35 @@ fn main() {
         }
         worst
     };
-    let mut scored: Vec<(f64, f32, WalkParams)> = candidates
+    let mut scored: Vec<(f64, f32, Gait)> = candidates
         .par_iter()
         .enumerate()
-        .map(|(i, params)| {
-            let (mut fitness, mut lift) = score(params);
+        .map(|(i, gait)| {
+            let (mut fitness, mut lift) = score(gait);
             let mut rng = ChaCha8Rng::seed_from_u64(1000 + i as u64);
             for _ in 0..copies {
                 if !fitness.is_finite() || lift < 0.005 {
                     break;
                 }
-                let mut values = params.to_array();
-                for (value, spec) in values.iter_mut().zip(WalkParams::SCHEMA.params) {
-                    let unit: f32 = rng.random_range(-1.0..1.0);
-                    *value =
-                        (*value + unit * jitter * (spec.max - spec.min)).clamp(spec.min, spec.max);
-                }
-                let (f, l) = score(&WalkParams::from_slice(&values).expect("inside the bounds"));
+                let (f, l) = score(&jittered(&gait.values(), &mut rng, jitter));
                 fitness = fitness.min(f);
                 lift = lift.min(l);
             }
-            (fitness, lift, *params)
+            (fitness, lift, *gait)
         })
         .collect();
-    scored.sort_by(|a, b| b.0.total_cmp(&a.0));
-    for (fitness, lift, params) in scored.iter().take(10) {
+    // Gaits that step come first (a walking default must lift its feet),
+    // then by the worst fitness.
+    scored.sort_by(|a, b| {
+        (b.1 >= 0.005)
+            .cmp(&(a.1 >= 0.005))
+            .then(b.0.total_cmp(&a.0))
+    });
+    for (fitness, lift, gait) in scored.iter().take(10) {
         println!(
-            "{fitness:8.1} mm  lift {:5.1} mm  {:?}",
+            "{fitness:8.1}  lift {:5.1} mm  {:?}",
             lift * 1e3,
-            params.to_array()
+            gait.values()
         );
     }
     let stepping = scored
@@ -109,7 +136,12 @@ fn main() {
         .filter(|s| s.1 >= 0.005 && s.0.is_finite())
         .count();
     let standing = scored.iter().filter(|s| s.0.is_finite()).count();
-    println!("{stepping} of {samples} step without falling; {standing} do not fall");
+    match behaviour {
+        Behaviour::Walk => {
+            println!("{stepping} of {samples} step without falling; {standing} do not fall")
+        }
+        Behaviour::Kick => println!("{standing} of {samples} score without falling"),
+    }
 }
 
 /// The smallest, over both feet and every whole step cycle after the first,

@@ -148,6 +148,14 @@ impl Gait {
         }
     }
 
+    /// The parameter values in schema order.
+    pub fn values(&self) -> Vec<f32> {
+        match self {
+            Gait::Walk(params) => params.to_array().to_vec(),
+            Gait::Kick(params) => params.to_array().to_vec(),
+        }
+    }
+
     /// The behaviour.
     pub fn behaviour(&self) -> Behaviour {
         match self {
