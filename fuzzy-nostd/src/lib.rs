@@ -83,6 +83,15 @@ impl Behaviour {
         Behaviour::ALL.into_iter().find(|b| b.name() == name)
     }
 
+    /// The unit of the behaviour's fitness: mm walked in a walking trial,
+    /// ms left when the ball crosses the goal line in a kicking trial.
+    pub const fn fitness_unit(self) -> &'static str {
+        match self {
+            Behaviour::Walk => "mm",
+            Behaviour::Kick => "ms",
+        }
+    }
+
     /// The parameter schema of the behaviour's controller.
     pub const fn schema(self) -> Schema {
         match self {

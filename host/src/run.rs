@@ -884,10 +884,7 @@ pub fn write_results(
     context: &ResultContext<'_>,
 ) -> Result<Headline, HostError> {
     let behaviour = context.behaviour;
-    let unit = match behaviour {
-        Behaviour::Walk => "mm",
-        Behaviour::Kick => "ms",
-    };
+    let unit = behaviour.fitness_unit();
     let reals: Vec<(usize, &crate::interleave::RealPoint)> = outcome
         .history
         .iter()

@@ -16,6 +16,7 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
+use fuzzy_nostd::Behaviour;
 use serde::Serialize;
 
 use super::fidelity::Remeasured;
@@ -135,7 +136,7 @@ pub struct Ceiling {
 
 impl Ceiling {
     /// The table, as Markdown.
-    pub fn table(&self) -> String {
+    pub fn table(&self, unit: &str) -> String {
         let (mean, sd) = self.result.real_mean_sd();
         let mut t = String::new();
         let _ = writeln!(
@@ -148,7 +149,7 @@ impl Ceiling {
         let _ = writeln!(t, "| measure | value |\n|---|---:|");
         let _ = writeln!(
             t,
-            "| ceiling: mean ± sd of {} fresh trials [mm] | {mean:.1} ± {sd:.1} |",
+            "| ceiling: mean ± sd of {} fresh trials [{unit}] | {mean:.1} ± {sd:.1} |",
             self.result.real.len()
         );
         let _ = writeln!(t, "| falls in those trials | {} |", self.result.falls);
@@ -164,13 +165,13 @@ impl Ceiling {
         );
         let _ = writeln!(
             t,
-            "| its best single trial during the search [mm] | {:.1} |",
+            "| its best single trial during the search [{unit}] | {:.1} |",
             self.result.sim
         );
         for (k, (_, best, fresh)) in self.finalists.iter().enumerate() {
             let _ = writeln!(
                 t,
-                "| finalist {}: best single trial / mean of fresh trials [mm] | {best:.1} / {fresh:.1} |",
+                "| finalist {}: best single trial / mean of fresh trials [{unit}] | {best:.1} / {fresh:.1} |",
                 k + 1
             );
         }
@@ -250,11 +251,11 @@ pub fn search(
 /// `command`. Returns the files written.
 pub fn write(
     ceiling: &Ceiling,
-    behaviour: fuzzy_nostd::Behaviour,
+    behaviour: Behaviour,
     dir: &Path,
     command: &str,
 ) -> Result<Vec<PathBuf>, HostError> {
-    let table = ceiling.table();
+    let table = ceiling.table(behaviour.fitness_unit());
     // Plain structs and numbers (NaN becomes null): cannot fail.
     let json = serde_json::to_string_pretty(ceiling).expect("the results serialise");
     let gait = param_file(behaviour, &ceiling.chosen)?.to_toml();
@@ -306,7 +307,7 @@ mod tests {
         );
         assert!(
             ceiling
-                .table()
+                .table("mm")
                 .contains("ceiling: mean ± sd of 3 fresh trials")
         );
         assert_eq!(config.real_trials(), 200 + 5 * 4 + 3);

@@ -19,6 +19,7 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
+use fuzzy_nostd::Behaviour;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
@@ -177,7 +178,7 @@ impl Fidelity {
     }
 
     /// The table, as Markdown.
-    pub fn table(&self) -> String {
+    pub fn table(&self, unit: &str) -> String {
         let mut t = String::new();
         let _ = writeln!(
             t,
@@ -205,7 +206,7 @@ impl Fidelity {
             let (mean, sd) = m.real_mean_sd();
             let _ = writeln!(
                 t,
-                "| {name}: F_S / F_R (mean ± sd of {} fresh trials, falls) [mm] | {:.1} / {mean:.1} ± {sd:.1}, {} fell |",
+                "| {name}: F_S / F_R (mean ± sd of {} fresh trials, falls) [{unit}] | {:.1} / {mean:.1} ± {sd:.1}, {} fell |",
                 m.real.len(),
                 m.sim,
                 m.falls
@@ -345,9 +346,15 @@ pub fn measure(
 /// Writes `fidelity` into `dir` (which must exist): `table.md`,
 /// `fidelity.json`, `drawn.csv` (every drawn gait's `F_S`, `F_R`) and a
 /// `README.md` naming `command`. Returns the files written.
-pub fn write(fidelity: &Fidelity, dir: &Path, command: &str) -> Result<Vec<PathBuf>, HostError> {
-    let table = fidelity.table();
-    let mut csv = String::from("gait,f_s_mm,f_r_mm\n");
+pub fn write(
+    fidelity: &Fidelity,
+    behaviour: Behaviour,
+    dir: &Path,
+    command: &str,
+) -> Result<Vec<PathBuf>, HostError> {
+    let unit = behaviour.fitness_unit();
+    let table = fidelity.table(unit);
+    let mut csv = format!("gait,f_s_{unit},f_r_{unit}\n");
     for (i, (s, r)) in fidelity.drawn.iter().enumerate() {
         let _ = writeln!(csv, "{i},{s},{r}");
     }
@@ -427,7 +434,7 @@ mod tests {
         assert_eq!(fidelity.sampled.len(), 3);
         let (sim_trials, real_trials) = config.trials(&space).unwrap();
         assert_eq!((sim.trials, real.trials), (sim_trials, real_trials));
-        let table = fidelity.table();
+        let table = fidelity.table("mm");
         assert!(
             table.contains("| Spearman ρ(F_S, F_R), one trial each | 1.00 |"),
             "{table}"

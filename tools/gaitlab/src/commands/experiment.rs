@@ -309,7 +309,7 @@ fn ceiling_experiment(args: &CeilingArgs) -> Result<()> {
     bar.finish_and_clear();
     let command: Vec<String> = std::env::args().collect();
     ceiling::write(&found, behaviour, &dir, &command.join(" "))?;
-    print_table(found.table(), &dir)
+    print_table(found.table(behaviour.fitness_unit()), &dir)
 }
 
 fn fidelity_experiment(args: &FidelityArgs) -> Result<()> {
@@ -333,8 +333,8 @@ fn fidelity_experiment(args: &FidelityArgs) -> Result<()> {
     let mut real = SimEvaluator::new(simulator, profile, behaviour);
     let measured = fidelity::measure(&config, &space, &mut sim, &mut real)?;
     let command: Vec<String> = std::env::args().collect();
-    fidelity::write(&measured, &dir, &command.join(" "))?;
-    print_table(measured.table(), &dir)
+    fidelity::write(&measured, behaviour, &dir, &command.join(" "))?;
+    print_table(measured.table(behaviour.fitness_unit()), &dir)
 }
 
 fn robot_experiment(behaviour: Behaviour, args: &RobotArgs) -> Result<()> {

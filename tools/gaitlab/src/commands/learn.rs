@@ -339,10 +339,7 @@ fn learn(
         figures: vec![filmstrip],
     };
     let headline = run::write_results(folder, &outcome, &context)?;
-    let unit = match behaviour {
-        Behaviour::Walk => "mm",
-        Behaviour::Kick => "ms",
-    };
+    let unit = behaviour.fitness_unit();
     let dir = folder.dir().display();
     let opt = |v: Option<f64>| v.map_or("not measured".to_owned(), |v| format!("{v:.1} {unit}"));
     let mut text = format!(
@@ -403,10 +400,7 @@ fn best_filmstrip(
     let gait = Gait::from_values(behaviour, &values)?;
     let simulator = Simulator::robovie_m()?;
     let settings = simulator.settings();
-    let unit = match behaviour {
-        Behaviour::Walk => "mm",
-        Behaviour::Kick => "ms",
-    };
+    let unit = behaviour.fitness_unit();
     let mut places = vec![(
         "the learning simulation",
         Environment::named(&config.simulation)?,

@@ -154,10 +154,7 @@ fn json(result: &TrialResult, environment: &Environment, seed: u64) -> String {
 }
 
 fn sentence(result: &TrialResult, environment: &Environment, seed: u64) -> String {
-    let unit = match result.behaviour {
-        Behaviour::Walk => "mm",
-        Behaviour::Kick => "ms",
-    };
+    let unit = result.behaviour.fitness_unit();
     let fall = match result.fell_at_s {
         Some(t) => format!("fell at {t:.2} s"),
         None => "did not fall".to_owned(),
