@@ -370,6 +370,18 @@ impl<
             inputs: values,
             functions,
         };
+        // Each input term's membership of its input's value, once: a term's
+        // membership is the same number every time a rule reads it within
+        // one evaluation (formulas see the previous evaluation's outputs
+        // until the defuzzification below), and the rules of a controller
+        // share their propositions (a one-input engine's rules all read the
+        // same few terms).
+        let mut memberships = [[R::NAN; TERMS]; IN];
+        for ((row, variable), &x) in memberships.iter_mut().zip(&self.inputs).zip(values) {
+            for (membership, term) in row.iter_mut().zip(&variable.terms) {
+                *membership = term.membership_in(x, &context);
+            }
+        }
 
         // The rules fire in order; each conclusion's degree is kept for the
         // integral defuzzifiers, and each output's activation and term
@@ -385,8 +397,12 @@ impl<
             // indexing (`skip` cost 17 instructions a rule on the robot).
             let block_degrees = degrees.get_mut(usize::from(block.first_rule)..);
             for (rule, degrees) in rules.iter().zip(block_degrees.unwrap_or(&mut [])) {
-                let antecedent =
-                    self.antecedent_degree(&rule.antecedent, &context, &state, block.operators);
+                let antecedent = Self::antecedent_degree(
+                    &rule.antecedent,
+                    &memberships,
+                    &state,
+                    block.operators,
+                );
                 let mut raw = rule.weight * antecedent;
                 for (conclusion, degree) in rule.conclusions.iter().zip(degrees.iter_mut()) {
                     raw = conclusion.hedges.iter().rev().fold(raw, |d, h| h.apply(d));
@@ -443,10 +459,11 @@ impl<
         }
     }
 
-    fn antecedent_degree<F: Functions<R>>(
-        &self,
+    /// The degree of `antecedent`, reading each proposition `input is term`
+    /// from `memberships` (by input, then term; NaN where none is).
+    fn antecedent_degree(
         antecedent: &Antecedent<TOKENS>,
-        context: &Context<'_, R, F>,
+        memberships: &[[R; TERMS]; IN],
         state: &Activations<OUT, TERMS, R>,
         operators: Operators,
     ) -> R {
@@ -455,11 +472,11 @@ impl<
         for token in antecedent.tokens() {
             let pushed = match *token {
                 Token::Is { input, term } => Some(
-                    self.inputs
+                    memberships
                         .get(usize::from(input))
-                        .and_then(|variable| variable.terms.get(usize::from(term)))
-                        .zip(context.inputs.get(usize::from(input)))
-                        .map_or(R::NAN, |(term, &x)| term.membership_in(x, context)),
+                        .and_then(|terms| terms.get(usize::from(term)))
+                        .copied()
+                        .unwrap_or(R::NAN),
                 ),
                 Token::OutputIs { output, term } => Some(
                     state
