@@ -136,10 +136,13 @@ pub(crate) fn weighted<R: Real, F: Functions<R>>(
     let mut weights = R::ZERO;
     for (term, group) in terms.iter().zip(groups) {
         if let Some(w) = *group {
-            let z = if tsukamoto {
-                term.tsukamoto(w)
-            } else {
-                term.membership_in(w, context)
+            let z = match *term {
+                _ if tsukamoto => term.tsukamoto(w),
+                // `membership_in`'s own answer for a constant, at any `w`
+                // (NaN included), without the call: the robot controllers'
+                // terms are all constants.
+                Term::Constant { value } => value,
+                _ => term.membership_in(w, context),
             };
             weighted_sum += w * z;
             weights += w;
