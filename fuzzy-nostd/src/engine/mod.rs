@@ -467,17 +467,23 @@ impl<
         state: &Activations<OUT, TERMS, R>,
         operators: Operators,
     ) -> R {
+        let membership = |input: u8, term: u8| {
+            memberships
+                .get(usize::from(input))
+                .and_then(|terms| terms.get(usize::from(term)))
+                .copied()
+                .unwrap_or(R::NAN)
+        };
+        // One proposition (every rule of the robot's controllers): its
+        // membership, which is what the stack below would leave.
+        if let [Token::Is { input, term }] = *antecedent.tokens() {
+            return membership(input, term);
+        }
         let mut stack = [R::ZERO; TOKENS];
         let mut depth = 0usize;
         for token in antecedent.tokens() {
             let pushed = match *token {
-                Token::Is { input, term } => Some(
-                    memberships
-                        .get(usize::from(input))
-                        .and_then(|terms| terms.get(usize::from(term)))
-                        .copied()
-                        .unwrap_or(R::NAN),
-                ),
+                Token::Is { input, term } => Some(membership(input, term)),
                 Token::OutputIs { output, term } => Some(
                     state
                         .groups
