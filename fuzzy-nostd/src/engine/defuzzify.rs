@@ -137,7 +137,7 @@ pub(crate) fn weighted<R: Real, F: Functions<R>>(
     for (term, group) in terms.iter().zip(groups) {
         if let Some(w) = *group {
             let z = match *term {
-                _ if tsukamoto => term.tsukamoto(w),
+                _ if tsukamoto => inverse(term, w),
                 // `membership_in`'s own answer for a constant, at any `w`
                 // (NaN included), without the call: the robot controllers'
                 // terms are all constants.
@@ -150,6 +150,14 @@ pub(crate) fn weighted<R: Real, F: Functions<R>>(
     }
     let average = weighted_sum / weights;
     if sum { average * weights } else { average }
+}
+
+/// [`Term::tsukamoto`], out of line: the inverses inlined made
+/// [`weighted`] too large to inline (and saved eight floating-point
+/// registers on every call), and the robot's controllers never invert.
+#[inline(never)]
+fn inverse<R: Real>(term: &Term<R>, w: R) -> R {
+    term.tsukamoto(w)
 }
 
 /// [`Weighting::Automatic`]: whether the concluded terms (those with a
