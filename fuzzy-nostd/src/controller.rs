@@ -77,15 +77,50 @@ impl Oscillator {
     }
 }
 
-/// One step of the gain model: `current` moved toward `target` by the factor
-/// `1 - exp(-gain * strength * dt)`. Holds when that rate is not positive or
-/// is NaN, or when the target is not finite.
-pub(crate) fn approach(current: f32, target: f32, strength: f32, gain: f32, dt: f32) -> f32 {
-    let rate = gain * strength * dt;
-    if rate.is_nan() || rate <= 0.0 || !target.is_finite() {
-        return current;
+/// The gain model over the control variables of one step.
+///
+/// The variables of a step mostly share their rate `gain * strength * dt`
+/// (the walk's eight have two gains and, all their rules reading the same
+/// body sets, one strength), so the last rate's `exp(-rate)` is kept and
+/// reused while the rate is the same bits: `exp` of the same argument is the
+/// same number, and `exp` is most of a step's cost after the rules.
+pub(crate) struct Approach {
+    /// The last rate passed to `exp` (NaN before the first: equal to none).
+    rate: f32,
+    /// `exp(-rate)`.
+    decay: f32,
+}
+
+impl Approach {
+    /// No rate seen yet.
+    pub(crate) const fn new() -> Self {
+        Approach {
+            rate: f32::NAN,
+            decay: f32::NAN,
+        }
     }
-    current + (1.0 - math::exp(-rate)) * (target - current)
+
+    /// One step of the gain model: `current` moved toward `target` by the
+    /// factor `1 - exp(-gain * strength * dt)`. Holds when that rate is not
+    /// positive or is NaN, or when the target is not finite.
+    pub(crate) fn step(
+        &mut self,
+        current: f32,
+        target: f32,
+        strength: f32,
+        gain: f32,
+        dt: f32,
+    ) -> f32 {
+        let rate = gain * strength * dt;
+        if rate.is_nan() || rate <= 0.0 || !target.is_finite() {
+            return current;
+        }
+        if rate.to_bits() != self.rate.to_bits() {
+            self.rate = rate;
+            self.decay = math::exp(-rate);
+        }
+        current + (1.0 - self.decay) * (target - current)
+    }
 }
 
 /// The joint targets of `state`'s control variables over a standing pose.

@@ -30,7 +30,7 @@
 
 use crate::Error;
 use crate::controller::{
-    Controller, Oscillator, approach, symmetric_sets, target_output, targets_from,
+    Approach, Controller, Oscillator, symmetric_sets, target_output, targets_from,
 };
 use crate::engine::{Antecedent, Engine, Inference, Operators, Rule};
 use crate::joints::{Joint, JointSet, JointTargets};
@@ -214,6 +214,7 @@ impl Controller for KickController {
         let mut inferences = [Inference::NONE; 4];
         let inputs = [body, state.variables[HIP]];
         if self.engine.evaluate(&inputs, &mut inferences).is_ok() {
+            let mut approach = Approach::new();
             for (index, (value, inference)) in
                 state.variables.iter_mut().zip(inferences).enumerate()
             {
@@ -222,7 +223,7 @@ impl Controller for KickController {
                 } else {
                     self.params.leg_gain
                 };
-                *value = approach(*value, inference.value, inference.activation, gain, dt_s);
+                *value = approach.step(*value, inference.value, inference.activation, gain, dt_s);
             }
         }
         let [hip, knee, ankle, arm] = state.variables;

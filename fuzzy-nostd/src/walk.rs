@@ -56,7 +56,7 @@
 
 use crate::Error;
 use crate::controller::{
-    Controller, Oscillator, approach, symmetric_sets, target_output, targets_from,
+    Approach, Controller, Oscillator, symmetric_sets, target_output, targets_from,
 };
 use crate::engine::{Antecedent, Engine, Inference, Operators, Rule};
 use crate::joints::{Joint, JointSet, JointTargets};
@@ -279,6 +279,7 @@ impl Controller for WalkController {
         }
         let mut inferences = [Inference::NONE; 8];
         if self.engine.evaluate(&[body], &mut inferences).is_ok() {
+            let mut approach = Approach::new();
             for ((value, inference), variable) in
                 state.variables.iter_mut().zip(inferences).zip(VARIABLES)
             {
@@ -286,7 +287,7 @@ impl Controller for WalkController {
                     Variable::LeftKnee | Variable::RightKnee => self.params.lift_gain,
                     _ => self.params.gain,
                 };
-                *value = approach(*value, inference.value, inference.activation, gain, dt_s);
+                *value = approach.step(*value, inference.value, inference.activation, gain, dt_s);
             }
         }
         self.joint_targets(state)

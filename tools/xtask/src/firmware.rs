@@ -980,8 +980,9 @@ pub fn bench(root: &Path) -> Result<()> {
         );
     }
     println!(
-        "  (for scale: a walking tick calls libm::expf once per control variable; its \
-         oscillator is fuzzy-nostd's own polynomial, not libm::sinf)"
+        "  (for scale: a walking tick calls libm::expf once per distinct gain-model rate \
+         (at most two: gain and lift_gain); its oscillator is fuzzy-nostd's own polynomial, not \
+         libm::sinf)"
     );
     println!(
         "  (robot state: handler, motion table and storage, in main's frame, which never \
