@@ -386,6 +386,11 @@ impl<
         // The rules fire in order; each conclusion's degree is kept for the
         // integral defuzzifiers, and each output's activation and term
         // groups are updated as fuzzylite's fuzzy output would be.
+        // How each output's activations combine, looked up once.
+        let mut groupings = [SNorm::UnboundedSum; OUT];
+        for (grouping, variable) in groupings.iter_mut().zip(&self.outputs) {
+            *grouping = variable.aggregation.unwrap_or(SNorm::UnboundedSum);
+        }
         let mut degrees = [[R::ZERO; CONCLUSIONS]; RULES];
         let mut state = Activations {
             activation: [R::ZERO; OUT],
@@ -407,7 +412,7 @@ impl<
                 for (conclusion, degree) in rule.conclusions.iter().zip(degrees.iter_mut()) {
                     raw = conclusion.hedges.iter().rev().fold(raw, |d, h| h.apply(d));
                     *degree = activation_degree(raw);
-                    self.activate(&mut state, conclusion, *degree);
+                    Self::activate(&mut state, &groupings, conclusion, *degree);
                 }
             }
         }
@@ -437,12 +442,16 @@ impl<
     }
 
     /// Records that `conclusion` activated its term with `degree`.
-    fn activate(&self, state: &mut Activations<OUT, TERMS, R>, conclusion: &Conclusion, degree: R) {
+    fn activate(
+        state: &mut Activations<OUT, TERMS, R>,
+        groupings: &[SNorm; OUT],
+        conclusion: &Conclusion,
+        degree: R,
+    ) {
         let output = usize::from(conclusion.output);
-        let grouping = self
-            .outputs
+        let grouping = groupings
             .get(output)
-            .and_then(|variable| variable.aggregation)
+            .copied()
             .unwrap_or(SNorm::UnboundedSum);
         if let Some(activation) = state.activation.get_mut(output) {
             *activation = grouping.compute(*activation, degree);
