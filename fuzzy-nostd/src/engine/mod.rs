@@ -370,10 +370,27 @@ impl<
             inputs: values,
             functions,
         };
+        // Each input term's membership of its input's value, once: a term's
+        // membership is the same number every time a rule reads it within
+        // one evaluation (formulas see the previous evaluation's outputs
+        // until the defuzzification below), and the rules of a controller
+        // share their propositions (a one-input engine's rules all read the
+        // same few terms).
+        let mut memberships = [[R::NAN; TERMS]; IN];
+        for ((row, variable), &x) in memberships.iter_mut().zip(&self.inputs).zip(values) {
+            for (membership, term) in row.iter_mut().zip(&variable.terms) {
+                *membership = term.membership_in(x, &context);
+            }
+        }
 
         // The rules fire in order; each conclusion's degree is kept for the
         // integral defuzzifiers, and each output's activation and term
         // groups are updated as fuzzylite's fuzzy output would be.
+        // How each output's activations combine, looked up once.
+        let mut groupings = [SNorm::UnboundedSum; OUT];
+        for (grouping, variable) in groupings.iter_mut().zip(&self.outputs) {
+            *grouping = variable.aggregation.unwrap_or(SNorm::UnboundedSum);
+        }
         let mut degrees = [[R::ZERO; CONCLUSIONS]; RULES];
         let mut state = Activations {
             activation: [R::ZERO; OUT],
@@ -385,13 +402,17 @@ impl<
             // indexing (`skip` cost 17 instructions a rule on the robot).
             let block_degrees = degrees.get_mut(usize::from(block.first_rule)..);
             for (rule, degrees) in rules.iter().zip(block_degrees.unwrap_or(&mut [])) {
-                let antecedent =
-                    self.antecedent_degree(&rule.antecedent, &context, &state, block.operators);
+                let antecedent = Self::antecedent_degree(
+                    &rule.antecedent,
+                    &memberships,
+                    &state,
+                    block.operators,
+                );
                 let mut raw = rule.weight * antecedent;
                 for (conclusion, degree) in rule.conclusions.iter().zip(degrees.iter_mut()) {
                     raw = conclusion.hedges.iter().rev().fold(raw, |d, h| h.apply(d));
                     *degree = activation_degree(raw);
-                    self.activate(&mut state, conclusion, *degree);
+                    Self::activate(&mut state, &groupings, conclusion, *degree);
                 }
             }
         }
@@ -421,12 +442,16 @@ impl<
     }
 
     /// Records that `conclusion` activated its term with `degree`.
-    fn activate(&self, state: &mut Activations<OUT, TERMS, R>, conclusion: &Conclusion, degree: R) {
+    fn activate(
+        state: &mut Activations<OUT, TERMS, R>,
+        groupings: &[SNorm; OUT],
+        conclusion: &Conclusion,
+        degree: R,
+    ) {
         let output = usize::from(conclusion.output);
-        let grouping = self
-            .outputs
+        let grouping = groupings
             .get(output)
-            .and_then(|variable| variable.aggregation)
+            .copied()
             .unwrap_or(SNorm::UnboundedSum);
         if let Some(activation) = state.activation.get_mut(output) {
             *activation = grouping.compute(*activation, degree);
@@ -443,24 +468,31 @@ impl<
         }
     }
 
-    fn antecedent_degree<F: Functions<R>>(
-        &self,
+    /// The degree of `antecedent`, reading each proposition `input is term`
+    /// from `memberships` (by input, then term; NaN where none is).
+    fn antecedent_degree(
         antecedent: &Antecedent<TOKENS>,
-        context: &Context<'_, R, F>,
+        memberships: &[[R; TERMS]; IN],
         state: &Activations<OUT, TERMS, R>,
         operators: Operators,
     ) -> R {
+        let membership = |input: u8, term: u8| {
+            memberships
+                .get(usize::from(input))
+                .and_then(|terms| terms.get(usize::from(term)))
+                .copied()
+                .unwrap_or(R::NAN)
+        };
+        // One proposition (every rule of the robot's controllers): its
+        // membership, which is what the stack below would leave.
+        if let [Token::Is { input, term }] = *antecedent.tokens() {
+            return membership(input, term);
+        }
         let mut stack = [R::ZERO; TOKENS];
         let mut depth = 0usize;
         for token in antecedent.tokens() {
             let pushed = match *token {
-                Token::Is { input, term } => Some(
-                    self.inputs
-                        .get(usize::from(input))
-                        .and_then(|variable| variable.terms.get(usize::from(term)))
-                        .zip(context.inputs.get(usize::from(input)))
-                        .map_or(R::NAN, |(term, &x)| term.membership_in(x, context)),
-                ),
+                Token::Is { input, term } => Some(membership(input, term)),
                 Token::OutputIs { output, term } => Some(
                     state
                         .groups
