@@ -53,6 +53,15 @@
 //!    foot twists the robot about its supporting sole).
 //!
 //! Every other joint holds the upright standing pose (0).
+//!
+//! The defaults were chosen on the simulation alone: the best of
+//! `FULL=1 LAB=2 ROBUST=3,0.02 gait_search 800 5 0.1` (sim/examples: 29 of
+//! 800 gaits within 10 % of the previous default stepped without a fall in
+//! the learning simulation, on the full 22-joint robot and on 2 trials of
+//! it with a lab's trial noise, and kept doing so with every parameter
+//! moved by 2 % of its range, about a hobby servo's zero-offset error),
+//! rounded to 0.01. The previous default walked 168 mm in the learning
+//! simulation but only 77 mm on the full robot.
 
 use crate::Error;
 use crate::controller::{
@@ -66,41 +75,41 @@ parameter_set! {
     /// The tunable parameters of the walking controller.
     pub struct WalkParams for "walk" {
         /// Amplitude A of the torso oscillator
-        amplitude: "rad" in [0.02, 0.35], default 0.13, step 0.01;
+        amplitude: "rad" in [0.02, 0.35], default 0.14, step 0.01;
         /// Frequency omega of the torso oscillator
-        frequency: "Hz" in [0.2, 2.5], default 1.05, step 0.05;
+        frequency: "Hz" in [0.2, 2.5], default 0.93, step 0.05;
         /// Half width of the body_center triangle
-        center_width: "rad" in [0.005, 0.3], default 0.05, step 0.01;
+        center_width: "rad" in [0.005, 0.3], default 0.04, step 0.01;
         /// Angle where body_left and body_right start rising
-        side_start: "rad" in [0.0, 0.25], default 0.03, step 0.01;
+        side_start: "rad" in [0.0, 0.25], default 0.01, step 0.01;
         /// Width of the ramp of body_left and body_right
-        side_ramp: "rad" in [0.005, 0.3], default 0.06, step 0.01;
+        side_ramp: "rad" in [0.005, 0.3], default 0.07, step 0.01;
         /// Lateral sway of both legs (hip and ankle roll) per radian of J_b (deviation 1)
-        sway: "rad/rad" in [0.0, 2.0], default 1.2, step 0.05;
+        sway: "rad/rad" in [0.0, 2.0], default 1.34, step 0.05;
         /// Gain k of the gain model
-        gain: "1/s" in [0.5, 40.0], default 7.0, step 0.5;
+        gain: "1/s" in [0.5, 40.0], default 5.0, step 0.5;
         /// Hip pitch of the standing pose
-        stand_hip: "rad" in [-0.3, 0.3], default 0.0, step 0.01;
+        stand_hip: "rad" in [-0.3, 0.3], default -0.06, step 0.01;
         /// Ankle pitch of the standing pose
-        stand_ankle: "rad" in [-0.3, 0.3], default 0.0, step 0.01;
+        stand_ankle: "rad" in [-0.3, 0.3], default -0.06, step 0.01;
         /// Knee pitch of the standing pose and of the supporting leg (deviation 2)
-        stand_knee: "rad" in [-0.05, 0.6], default 0.0, step 0.02;
+        stand_knee: "rad" in [-0.05, 0.6], default 0.06, step 0.02;
         /// Waist pitch of the standing pose
         stand_torso: "rad" in [-0.2, 0.6], default 0.08, step 0.01;
         /// Hip pitch of the swinging (stepping) leg
-        swing_hip: "rad" in [-0.2, 0.6], default 0.18, step 0.01;
+        swing_hip: "rad" in [-0.2, 0.6], default 0.24, step 0.01;
         /// Hip pitch of the supporting leg
         support_hip: "rad" in [-0.4, 0.2], default -0.02, step 0.01;
         /// Ankle pitch of the swinging leg
-        swing_ankle: "rad" in [-0.4, 0.4], default -0.06, step 0.01;
+        swing_ankle: "rad" in [-0.4, 0.4], default -0.14, step 0.01;
         /// Ankle pitch of the supporting leg
         support_ankle: "rad" in [-0.4, 0.4], default 0.04, step 0.01;
         /// Knee pitch of the swinging leg, which lifts its foot (deviation 2)
-        swing_knee: "rad" in [-0.05, 1.2], default 0.9, step 0.02;
+        swing_knee: "rad" in [-0.05, 1.2], default 0.81, step 0.02;
         /// Gain of the knees, which must lift and set down a foot within a step (deviation 2)
-        lift_gain: "1/s" in [0.5, 60.0], default 30.0, step 0.5;
+        lift_gain: "1/s" in [0.5, 60.0], default 31.5, step 0.5;
         /// Waist pitch while stepping
-        step_torso: "rad" in [-0.2, 0.6], default 0.09, step 0.01;
+        step_torso: "rad" in [-0.2, 0.6], default 0.13, step 0.01;
         /// Shoulder pitch of the arm that swings forward
         swing_arm: "rad" in [-0.8, 0.8], default 0.18, step 0.02;
     }
