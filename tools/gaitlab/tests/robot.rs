@@ -396,15 +396,26 @@ fn a_hardware_in_the_loop_trial_is_the_in_process_trial() {
         hil.extend(["--hil", port]);
         assert_eq!(ok(&hil), in_process, "{behaviour} on {profile}");
     }
-    // A kick that tips over on worn servos: the lockstep trial reports the
-    // fall too, and never later than the simulation's pose check sees it
-    // (the robot's own fall detector, its accelerometer over the limit for
-    // 5 ticks, may end it sooner; with the servo model of 2026-12-18 the two
-    // agree to the tick on every falling kick tried, seeds 0-4 of
-    // worn-servos and slippery-floor).
+    // A kick that tips over on worn servos (the paper-shaped kick that was
+    // the default until 2026-12-18: a 1.58 Hz swing with a wind-up, whose
+    // second swing throws the full robot forward): the lockstep trial
+    // reports the fall too, and never later than the simulation's pose check
+    // sees it (the robot's own fall detector, its accelerometer over the
+    // limit for 5 ticks, may end it sooner; with the servo model of
+    // 2026-12-18 the two agree to the tick on every falling kick tried,
+    // seeds 0-4 of worn-servos and slippery-floor).
+    let falling_kick = [
+        0.27, 1.58, 0.11, 0.07, 0.06, 0.26, 12.0, 36.4, 0.41, 0.29, 0.26, -0.15, 0.6, 0.03, 0.71,
+        -0.04, 0.43, -0.31, 0.02, 0.15, 0.76, -0.28, 0.83,
+    ];
+    let file = dir.join("falling-kick.toml");
+    let falling_kick = ParamFile::new(Behaviour::Kick, falling_kick.to_vec()).unwrap();
+    std::fs::write(&file, falling_kick.to_toml()).unwrap();
     let options = [
         "trial",
         "kick",
+        "--params",
+        file.to_str().unwrap(),
         "--profile",
         "worn-servos",
         "--seed",
