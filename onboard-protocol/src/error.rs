@@ -133,6 +133,59 @@ pub enum Error {
         /// The trial's number.
         trial: u16,
     },
+    /// A stored motion-table record ([`crate::record`]) is not there: its
+    /// first bytes are not the magic number (a first start, or memory that
+    /// lost power).
+    RecordMissing {
+        /// The first four bytes, little-endian.
+        found: u32,
+    },
+    /// A stored record of another format version.
+    RecordFormat {
+        /// The record's version.
+        found: u16,
+        /// The version this build reads.
+        supported: u16,
+    },
+    /// A stored record for another number of slots.
+    RecordCapacity {
+        /// The record's slot count.
+        found: u8,
+        /// This table's.
+        expected: u8,
+    },
+    /// A stored record whose CRC does not match: damaged, or cut short by
+    /// a reset while it was being written.
+    RecordCrc {
+        /// The CRC the record carries.
+        stored: u32,
+        /// The CRC of its bytes.
+        computed: u32,
+    },
+    /// A stored record written by a build with another parameter schema.
+    RecordSchema {
+        /// The behaviour whose schema differs.
+        behaviour: Behaviour,
+        /// The schema hash in the record.
+        stored: Hash64,
+        /// This build's schema hash.
+        built: Hash64,
+    },
+    /// The memory given for a record is shorter than a record.
+    RecordTooShort {
+        /// Its length.
+        len: usize,
+        /// A record's length.
+        needed: usize,
+    },
+    /// One slot's entry of a stored record does not decode, or its set is
+    /// refused by the schema (the other slots are unaffected).
+    RecordEntry {
+        /// The slot.
+        slot: u8,
+        /// Why.
+        code: ErrorCode,
+    },
     /// Reading from or writing to the link failed.
     #[cfg(feature = "std")]
     Io(std::io::Error),
@@ -234,6 +287,39 @@ impl fmt::Display for Error {
             }
             Error::NoReport { trial } => {
                 write!(f, "trial {trial} ended but its report never arrived")
+            }
+            Error::RecordMissing { found } => write!(
+                f,
+                "no stored motion table (first bytes {found:#010x}, not the magic \"GLMT\")"
+            ),
+            Error::RecordFormat { found, supported } => write!(
+                f,
+                "stored motion table of format version {found}; this build reads {supported}"
+            ),
+            Error::RecordCapacity { found, expected } => write!(
+                f,
+                "stored motion table of {found} slots; this table has {expected}"
+            ),
+            Error::RecordCrc { stored, computed } => write!(
+                f,
+                "stored motion table damaged: CRC {computed:#010x}, the record says {stored:#010x}"
+            ),
+            Error::RecordSchema {
+                behaviour,
+                stored,
+                built,
+            } => write!(
+                f,
+                "stored motion table written for another {} parameter schema \
+                 ({stored}, this build has {built})",
+                behaviour.name()
+            ),
+            Error::RecordTooShort { len, needed } => write!(
+                f,
+                "{len} bytes of memory for the motion table record, which needs {needed}"
+            ),
+            Error::RecordEntry { slot, code } => {
+                write!(f, "slot {slot} of the stored motion table refused: {code}")
             }
             #[cfg(feature = "std")]
             Error::Io(error) => write!(f, "serial link: {error}"),

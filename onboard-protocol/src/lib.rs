@@ -17,6 +17,8 @@
 //! - [`table`]: the robot's motion table of validated parameter sets, with
 //!   per-slot staging so that a slot changes only by an explicit, checked
 //!   commit;
+//! - [`record`]: the table's stored form, for memory that survives a reset:
+//!   versioned, tied to the schemas it was written with, checksummed;
 //! - [`handler`]: the robot side, board-agnostic: bytes in, reply frames out,
 //!   controller ticks from a slot, watchdog, counters; a board plugs in
 //!   through the small [`Body`] trait;
@@ -65,6 +67,7 @@ pub mod frame;
 pub mod handler;
 #[cfg(feature = "std")]
 pub mod host;
+pub mod record;
 pub mod table;
 pub mod wire;
 
