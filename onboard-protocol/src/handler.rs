@@ -225,6 +225,17 @@ impl<const SLOTS: usize> Handler<SLOTS> {
         &self.core.table
     }
 
+    /// Makes `entry` the committed set of `slot` (what was staged there is
+    /// dropped), as a committed upload of it would: for a board restoring
+    /// its table from storage at start. A [`SlotEntry`] is only made by the
+    /// checks an upload passes ([`SlotEntry::new`]), so nothing unchecked
+    /// gets into the table this way either.
+    pub fn restore(&mut self, slot: u8, entry: SlotEntry) -> Result<(), ErrorCode> {
+        let hash = entry.hash();
+        self.core.table.stage(slot, entry)?;
+        self.core.table.commit(slot, hash).map(|_| ())
+    }
+
     /// The link counters.
     pub fn stats(&self) -> Stats {
         self.core.stats

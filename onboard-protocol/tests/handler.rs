@@ -106,6 +106,40 @@ fn upload_list_download_erase() {
     );
 }
 
+/// A restored set (a board's table from storage) is a committed set like an
+/// uploaded one: listed, downloadable, runnable; a slot past the table is
+/// refused.
+#[test]
+fn restored_sets_are_committed_sets() {
+    let mut b = Bench::new();
+    let hash = params_hash(Behaviour::Walk, &walk());
+    let entry = onboard_protocol::SlotEntry::new(Behaviour::Walk, &walk(), hash).unwrap();
+    assert_eq!(b.handler.restore(6, entry.clone()), Ok(()));
+    assert_eq!(
+        b.handler.restore(8, entry),
+        Err(ErrorCode::SlotOutOfRange {
+            slot: 8,
+            capacity: 8
+        })
+    );
+    let Response::Params {
+        values, hash: h, ..
+    } = b.ask(Request::Download { slot: 6 })
+    else {
+        panic!("not params")
+    };
+    assert_eq!((values.as_slice(), h), (walk().as_slice(), hash));
+    assert!(matches!(
+        b.ask(Request::Run {
+            slot: 6,
+            duration_ms: 100,
+            telemetry_every: 0,
+            lockstep: false
+        }),
+        Response::TrialStarted { .. }
+    ));
+}
+
 /// A staged set is not runnable until committed, and a commit with another
 /// hash leaves the slot as it was.
 #[test]
