@@ -13,7 +13,7 @@
 pub mod mps2_an386;
 
 use fuzzy_nostd::JointTargets;
-use onboard_protocol::SlotEntry;
+use onboard_protocol::{Error, SlotEntry, record};
 
 /// The serial link to the host (RS-232 on the Robovie-M, a UART here).
 pub trait SerialLink {
@@ -47,6 +47,11 @@ pub trait Accelerometer {
 }
 
 /// Storage that keeps the motion table's committed sets across resets.
+///
+/// [`crate::robot::Robot`] calls [`TableStorage::load`] once per slot at
+/// start and [`TableStorage::store`] only when a slot's committed set
+/// changed (a commit, or an erase of a committed set), never for a staged
+/// upload.
 pub trait TableStorage {
     /// The set stored for `slot`, if any.
     fn load(&mut self, slot: u8) -> Option<SlotEntry>;
@@ -101,5 +106,88 @@ impl<const SLOTS: usize> TableStorage for RamStorage<SLOTS> {
         if let Some(stored) = self.slots.get_mut(usize::from(slot)) {
             *stored = entry.cloned();
         }
+    }
+}
+
+/// Storage in an [`onboard_protocol::record`] kept in memory that survives a
+/// reset (retained RAM, or a RAM image of a flash sector): versioned, tied
+/// to this build's parameter schemas, checksummed.
+///
+/// [`RecordStorage::open`] checks the record it finds; one that is not a
+/// valid record of this build (no magic, another format version or slot
+/// count, a CRC mismatch, another schema) is ignored with its reason kept
+/// for the boot log ([`RecordStorage::ignored`]) and replaced by an empty
+/// record, so the table starts empty. A valid record's sets are rebuilt
+/// through [`SlotEntry::new`] on [`TableStorage::load`]; a set the schema
+/// refuses is never handed out, its slot is emptied and the reason kept
+/// ([`RecordStorage::refused`]). Every [`TableStorage::store`] rewrites
+/// one entry and the CRC.
+#[derive(Debug)]
+pub struct RecordStorage<'m> {
+    record: &'m mut [u8],
+    ignored: Option<Error>,
+    refused: Option<Error>,
+    refused_slots: u8,
+}
+
+impl<'m> RecordStorage<'m> {
+    /// The record for `slots` slots at the start of `memory`, checked (see
+    /// the type's documentation).
+    pub fn open(memory: &'m mut [u8], slots: usize) -> Self {
+        let ignored = record::check(memory, slots).err();
+        if ignored.is_some() {
+            // Nothing is lost: an invalid record is never read. Should the
+            // memory be too short, every store fails too, and `ignored`
+            // says why.
+            let _ = record::format(memory, slots);
+        }
+        RecordStorage {
+            record: memory,
+            ignored,
+            refused: None,
+            refused_slots: 0,
+        }
+    }
+
+    /// Why the record found at start was ignored (and the table started
+    /// empty); `None` if it was used.
+    pub fn ignored(&self) -> Option<&Error> {
+        self.ignored.as_ref()
+    }
+
+    /// Why the first refused slot of a used record was refused, and how many
+    /// slots were (each starts empty).
+    pub fn refused(&self) -> Option<(&Error, u8)> {
+        self.refused.as_ref().map(|e| (e, self.refused_slots))
+    }
+
+    /// The record's bytes.
+    pub fn bytes(&self) -> &[u8] {
+        self.record
+    }
+}
+
+impl TableStorage for RecordStorage<'_> {
+    fn load(&mut self, slot: u8) -> Option<SlotEntry> {
+        if self.ignored.is_some() {
+            // Formatted empty at `open`.
+            return None;
+        }
+        match record::entry(self.record, slot) {
+            Ok(entry) => entry,
+            Err(error) => {
+                self.refused_slots = self.refused_slots.saturating_add(1);
+                self.refused.get_or_insert(error);
+                // The table and the record agree again: the slot is empty.
+                let _ = record::store(self.record, slot, None);
+                None
+            }
+        }
+    }
+
+    fn store(&mut self, slot: u8, entry: Option<&SlotEntry>) {
+        // A slot past the record's capacity cannot be kept; the table itself
+        // has no such slot, so this does not happen.
+        let _ = record::store(self.record, slot, entry);
     }
 }

@@ -8,9 +8,10 @@
 
 use cortex_m_rt::entry;
 use cortex_m_semihosting::hprintln;
+use fuzzy_nostd::Behaviour;
 use gaitlab_firmware::board::mps2_an386::{self, SLOTS};
 use gaitlab_firmware::robot::Robot;
-use onboard_protocol::{HandlerConfig, PROTOCOL_VERSION};
+use onboard_protocol::{Error, HandlerConfig, PROTOCOL_VERSION, record};
 use panic_semihosting as _;
 
 /// The control period: 80 Hz, the simulation's control rate
@@ -37,5 +38,61 @@ fn main() -> ! {
         SLOTS,
         config.period_us,
     );
+    let storage = &robot.board().storage;
+    match storage.ignored() {
+        Some(reason) => log_ignored(reason),
+        None => hprintln!(
+            "table: restored {} committed sets from the retained record",
+            robot.handler().table().iter().count()
+        ),
+    }
+    if let Some((reason, slots)) = storage.refused() {
+        let (slot, code) = match *reason {
+            Error::RecordEntry { slot, code } => (slot, code.code()),
+            _ => (u8::MAX, u8::MAX),
+        };
+        hprintln!(
+            "table: slot {} refused (error code {}); {} slots start empty",
+            slot,
+            code,
+            slots
+        );
+    }
     robot.run()
+}
+
+/// Logs why the retained record was ignored, as a kind and two numbers
+/// (what the record has, what this build expects) rather than through
+/// `Error`'s `Display`, which formats floats for other variants: that alone
+/// is about 20 KiB of flash, and one line for every kind keeps the log code
+/// small.
+fn log_ignored(reason: &Error) {
+    let (kind, found, expected) = match *reason {
+        Error::RecordMissing { found } => (
+            "no record, magic",
+            u64::from(found),
+            u64::from(u32::from_le_bytes(record::MAGIC)),
+        ),
+        Error::RecordFormat { found, supported } => {
+            ("format version", u64::from(found), u64::from(supported))
+        }
+        Error::RecordCapacity { found, expected } => {
+            ("slots", u64::from(found), u64::from(expected))
+        }
+        Error::RecordCrc { stored, computed } => ("CRC", u64::from(stored), u64::from(computed)),
+        Error::RecordSchema {
+            behaviour: Behaviour::Walk,
+            stored,
+            built,
+        } => ("walk schema", stored.0, built.0),
+        Error::RecordSchema { stored, built, .. } => ("kick schema", stored.0, built.0),
+        Error::RecordTooShort { len, needed } => ("memory", len as u64, needed as u64),
+        _ => ("other", 0, 0),
+    };
+    hprintln!(
+        "table: ignored ({}): {:#x} in the record, {:#x} expected; the table starts empty",
+        kind,
+        found,
+        expected
+    );
 }

@@ -6,7 +6,7 @@
 
 #![forbid(unsafe_code)]
 
-use onboard_protocol::{Body, Handler, HandlerConfig, Hash64, MAX_FRAME, Request, Values, frame};
+use onboard_protocol::{Body, Handler, HandlerConfig, Hash64, MAX_FRAME};
 
 use crate::board::{Accelerometer, Board, SerialLink, ServoOutputs, TableStorage, TickTimer};
 
@@ -42,24 +42,13 @@ where
     pub fn new(mut board: Board<L, T, S, A, P>, config: HandlerConfig) -> Self {
         let mut handler = Handler::new(config);
         let mut stored = [None; SLOTS];
-        let mut out = [0u8; MAX_FRAME];
-        let mut wire = [0u8; MAX_FRAME];
         for (slot, hash) in (0u8..).zip(stored.iter_mut()) {
-            let Some(entry) = board.storage.load(slot) else {
-                continue;
-            };
-            // Restored through the handler's own checked upload path, so a
-            // damaged stored set is refused exactly like a damaged upload.
-            let upload = Request::Upload {
-                slot,
-                behaviour: entry.behaviour(),
-                values: Values::from_slice(entry.values()).unwrap_or_default(),
-                hash: entry.hash(),
-                commit: true,
-            };
-            if let Ok(len) = frame::encode(u16::from(slot), &upload, &mut wire) {
-                let mut body = BodyOf(&mut board.accelerometer);
-                handler.feed(wire.get(..len).unwrap_or_default(), 0, &mut body, &mut out);
+            // A `SlotEntry` is only made by the checks an upload passes
+            // (values inside the schema, the hash of the values, a
+            // controller that builds), so a stored set that fails them never
+            // gets here, let alone runs.
+            if let Some(entry) = board.storage.load(slot) {
+                let _ = handler.restore(slot, entry);
             }
             *hash = handler.table().get(slot).ok().flatten().map(|e| e.hash());
         }
@@ -69,7 +58,7 @@ where
             handler,
             stored,
             now_us: 0,
-            out,
+            out: [0u8; MAX_FRAME],
         }
     }
 

@@ -7,20 +7,30 @@
 //! | [`TickTimer`] | [`SysTickTimer`]: the core's SysTick on the 25 MHz system clock |
 //! | [`ServoOutputs`] | [`TelemetryServos`]: no servos; keeps the targets, which reach the host in the protocol's telemetry frames |
 //! | [`Accelerometer`] | [`StillAccelerometer`]: the robot upright and still |
-//! | [`TableStorage`] | [`RamStorage`] |
+//! | [`TableStorage`] | [`RecordStorage`] on [`RECORD_LEN`] bytes of RAM in `.uninit` (retained across a reset) |
 //!
 //! This is the only module with `unsafe`: the UART's registers are memory
-//! mapped, and the semihosting command line is a call into the debugger.
+//! mapped, the retained record is a `static mut`, and the semihosting
+//! command line is a call into the debugger.
+//!
+//! The table record lives in cortex-m-rt's `.uninit` section, which the
+//! runtime neither zeroes nor initialises, so a reset (QEMU's
+//! `system_reset`, or SYSRESETREQ) leaves it as the firmware wrote it; QEMU
+//! starts with it zeroed, which [`RecordStorage::open`] reads as "no
+//! record". Its address moves when the firmware's `.bss` changes size, so a
+//! new firmware build finds no valid record there and starts empty.
+//! `cargo xtask golden` resets the guest and reads the table back.
 
 #![allow(unsafe_code)]
 
+use core::mem::MaybeUninit;
 use core::ptr;
 
 use cortex_m::peripheral::SYST;
 use cortex_m::peripheral::syst::SystClkSource;
 use fuzzy_nostd::JointTargets;
 
-use super::{Accelerometer, Board, RamStorage, SerialLink, ServoOutputs, TickTimer};
+use super::{Accelerometer, Board, RecordStorage, SerialLink, ServoOutputs, TickTimer};
 
 /// The system clock of the MPS2 FPGA images, which also clocks SysTick.
 pub const CORE_HZ: u32 = 25_000_000;
@@ -31,12 +41,25 @@ const UART0_BASE: usize = 0x4000_4000;
 /// The board's motion table capacity.
 pub const SLOTS: usize = onboard_protocol::DEFAULT_SLOTS;
 
+/// The bytes of the retained motion-table record ([`onboard_protocol::record`]).
+pub const RECORD_LEN: usize = onboard_protocol::record::len(SLOTS);
+
+/// The record in 32-bit words (the section is word-aligned).
+const RECORD_WORDS: usize = RECORD_LEN.div_ceil(4);
+
+/// The retained record: in `.uninit`, which cortex-m-rt neither zeroes nor
+/// initialises (see the module documentation). Only [`retained_record`]
+/// touches it.
+#[unsafe(link_section = ".uninit.gaitlab_table")]
+static mut TABLE_RECORD: MaybeUninit<[u32; RECORD_WORDS]> = MaybeUninit::uninit();
+
 /// The complete QEMU board.
 pub type Mps2An386 =
-    Board<CmsdkUart, SysTickTimer, TelemetryServos, StillAccelerometer, RamStorage<SLOTS>>;
+    Board<CmsdkUart, SysTickTimer, TelemetryServos, StillAccelerometer, RecordStorage<'static>>;
 
 /// Takes the board: `None` if it was already taken (the core peripherals
-/// can be taken once, and the UART is handed out with them).
+/// can be taken once, and the UART and the retained record are handed out
+/// with them).
 pub fn take() -> Option<Mps2An386> {
     let core = cortex_m::Peripherals::take()?;
     Some(Board {
@@ -44,8 +67,30 @@ pub fn take() -> Option<Mps2An386> {
         timer: SysTickTimer::new(core.SYST),
         servos: TelemetryServos::default(),
         accelerometer: StillAccelerometer,
-        storage: RamStorage::new(),
+        storage: RecordStorage::open(retained_record(), SLOTS),
     })
+}
+
+/// The retained record's bytes, as they survived the last reset. Called
+/// once, from [`take`] after `Peripherals::take` succeeded.
+fn retained_record() -> &'static mut [u8] {
+    let words = (&raw mut TABLE_RECORD).cast::<u32>();
+    for i in 0..RECORD_WORDS {
+        // SAFETY: `i < RECORD_WORDS`, so `words + i` is an aligned word of
+        // `TABLE_RECORD`, and no reference to it exists yet. Reading what the
+        // last run (or the power-up) left there and writing it back gives
+        // every byte a value written by this program before any reference
+        // to the bytes is made.
+        unsafe {
+            let word = words.add(i);
+            word.write_volatile(word.read_volatile());
+        }
+    }
+    // SAFETY: the bytes are initialised (above), `RECORD_LEN <= 4 *
+    // RECORD_WORDS`, and `take` calls this at most once (it returns before
+    // this on a second call), so this is the only reference to the record
+    // for the rest of the program.
+    unsafe { core::slice::from_raw_parts_mut(words.cast::<u8>(), RECORD_LEN) }
 }
 
 /// An ARM CMSDK APB UART (data, state, control and baud-divider registers).
