@@ -97,10 +97,12 @@ where
                 self.board.servos.apply(&targets);
             }
             if fed.reply > 0 {
+                // Stored before the reply goes out: once the host has the
+                // acknowledgement of a commit or an erase, a reset keeps it.
+                self.mirror_table();
                 self.board
                     .link
                     .write(self.out.get(..fed.reply).unwrap_or_default());
-                self.mirror_table();
             }
         }
         if self.board.timer.tick_elapsed() {
