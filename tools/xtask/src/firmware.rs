@@ -28,6 +28,10 @@
 //!   walking trial in the Rapier world with the firmware's controller in the
 //!   loop ends in exactly the final-state digest of the same trial run
 //!   in-process.
+//! - [`retained`], golden check 4 (also part of `cargo xtask golden`): the
+//!   motion table survives a reset (QEMU `system_reset` over QMP), and a
+//!   damaged record, or one of another format or schema, is ignored at boot
+//!   with its reason logged and its set never run.
 //! - [`bench`] (`cargo xtask bench firmware`): flash and static RAM of the
 //!   firmware ELF, and instructions per controller tick under
 //!   `qemu -icount shift=0`.
@@ -55,6 +59,8 @@ use crate::ci::ROBOT_TARGET;
 #[path = "../../../firmware/src/golden.rs"]
 pub mod golden;
 
+mod retained;
+
 /// The firmware workspace, relative to the root.
 pub const FIRMWARE_DIR: &str = "firmware";
 
@@ -78,12 +84,13 @@ const RAM_TARGET: u64 = 16 * 1024;
 /// See [`FLASH_TARGET`].
 const WALK_TICK_TARGET: f64 = 5_000.0;
 
-/// `cargo xtask golden`'s firmware part: golden checks 1, 3 and 2.
+/// `cargo xtask golden`'s firmware part: golden checks 1, 3, 2 and 4.
 pub fn golden(root: &Path, scale: Scale) -> Result<()> {
     crate::ci::ensure_robot_target(root)?;
     ensure_qemu()?;
     outputs(root)?;
-    link(root, scale)
+    link(root, scale)?;
+    retained::check(&build(root, "gaitlab-firmware")?)
 }
 
 /// How hard [`link`] tries the firmware's UART: CI's short run, or the
@@ -711,20 +718,32 @@ fn hil_check(client: &mut Client<UnixStream>) -> Result<(u32, u64)> {
     Ok((ticks, result.state_digest))
 }
 
-/// The robot firmware running in QEMU with UART0 on a Unix socket.
+/// The robot firmware running in QEMU with UART0 on a Unix socket and
+/// QEMU's QMP (its machine protocol, JSON lines) on another, for resets.
 struct QemuRobot {
     child: std::process::Child,
     stream: UnixStream,
     dir: PathBuf,
+    /// The QMP connection, opened on the first [`QemuRobot::reset`].
+    qmp: Option<std::io::BufReader<UnixStream>>,
 }
 
 impl QemuRobot {
     /// Starts `elf` and connects to its UART (waiting up to 10 s).
     fn start(elf: &Path) -> Result<Self> {
-        let dir = std::env::temp_dir().join(format!("gaitlab-firmware-{}", std::process::id()));
+        Self::start_with(elf, "", &[])
+    }
+
+    /// [`QemuRobot::start`] with more QEMU arguments; `name` tells its
+    /// temporary folder from another run's in the same process.
+    fn start_with(elf: &Path, name: &str, args: &[String]) -> Result<Self> {
+        let dir =
+            std::env::temp_dir().join(format!("gaitlab-firmware-{}{name}", std::process::id()));
         std::fs::create_dir_all(&dir)?;
         let socket = dir.join("uart0.sock");
+        let qmp = dir.join("qmp.sock");
         let _ = std::fs::remove_file(&socket);
+        let _ = std::fs::remove_file(&qmp);
         let log = std::fs::File::create(dir.join("semihosting.log"))?;
         let chardev = format!(
             "socket,id=uart0,path={},server=on,wait=off",
@@ -734,7 +753,10 @@ impl QemuRobot {
             .args(["-cpu", "cortex-m4", "-machine", "mps2-an386"])
             .args(["-display", "none", "-monitor", "none"])
             .args(["-chardev", &chardev, "-serial", "chardev:uart0"])
+            .arg("-qmp")
+            .arg(format!("unix:{},server=on,wait=off", qmp.display()))
             .args(["-semihosting-config", "enable=on,target=native"])
+            .args(args)
             .arg("-kernel")
             .arg(elf)
             .stdin(Stdio::null())
@@ -745,7 +767,14 @@ impl QemuRobot {
         let deadline = Instant::now() + Duration::from_secs(10);
         loop {
             match UnixStream::connect(&socket) {
-                Ok(stream) => return Ok(QemuRobot { child, stream, dir }),
+                Ok(stream) => {
+                    return Ok(QemuRobot {
+                        child,
+                        stream,
+                        dir,
+                        qmp: None,
+                    });
+                }
                 Err(_) if Instant::now() < deadline && child.try_wait()?.is_none() => {
                     std::thread::sleep(Duration::from_millis(20));
                 }
@@ -764,13 +793,65 @@ impl QemuRobot {
         }
     }
 
+    /// What the firmware logged so far (QEMU's output).
+    fn log(&self) -> String {
+        std::fs::read_to_string(self.dir.join("semihosting.log")).unwrap_or_default()
+    }
+
+    /// Resets the whole machine (QMP `system_reset`, as the reset button
+    /// would): the firmware starts again from its reset vector, RAM keeps
+    /// what it held. Returns once QEMU acknowledged it.
+    fn reset(&mut self) -> Result<()> {
+        use std::io::Write;
+        if self.qmp.is_none() {
+            let stream = UnixStream::connect(self.dir.join("qmp.sock"))
+                .context("could not connect to QEMU's QMP socket")?;
+            stream.set_read_timeout(Some(Duration::from_secs(10)))?;
+            let mut qmp = std::io::BufReader::new(stream);
+            // The greeting, then capability negotiation.
+            qmp_reply(&mut qmp)?;
+            qmp.get_mut()
+                .write_all(b"{\"execute\": \"qmp_capabilities\"}\n")?;
+            qmp_reply(&mut qmp)?;
+            self.qmp = Some(qmp);
+        }
+        let Some(qmp) = self.qmp.as_mut() else {
+            bail!("no QMP connection");
+        };
+        qmp.get_mut()
+            .write_all(b"{\"execute\": \"system_reset\"}\n")?;
+        let reply = qmp_reply(qmp)?;
+        if !reply.contains("\"return\"") {
+            bail!("QEMU refused system_reset: {reply}");
+        }
+        Ok(())
+    }
+
     /// Stops QEMU and returns what the firmware logged.
     fn stop(mut self) -> String {
         let _ = self.child.kill();
         let _ = self.child.wait();
-        let log = std::fs::read_to_string(self.dir.join("semihosting.log")).unwrap_or_default();
+        let log = self.log();
         let _ = std::fs::remove_dir_all(&self.dir);
         log
+    }
+}
+
+/// The next QMP line that is not an event (greeting, return or error).
+fn qmp_reply(qmp: &mut std::io::BufReader<UnixStream>) -> Result<String> {
+    use std::io::BufRead;
+    loop {
+        let mut line = String::new();
+        if qmp
+            .read_line(&mut line)
+            .context("reading QEMU's QMP socket")?
+            == 0
+        {
+            bail!("QEMU closed its QMP socket");
+        }
+        if !line.contains("\"event\"") {
+            return Ok(line);
+        }
     }
 }
 
@@ -935,7 +1016,7 @@ pub fn bench(root: &Path) -> Result<()> {
     row(
         "static RAM, 8-slot table",
         format!(
-            "{} (.data+.bss {} B + robot state {} B)",
+            "{} (.data+.bss+.uninit {} B + robot state {} B)",
             kib(ram),
             sizes.static_ram,
             figures.robot_bytes
