@@ -354,9 +354,118 @@ fn section(elf: &[u8], name: &str) -> Result<(u32, u32)> {
     bail!("the ELF has no {name} section")
 }
 
+/// The firmware's board layer compiled for the host (as [`golden`] is), so
+/// that its `RecordStorage` is tested here with `cargo test`. Not formatted
+/// from here: rustfmt would look for the ARM-only board module beside it
+/// (the firmware's own `cargo fmt` formats the file).
+#[cfg(test)]
+#[rustfmt::skip]
+#[path = "../../../../firmware/src/board.rs"]
+#[allow(dead_code, reason = "only RecordStorage and TableStorage are tested")]
+mod board;
+
 #[cfg(test)]
 mod tests {
+    use super::board::{RecordStorage, TableStorage};
     use super::*;
+
+    fn walk() -> SlotEntry {
+        let values = set(Behaviour::Walk, 0);
+        let hash = onboard_protocol::params_hash(Behaviour::Walk, &values);
+        SlotEntry::new(Behaviour::Walk, &values, hash).unwrap()
+    }
+
+    /// Memory that survives a "reset": the storage is opened again on it.
+    #[test]
+    fn record_storage_keeps_the_table_across_a_reopen() {
+        let mut memory = vec![0u8; record::len(SLOTS)];
+        let mut storage = RecordStorage::open(&mut memory, SLOTS);
+        assert!(matches!(
+            storage.ignored(),
+            Some(Error::RecordMissing { found: 0 })
+        ));
+        assert!((0..SLOTS as u8).all(|slot| storage.load(slot).is_none()));
+        storage.store(2, Some(&walk()));
+        storage.store(5, Some(&walk()));
+        storage.store(5, None);
+        storage.store(200, Some(&walk()));
+
+        let mut storage = RecordStorage::open(&mut memory, SLOTS);
+        assert!(storage.ignored().is_none());
+        for slot in 0..SLOTS as u8 {
+            let expected = (slot == 2).then(walk);
+            assert_eq!(storage.load(slot), expected, "slot {slot}");
+        }
+        assert!(storage.refused().is_none());
+    }
+
+    /// A damaged record is ignored with its reason and replaced by an empty
+    /// one; the next start finds that.
+    #[test]
+    fn record_storage_ignores_a_damaged_record() {
+        let mut memory = vec![0u8; record::len(SLOTS)];
+        let mut storage = RecordStorage::open(&mut memory, SLOTS);
+        storage.store(2, Some(&walk()));
+        memory[HEADER_LEN + 2 * ENTRY_LEN + 20] ^= 0x08;
+
+        let mut storage = RecordStorage::open(&mut memory, SLOTS);
+        assert!(matches!(storage.ignored(), Some(Error::RecordCrc { .. })));
+        assert_eq!(storage.load(2), None);
+        let storage = RecordStorage::open(&mut memory, SLOTS);
+        assert!(storage.ignored().is_none());
+    }
+
+    /// A valid record with a set the schema refuses: that slot starts empty
+    /// (and is emptied in the record), the others are restored.
+    #[test]
+    fn record_storage_never_hands_out_a_refused_set() {
+        let mut memory = vec![0u8; record::len(SLOTS)];
+        let mut storage = RecordStorage::open(&mut memory, SLOTS);
+        storage.store(2, Some(&walk()));
+        storage.store(3, Some(&walk()));
+        // Slot 2's first value out of bounds, its hash and the CRC matching.
+        let mut values = set(Behaviour::Walk, 0);
+        values[0] = 1.0e30;
+        let at = HEADER_LEN + 2 * ENTRY_LEN;
+        let hash = onboard_protocol::params_hash(Behaviour::Walk, &values);
+        memory[at + 4..at + 12].copy_from_slice(&hash.0.to_le_bytes());
+        memory[at + 12..at + 16].copy_from_slice(&values[0].to_bits().to_le_bytes());
+        let body = memory.len() - record::CRC_LEN;
+        let crc = onboard_protocol::frame::crc32c(&memory[..body]);
+        memory[body..].copy_from_slice(&crc.to_le_bytes());
+
+        let mut storage = RecordStorage::open(&mut memory, SLOTS);
+        assert!(storage.ignored().is_none());
+        assert_eq!(storage.load(2), None);
+        assert_eq!(storage.load(3), Some(walk()));
+        assert!(matches!(
+            storage.refused(),
+            Some((
+                Error::RecordEntry {
+                    slot: 2,
+                    code: ErrorCode::ParameterOutOfBounds { index: 0, .. }
+                },
+                1
+            ))
+        ));
+        assert_eq!(record::entry(storage.bytes(), 2).unwrap(), None);
+    }
+
+    /// Memory too short for a record: every call is refused, none panics.
+    #[test]
+    fn record_storage_on_too_little_memory() {
+        let mut memory = vec![0u8; 64];
+        let mut storage = RecordStorage::open(&mut memory, SLOTS);
+        assert!(matches!(
+            storage.ignored(),
+            Some(Error::RecordTooShort {
+                len: 64,
+                needed: 1148
+            })
+        ));
+        storage.store(0, Some(&walk()));
+        assert_eq!(storage.load(0), None);
+    }
 
     /// A two-section ELF header table, as the linker writes it.
     #[test]
