@@ -29,7 +29,7 @@
 //! as an [`Error`] (`Record*`), and the table starts empty. A record that
 //! passes still hands out nothing unchecked: [`entry`] rebuilds each set
 //! with [`SlotEntry::new`] (values inside the schema, the hash of the
-//! values, a controller that builds). Writing ([`format`], [`store`]) keeps
+//! values, a controller that builds). Writing ([`format()`], [`store`]) keeps
 //! the CRC current, so a record cut short by a reset in the middle of a
 //! write fails its CRC rather than being half used.
 
@@ -176,7 +176,7 @@ pub fn format(record: &mut [u8], slots: usize) -> Result<(), Error> {
 }
 
 /// Writes `entry` as `slot`'s set (`None`: empty) into a record that
-/// [`format`] made, and seals it again with its CRC.
+/// [`format()`] made, and seals it again with its CRC.
 pub fn store(record: &mut [u8], slot: u8, entry: Option<&SlotEntry>) -> Result<(), Error> {
     let slots = slots_of(record);
     let Some(bytes) = record

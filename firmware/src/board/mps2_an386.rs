@@ -7,7 +7,7 @@
 //! | [`TickTimer`] | [`SysTickTimer`]: the core's SysTick on the 25 MHz system clock |
 //! | [`ServoOutputs`] | [`TelemetryServos`]: no servos; keeps the targets, which reach the host in the protocol's telemetry frames |
 //! | [`Accelerometer`] | [`StillAccelerometer`]: the robot upright and still |
-//! | [`TableStorage`] | [`RecordStorage`] on [`RECORD_LEN`] bytes of RAM in `.uninit` (retained across a reset) |
+//! | [`TableStorage`](super::TableStorage) | [`RecordStorage`] on [`RECORD_LEN`] bytes of RAM in `.uninit` (retained across a reset) |
 //!
 //! This is the only module with `unsafe`: the UART's registers are memory
 //! mapped, the retained record is a `static mut`, and the semihosting
