@@ -1159,41 +1159,69 @@ impl Sizes {
         const SHF_WRITE: u32 = 0x1;
         const SHF_ALLOC: u32 = 0x2;
         const SHT_NOBITS: u32 = 8;
-        let u16_at = |at: usize| -> Result<u16> {
-            let b = elf.get(at..at + 2).context("the ELF is cut short")?;
-            Ok(u16::from_le_bytes([b[0], b[1]]))
-        };
-        let u32_at = |at: usize| -> Result<u32> {
-            let b = elf.get(at..at + 4).context("the ELF is cut short")?;
-            Ok(u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
-        };
-        if elf.get(..6) != Some(b"\x7fELF\x01\x01") {
-            bail!("not a 32-bit little-endian ELF file");
-        }
-        let shoff = u32_at(0x20)? as usize;
-        let shentsize = usize::from(u16_at(0x2e)?);
-        let shnum = usize::from(u16_at(0x30)?);
         let mut sizes = Sizes {
             flash: 0,
             static_ram: 0,
         };
-        for i in 0..shnum {
-            let header = shoff + i * shentsize;
-            let kind = u32_at(header + 4)?;
-            let flags = u32_at(header + 8)?;
-            let size = u64::from(u32_at(header + 20)?);
-            if flags & SHF_ALLOC == 0 {
+        for section in elf_sections(elf)? {
+            let size = u64::from(section.size);
+            if section.flags & SHF_ALLOC == 0 {
                 continue;
             }
-            if kind != SHT_NOBITS {
+            if section.kind != SHT_NOBITS {
                 sizes.flash += size;
             }
-            if flags & SHF_WRITE != 0 {
+            if section.flags & SHF_WRITE != 0 {
                 sizes.static_ram += size;
             }
         }
         Ok(sizes)
     }
+}
+
+/// One section header of a 32-bit ELF file.
+struct ElfSection {
+    name: String,
+    kind: u32,
+    flags: u32,
+    address: u32,
+    size: u32,
+}
+
+/// The section headers of a 32-bit little-endian ELF file (the firmware's),
+/// with their names.
+fn elf_sections(elf: &[u8]) -> Result<Vec<ElfSection>> {
+    let u16_at = |at: usize| -> Result<u16> {
+        let b = elf.get(at..at + 2).context("the ELF is cut short")?;
+        Ok(u16::from_le_bytes([b[0], b[1]]))
+    };
+    let u32_at = |at: usize| -> Result<u32> {
+        let b = elf.get(at..at + 4).context("the ELF is cut short")?;
+        Ok(u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+    };
+    if elf.get(..6) != Some(b"\x7fELF\x01\x01") {
+        bail!("not a 32-bit little-endian ELF file");
+    }
+    let shoff = u32_at(0x20)? as usize;
+    let shentsize = usize::from(u16_at(0x2e)?);
+    let shnum = usize::from(u16_at(0x30)?);
+    let names = shoff + usize::from(u16_at(0x32)?) * shentsize;
+    let names_at = u32_at(names + 16)? as usize;
+    (0..shnum)
+        .map(|i| {
+            let header = shoff + i * shentsize;
+            let at = names_at + u32_at(header)? as usize;
+            let text = elf.get(at..).context("the ELF is cut short")?;
+            let end = text.iter().position(|&b| b == 0).unwrap_or(text.len());
+            Ok(ElfSection {
+                name: String::from_utf8_lossy(&text[..end]).into_owned(),
+                kind: u32_at(header + 4)?,
+                flags: u32_at(header + 8)?,
+                address: u32_at(header + 12)?,
+                size: u32_at(header + 20)?,
+            })
+        })
+        .collect()
 }
 
 /// Builds firmware binary `bin` (release) and returns its ELF.

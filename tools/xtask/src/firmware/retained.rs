@@ -326,32 +326,11 @@ fn finish<T>(robot: QemuRobot, result: Result<T>) -> Result<T> {
 
 /// The address and size of section `name` of a 32-bit little-endian ELF.
 fn section(elf: &[u8], name: &str) -> Result<(u32, u32)> {
-    let u16_at = |at: usize| -> Result<u16> {
-        let b = elf.get(at..at + 2).context("the ELF is cut short")?;
-        Ok(u16::from_le_bytes([b[0], b[1]]))
-    };
-    let u32_at = |at: usize| -> Result<u32> {
-        let b = elf.get(at..at + 4).context("the ELF is cut short")?;
-        Ok(u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
-    };
-    if elf.get(..6) != Some(b"\x7fELF\x01\x01") {
-        bail!("not a 32-bit little-endian ELF file");
-    }
-    let shoff = u32_at(0x20)? as usize;
-    let shentsize = usize::from(u16_at(0x2e)?);
-    let shnum = usize::from(u16_at(0x30)?);
-    let names = shoff + usize::from(u16_at(0x32)?) * shentsize;
-    let names_at = u32_at(names + 16)? as usize;
-    for i in 0..shnum {
-        let header = shoff + i * shentsize;
-        let at = names_at + u32_at(header)? as usize;
-        let text = elf.get(at..).context("the ELF is cut short")?;
-        let end = text.iter().position(|&b| b == 0).unwrap_or(text.len());
-        if &text[..end] == name.as_bytes() {
-            return Ok((u32_at(header + 12)?, u32_at(header + 20)?));
-        }
-    }
-    bail!("the ELF has no {name} section")
+    super::elf_sections(elf)?
+        .into_iter()
+        .find(|section| section.name == name)
+        .map(|section| (section.address, section.size))
+        .with_context(|| format!("the ELF has no {name} section"))
 }
 
 /// The firmware's board layer compiled for the host (as [`golden`] is), so
