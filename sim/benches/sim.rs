@@ -2,23 +2,39 @@
 //! second on all cores. Run with `cargo xtask bench sim`.
 //!
 //! The one-thread figure is the best of five trials (the run least disturbed
-//! by the machine); the all-core figure is one batch of trials through
-//! `Simulator::run_batch`.
+//! by the machine), in wall time and, on Linux, in the thread's CPU time
+//! (what a trial costs when other work shares the cores); the all-core
+//! figure is one batch of trials through `Simulator::run_batch`.
 
 use std::time::Instant;
 
 use fuzzy_nostd::{Behaviour, WalkParams};
 use gaitlab_sim::{Environment, Gait, Job, Simulator};
 
-fn best_ms(sim: &Simulator, environment: &Environment, runs: u32) -> f64 {
+/// The CPU time this thread has run for, in ns, where Linux tells it
+/// (`/proc/thread-self/schedstat`): on a machine shared with other work the
+/// wall time of a trial includes the time the thread waited for a core.
+fn thread_cpu_ns() -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    text.split_whitespace().next()?.parse().ok()
+}
+
+/// The best wall time and the best CPU time (if known) of `runs` trials, in ms.
+fn best_ms(sim: &Simulator, environment: &Environment, runs: u32) -> (f64, Option<f64>) {
     let gait = Gait::Walk(WalkParams::DEFAULT);
-    (0..runs)
-        .map(|seed| {
-            let start = Instant::now();
-            std::hint::black_box(sim.run(&gait, environment, u64::from(seed)));
-            start.elapsed().as_secs_f64() * 1e3
-        })
-        .fold(f64::INFINITY, f64::min)
+    let mut wall = f64::INFINITY;
+    let mut cpu: Option<f64> = None;
+    for seed in 0..runs {
+        let cpu_start = thread_cpu_ns();
+        let start = Instant::now();
+        std::hint::black_box(sim.run(&gait, environment, u64::from(seed)));
+        wall = wall.min(start.elapsed().as_secs_f64() * 1e3);
+        if let (Some(a), Some(b)) = (cpu_start, thread_cpu_ns()) {
+            let ms = b.saturating_sub(a) as f64 * 1e-6;
+            cpu = Some(cpu.map_or(ms, |best| best.min(ms)));
+        }
+    }
+    (wall, cpu)
 }
 
 fn main() {
@@ -32,8 +48,11 @@ fn main() {
         let environment = Environment::named(name).expect("built-in environment");
         let dof = sim.degrees_of_freedom(Behaviour::Walk, &environment);
         let runs = if name == "nominal" { 5 } else { 3 };
-        let ms = best_ms(&sim, &environment, runs);
-        println!("  {name:<12} {dof:>2} DOF  {ms:7.1} ms per trial on one thread (best of {runs})");
+        let (ms, cpu) = best_ms(&sim, &environment, runs);
+        let cpu = cpu.map_or(String::new(), |cpu| format!(", {cpu:.1} ms of CPU"));
+        println!(
+            "  {name:<12} {dof:>2} DOF  {ms:7.1} ms per trial on one thread (best of {runs}{cpu})"
+        );
     }
 
     let nominal = Environment::nominal();
