@@ -8,7 +8,9 @@
 //!   `--soak`, the link robustness checks at the protocol tests' full counts).
 //! - `cargo xtask bench firmware`: the firmware's flash, RAM and
 //!   instructions per tick in QEMU.
-//! - `cargo xtask bench [NAME]` runs one benchmark of [`BENCHES`], or lists them.
+//! - `cargo xtask bench [NAME]` runs one benchmark of [`BENCHES`], or lists them;
+//!   `cargo xtask bench sim --vs-mujoco` also runs the same trials in MuJoCo
+//!   ([`mujoco`]), installing it under `target/` if missing.
 //! - `cargo xtask fuzzylite`: fuzzy-nostd against fuzzylite's example suite
 //!   ([`fuzzylite`]), installing pyfuzzylite under `target/` if missing.
 //!
@@ -20,6 +22,7 @@
 mod ci;
 mod firmware;
 mod fuzzylite;
+mod mujoco;
 mod workspace;
 
 use std::ffi::OsString;
@@ -36,6 +39,9 @@ pub const BLESS_ENV: &str = "GAITLAB_BLESS";
 /// The substring that names a golden test: `cargo test` runs the tests whose
 /// names contain it.
 const GOLDEN_FILTER: &str = "golden";
+
+/// The simulation's benchmark, the one `--vs-mujoco` extends.
+const SIM_BENCH: &str = "sim";
 
 /// A benchmark that `cargo xtask bench NAME` can run.
 struct Bench {
@@ -65,7 +71,7 @@ const BENCHES: &[Bench] = &[
         target: "render",
     },
     Bench {
-        name: "sim",
+        name: SIM_BENCH,
         package: "gaitlab-sim",
         target: "sim",
     },
@@ -115,6 +121,11 @@ enum Task {
     Bench {
         /// The benchmark to run (see `cargo xtask bench` for the list).
         name: Option<String>,
+        /// `sim` only: also run the same trials in MuJoCo's mirror of the
+        /// robot (installed into target/mujoco-venv if missing) and print
+        /// both engines' time per trial and the ratio.
+        #[arg(long)]
+        vs_mujoco: bool,
         /// Extra arguments passed to the bench harness (after `--`).
         #[arg(last = true)]
         harness_args: Vec<String>,
@@ -137,7 +148,11 @@ fn main() -> ExitCode {
             firmware,
             soak,
         } => golden(&root, bless, firmware, soak),
-        Task::Bench { name, harness_args } => bench(&root, name.as_deref(), &harness_args),
+        Task::Bench {
+            name,
+            vs_mujoco,
+            harness_args,
+        } => bench(&root, name.as_deref(), vs_mujoco, &harness_args),
         Task::Fuzzylite => fuzzylite::run(&root),
     };
     match result {
@@ -215,8 +230,13 @@ fn golden(root: &Path, bless: bool, firmware_only: bool, soak: bool) -> Result<(
     firmware::golden(root, scale)
 }
 
-/// `cargo xtask bench [NAME] [-- ARGS]`.
-fn bench(root: &Path, name: Option<&str>, harness_args: &[String]) -> Result<()> {
+/// `cargo xtask bench [NAME] [--vs-mujoco] [-- ARGS]`.
+fn bench(root: &Path, name: Option<&str>, vs_mujoco: bool, harness_args: &[String]) -> Result<()> {
+    if vs_mujoco && name != Some(SIM_BENCH) {
+        bail!(
+            "--vs-mujoco compares the simulation only: `cargo xtask bench {SIM_BENCH} --vs-mujoco`"
+        );
+    }
     let Some(name) = name else {
         println!("Benchmarks (run one with `cargo xtask bench NAME`):");
         for b in BENCHES {
@@ -254,11 +274,17 @@ fn bench(root: &Path, name: Option<&str>, harness_args: &[String]) -> Result<()>
         );
     }
 
+    let mut harness_args = harness_args.to_vec();
+    if vs_mujoco {
+        let python = mujoco::python(root)?;
+        harness_args.push("--vs-mujoco".into());
+        harness_args.push(python.display().to_string());
+    }
     let mut command = cargo(root);
     command.args(["bench", "-p", b.package, "--bench", b.target]);
     let mut shown = format!("cargo bench -p {} --bench {}", b.package, b.target);
     if !harness_args.is_empty() {
-        command.arg("--").args(harness_args);
+        command.arg("--").args(&harness_args);
         shown = format!("{shown} -- {}", harness_args.join(" "));
     }
     println!("==> {shown}");
