@@ -352,6 +352,11 @@ impl Simulator {
         // these rates nothing travels that far in a step, and the default had
         // the ankle links, 18 mm above the floor, carry idle contacts.
         world.integration_parameters.normalized_prediction_distance = 0.005;
+        // No continuous collision detection: nothing in a trial moves far
+        // enough in a physics step to tunnel through the floor or the ball
+        // (Rapier's automatic CCD of fast bodies never engaged in the golden
+        // trials), and the per-body checks were about 1 % of a trial.
+        world.integration_parameters.max_ccd_substeps = 0;
         // The floor's friction multiplies the other body's: with 1.0 the
         // effective friction of a sole is the sole's (Rapier would otherwise
         // average the two and halve every change a profile makes).
