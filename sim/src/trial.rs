@@ -48,6 +48,11 @@ pub struct Settings {
     pub walk_seconds: f32,
     /// Longest kicking trial, in s.
     pub kick_seconds: f32,
+    /// Whether the robot's velocity-dependent forces (Coriolis, centrifugal,
+    /// gyroscopic) are integrated semi-implicitly, as Rapier does by
+    /// default, or explicitly, which halves the cost of assembling the
+    /// multibody's mass matrix every step (vendor/README.md, patch 4).
+    pub semi_implicit_velocity_forces: bool,
 }
 
 impl Default for Settings {
@@ -57,7 +62,11 @@ impl Default for Settings {
     /// the emulated robot and the firmware tick on exactly the simulation's
     /// clock. Measured on the default gaits, 200/100 Hz changed no outcome
     /// (fall, goal) but cost a third more; 100 Hz physics changed the
-    /// distance walked by a factor of two.
+    /// distance walked by a factor of two. The velocity-dependent forces are
+    /// integrated explicitly: 1.4x cheaper per trial than Rapier's
+    /// semi-implicit default, and the default gaits' distances and goals
+    /// moved within their trial-to-trial spread (numbers in the commit that
+    /// made it the default).
     fn default() -> Self {
         Settings {
             physics_hz: 160,
@@ -65,6 +74,7 @@ impl Default for Settings {
             solver_iterations: 1,
             walk_seconds: 20.0,
             kick_seconds: 10.0,
+            semi_implicit_velocity_forces: false,
         }
     }
 }
@@ -414,6 +424,8 @@ impl Simulator {
             for dof in 0..6 {
                 multibody.damping_mut()[dof] = 0.0;
             }
+            multibody
+                .set_semi_implicit_velocity_forces(self.settings.semi_implicit_velocity_forces);
         }
 
         let (ball, goal_line_x) = if behaviour == Behaviour::Kick {

@@ -248,3 +248,37 @@ fn a_session_driven_from_outside_is_the_same_trial_as_run() {
     );
     assert_eq!(ticks, (outside.duration_s / dt).round() as u32);
 }
+
+/// What this protects: the Rapier patches of vendor/README.md (1-3, and 4
+/// with Rapier's default, semi-implicit velocity forces) compute exactly
+/// what the published rapier3d 0.36.1 computes. These digests are the
+/// golden trials of `tests/golden/digests.txt` as the unpatched crate ran
+/// them with semi-implicit velocity forces (commit 2aaf9a1, before the
+/// patches); they change only if the robot, its servos or the trial set-up
+/// change, and must then be made again with the `[patch.crates-io]` entry
+/// of the root Cargo.toml commented out.
+#[test]
+fn the_patched_rapier_with_its_own_defaults_is_bit_identical_to_the_published_one() {
+    let settings = gaitlab_sim::Settings {
+        semi_implicit_velocity_forces: true,
+        ..gaitlab_sim::Settings::default()
+    };
+    let sim = simulator().with_settings(settings).unwrap();
+    let nominal = Environment::nominal();
+    let profile = Environment::named("worn-servos").unwrap();
+    let walk = sim.run(&Gait::Walk(WalkParams::DEFAULT), &nominal, 0);
+    let kick = sim.run(&Gait::Kick(KickParams::DEFAULT), &nominal, 0);
+    let real = sim.run(&Gait::Walk(WalkParams::DEFAULT), &profile, 3);
+    assert_eq!(
+        walk.state_digest, 0x8d13_f316_1ed3_4ef8,
+        "walk nominal seed 0"
+    );
+    assert_eq!(
+        kick.state_digest, 0xe178_55d0_e165_9020,
+        "kick nominal seed 0"
+    );
+    assert_eq!(
+        real.state_digest, 0x72f4_a2b1_3b98_b578,
+        "walk worn-servos seed 3"
+    );
+}
