@@ -254,9 +254,10 @@ fn a_session_driven_from_outside_is_the_same_trial_as_run() {
 /// what the published rapier3d 0.36.1 computes. These digests are the
 /// golden trials of `tests/golden/digests.txt` as the unpatched crate ran
 /// them with semi-implicit velocity forces (commit 2aaf9a1, before the
-/// patches); they change only if the robot, its servos or the trial set-up
-/// change, and must then be made again with the `[patch.crates-io]` entry
-/// of the root Cargo.toml commented out.
+/// patches), with that commit's default gaits, written out here so that a
+/// new default does not touch this test; they change only if the robot, its
+/// servos or the trial set-up change, and must then be made again with the
+/// `[patch.crates-io]` entry of the root Cargo.toml commented out.
 #[test]
 fn the_patched_rapier_with_its_own_defaults_is_bit_identical_to_the_published_one() {
     let settings = gaitlab_sim::Settings {
@@ -266,9 +267,23 @@ fn the_patched_rapier_with_its_own_defaults_is_bit_identical_to_the_published_on
     let sim = simulator().with_settings(settings).unwrap();
     let nominal = Environment::nominal();
     let profile = Environment::named("worn-servos").unwrap();
-    let walk = sim.run(&Gait::Walk(WalkParams::DEFAULT), &nominal, 0);
-    let kick = sim.run(&Gait::Kick(KickParams::DEFAULT), &nominal, 0);
-    let real = sim.run(&Gait::Walk(WalkParams::DEFAULT), &profile, 3);
+    let walking = Gait::Walk(
+        WalkParams::from_slice(&[
+            0.13, 1.05, 0.05, 0.03, 0.06, 1.2, 7.0, 0.0, 0.0, 0.0, 0.08, 0.18, -0.02, -0.06, 0.04,
+            0.9, 30.0, 0.09, 0.18,
+        ])
+        .unwrap(),
+    );
+    let kicking = Gait::Kick(
+        KickParams::from_slice(&[
+            0.27, 1.58, 0.11, 0.07, 0.06, 0.26, 12.0, 36.4, 0.41, 0.29, 0.26, -0.15, 0.6, 0.03,
+            0.71, -0.04, 0.43, -0.31, 0.02, 0.15, 0.76, -0.28, 0.83,
+        ])
+        .unwrap(),
+    );
+    let walk = sim.run(&walking, &nominal, 0);
+    let kick = sim.run(&kicking, &nominal, 0);
+    let real = sim.run(&walking, &profile, 3);
     assert_eq!(
         walk.state_digest, 0x8d13_f316_1ed3_4ef8,
         "walk nominal seed 0"
