@@ -225,12 +225,8 @@ fn a_killed_run_resumes_to_the_uninterrupted_result() {
     ]);
     assert!(error.contains("`behaviour`"), "{error}");
 
-    let out = ok(&[
-        "learn".as_ref(),
-        "walk".as_ref(),
-        "--resume".as_ref(),
-        killed.as_os_str(),
-    ]);
+    // The behaviour may be left out: the run folder records it.
+    let out = ok(&["learn".as_ref(), "--resume".as_ref(), killed.as_os_str()]);
     assert!(
         out.contains(&format!("{journaled} real from the journal")),
         "{out}"

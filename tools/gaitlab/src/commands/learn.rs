@@ -45,9 +45,10 @@ use crate::{args, output};
     any moment (Ctrl-C, kill -9) continues with `--resume DIR`."
 )]
 pub struct Args {
-    /// The behaviour: walk or kick.
-    #[arg(value_parser = args::behaviour())]
-    pub behaviour: Behaviour,
+    /// The behaviour: walk or kick (with --resume it may be left out: the
+    /// run folder records it).
+    #[arg(value_parser = args::behaviour(), required_unless_present = "resume")]
+    pub behaviour: Option<Behaviour>,
     /// A run configuration (TOML; every key optional, unknown keys refused).
     /// [default: the built-in defaults, see --print-config]
     #[arg(long, value_name = "FILE")]
@@ -82,8 +83,8 @@ pub struct Args {
 
 /// Runs `gaitlab learn`.
 pub fn run(args: &Args) -> Result<()> {
-    let behaviour = args.behaviour;
-    let requested = requested_config(args)?;
+    let behaviour = behaviour(args)?;
+    let requested = requested_config(args, behaviour)?;
     if args.print_config {
         return output::stdout(&requested.to_toml()).context("cannot write to standard output");
     }
@@ -176,9 +177,32 @@ pub fn run(args: &Args) -> Result<()> {
     }
 }
 
+/// The behaviour named on the command line, or else the one the run folder
+/// of `--resume` records (clap requires one of the two).
+fn behaviour(args: &Args) -> Result<Behaviour> {
+    if let Some(behaviour) = args.behaviour {
+        return Ok(behaviour);
+    }
+    let Some(dir) = &args.resume else {
+        bail!("name the behaviour: gaitlab learn walk|kick");
+    };
+    let (_, recorded) = RunFolder::open(dir)?;
+    match recorded.behaviour.as_deref().map(Behaviour::from_name) {
+        Some(Some(behaviour)) => Ok(behaviour),
+        Some(None) | None => bail!(
+            "the run in {} records no behaviour this build knows (its {} says {:?}); resume it \
+             as `gaitlab learn walk|kick --resume {}`",
+            dir.display(),
+            files::CONFIG,
+            recorded.behaviour.as_deref().unwrap_or("nothing"),
+            dir.display()
+        ),
+    }
+}
+
 /// The configuration the options ask for: the file's (or the defaults),
 /// with `--seed` and `--real` applied, for the behaviour.
-fn requested_config(args: &Args) -> Result<RunConfig> {
+fn requested_config(args: &Args, behaviour: Behaviour) -> Result<RunConfig> {
     let mut config = match &args.config {
         Some(path) => RunConfig::read(path)?,
         None => match &args.resume {
@@ -194,7 +218,7 @@ fn requested_config(args: &Args) -> Result<RunConfig> {
         RealSpec::parse(real).map_err(|message| anyhow::anyhow!("--real: {message}"))?;
         config.real = real.clone();
     }
-    Ok(config.for_behaviour(args.behaviour)?)
+    Ok(config.for_behaviour(behaviour)?)
 }
 
 fn refuse_unsupported(behaviour: Behaviour, real: &RealSpec) -> Result<()> {
