@@ -298,16 +298,7 @@ fn examples_folder(root: &Path) -> Result<PathBuf> {
     if let Some(folder) = installed_examples(&python) {
         return Ok(folder);
     }
-    println!("==> installing {PYFUZZYLITE} into {VENV}");
-    let mut create = Command::new("python3");
-    create.args(["-m", "venv"]).arg(&venv);
-    crate::run(create, &format!("python3 -m venv {VENV}"))
-        .context("pyfuzzylite needs python3 with the venv module")?;
-    let mut install = Command::new(venv.join("bin").join("pip"));
-    install.args(["install", "--quiet", PYFUZZYLITE]);
-    crate::run(install, &format!("{VENV}/bin/pip install {PYFUZZYLITE}")).context(
-        "could not install pyfuzzylite (it needs the network once; after that the check runs offline)",
-    )?;
+    crate::install_venv(root, VENV, PYFUZZYLITE, "the fuzzylite check")?;
     installed_examples(&python).with_context(|| {
         format!("{PYFUZZYLITE} is installed in {VENV} but its examples folder was not found")
     })

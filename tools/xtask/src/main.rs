@@ -194,6 +194,26 @@ fn run(mut command: Command, shown: &str) -> Result<()> {
     Ok(())
 }
 
+/// Creates the Python virtual environment `venv` (relative to `root`) and
+/// pip-installs `package` into it, for `purpose` (named in the errors). The
+/// network is needed once; the checks that use the venv run offline after.
+fn install_venv(root: &Path, venv: &str, package: &str, purpose: &str) -> Result<()> {
+    println!("==> installing {package} into {venv}");
+    let path = root.join(venv);
+    let mut create = Command::new("python3");
+    create.args(["-m", "venv"]).arg(&path);
+    run(create, &format!("python3 -m venv {venv}"))
+        .with_context(|| format!("{purpose} needs python3 with the venv module"))?;
+    let mut install = Command::new(path.join("bin").join("pip"));
+    install.args(["install", "--quiet", package]);
+    run(install, &format!("{venv}/bin/pip install {package}")).with_context(|| {
+        format!(
+            "could not install {package} for {purpose} (it needs the network once; after that it \
+             runs offline)"
+        )
+    })
+}
+
 /// `cargo xtask golden [--bless | --firmware] [--soak]`.
 fn golden(root: &Path, bless: bool, firmware_only: bool, soak: bool) -> Result<()> {
     let scale = if soak {

@@ -9,7 +9,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 
 /// The MuJoCo release the comparison runs on (numpy comes with it).
 pub const MUJOCO: &str = "mujoco==4.1.0";
@@ -25,16 +25,7 @@ pub fn python(root: &Path) -> Result<PathBuf> {
     if imports_mujoco(&python) {
         return Ok(python);
     }
-    println!("==> installing {MUJOCO} into {VENV}");
-    let mut create = Command::new("python3");
-    create.args(["-m", "venv"]).arg(&venv);
-    crate::run(create, &format!("python3 -m venv {VENV}"))
-        .context("the MuJoCo comparison needs python3 with the venv module")?;
-    let mut install = Command::new(venv.join("bin").join("pip"));
-    install.args(["install", "--quiet", MUJOCO]);
-    crate::run(install, &format!("{VENV}/bin/pip install {MUJOCO}")).context(
-        "could not install MuJoCo (it needs the network once; after that the comparison runs offline)",
-    )?;
+    crate::install_venv(root, VENV, MUJOCO, "the MuJoCo comparison")?;
     if !imports_mujoco(&python) {
         anyhow::bail!("{MUJOCO} is installed in {VENV} but `import mujoco` fails");
     }
