@@ -29,13 +29,15 @@
 //! Every other joint holds the upright standing pose (0).
 //!
 //! The defaults are a quick kick (a 2 Hz swing, goal in about 0.6 s) chosen
-//! on the simulation alone: `gait_search kick` (sim/examples) kept the
-//! candidates that score, without falling, in the learning simulation, on
-//! the full 22-joint robot, on 8 trials of the full robot with a lab's
-//! trial-to-trial noise, and with every parameter moved by up to 2 % of its
-//! range. The paper's slower kick (1.58 Hz, wind-up and sway) scored in the
-//! learning simulation but fell on the full robot, whose undriven joints
-//! give under the kick's reaction instead of being rigid.
+//! on the simulation alone: `FULL=1 LAB=8 ROBUST=4,0.02 gait_search kick
+//! 1000 3 0.25` (sim/examples as of e885246, centred on the kicking
+//! defaults of 2aaf9a1) kept the candidates that score, without falling, in
+//! the learning simulation, on the full 22-joint robot, on 8 trials of the
+//! full robot with a lab's trial-to-trial noise, and with every parameter
+//! moved by up to 2 % of its range. The paper's slower kick (1.58 Hz,
+//! wind-up and sway) scored in the learning simulation but fell on the full
+//! robot, whose undriven joints give under the kick's reaction instead of
+//! being rigid.
 
 use crate::Error;
 use crate::controller::{

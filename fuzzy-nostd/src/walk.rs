@@ -55,7 +55,8 @@
 //! Every other joint holds the upright standing pose (0).
 //!
 //! The defaults were chosen on the simulation alone: the best of
-//! `FULL=1 LAB=2 ROBUST=3,0.02 gait_search 800 5 0.1` (sim/examples: 29 of
+//! `FULL=1 LAB=2 ROBUST=3,0.02 gait_search 800 5 0.1` run at commit e885246,
+//! whose walking defaults were the search's centre (sim/examples: 29 of
 //! 800 gaits within 10 % of the previous default stepped without a fall in
 //! the learning simulation, on the full 22-joint robot and on 2 trials of
 //! it with a lab's trial noise, and kept doing so with every parameter

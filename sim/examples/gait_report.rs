@@ -11,7 +11,7 @@
 //! Used to design the default gaits and to check the stand-in robots; the
 //! `gaitlab` command line holds the user-facing trials.
 
-use fuzzy_nostd::{Behaviour, KickParams, WalkParams};
+use fuzzy_nostd::Behaviour;
 use gaitlab_sim::{Environment, Gait, Simulator, Trace};
 
 fn main() {
@@ -36,10 +36,7 @@ fn main() {
         } else if let Some(list) = arg.strip_prefix("worlds=") {
             worlds = list.split(',').map(str::to_owned).collect();
         } else if let Some((name, value)) = arg.split_once('=') {
-            let schema = match behaviour {
-                Behaviour::Walk => WalkParams::SCHEMA,
-                Behaviour::Kick => KickParams::SCHEMA,
-            };
+            let schema = behaviour.schema();
             let (index, _) = schema
                 .find(name)
                 .unwrap_or_else(|| panic!("no {behaviour:?} parameter {name}"));

@@ -11,7 +11,7 @@
 //! range, default 1: anywhere) of the default, or of `NAME=VALUE`.
 //! ```
 
-use fuzzy_nostd::{Behaviour, KickParams, WalkParams};
+use fuzzy_nostd::Behaviour;
 use gaitlab_sim::{Environment, Gait, Simulator, Trace};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -25,10 +25,7 @@ fn main() {
     } else {
         Behaviour::Walk
     };
-    let schema = match behaviour {
-        Behaviour::Walk => WalkParams::SCHEMA,
-        Behaviour::Kick => KickParams::SCHEMA,
-    };
+    let schema = behaviour.schema();
     let samples: usize = args.next().map_or(64, |a| a.parse().expect("samples"));
     let seed: u64 = args.next().map_or(0, |a| a.parse().expect("seed"));
     let spread: f32 = args.next().map_or(1.0, |a| a.parse().expect("spread"));
