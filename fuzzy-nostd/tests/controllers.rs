@@ -235,8 +235,10 @@ fn walking_steps_right_when_the_body_is_left_and_left_when_it_is_right() {
     };
     // At t = 0.5 s the body is at its leftmost (J_b = A): right step forward,
     // the right knee lifting (its hip and ankle add half the knee's angle)
-    // and both legs swayed so that the pelvis is over the left foot.
+    // and both legs swayed so that the pelvis is over the left foot. At
+    // t = 1.5 s it is at its rightmost: the mirror image.
     let left = walk_until(&p, 0.5);
+    let right = walk_until(&p, 1.5);
     let near = |joint: Joint, targets: &JointTargets, expected: f32| {
         let value = targets.get(joint);
         assert!(
@@ -245,65 +247,51 @@ fn walking_steps_right_when_the_body_is_left_and_left_when_it_is_right() {
             joint.name()
         );
     };
-    assert!((left.get(Joint::WaistRoll) - p.amplitude).abs() < 1e-4);
-    near(Joint::RightKneePitch, &left, p.swing_knee);
-    near(Joint::LeftKneePitch, &left, p.stand_knee);
-    near(
-        Joint::RightHipPitch,
-        &left,
-        p.swing_hip + 0.5 * p.swing_knee,
-    );
-    near(
+    // (hip pitch, knee, ankle pitch) of each leg.
+    let left_leg = [
         Joint::LeftHipPitch,
-        &left,
-        p.support_hip + 0.5 * p.stand_knee,
-    );
-    near(
+        Joint::LeftKneePitch,
+        Joint::LeftAnklePitch,
+    ];
+    let right_leg = [
+        Joint::RightHipPitch,
+        Joint::RightKneePitch,
         Joint::RightAnklePitch,
-        &left,
-        p.swing_ankle + 0.5 * p.swing_knee,
-    );
-    near(
-        Joint::LeftAnklePitch,
-        &left,
-        p.support_ankle + 0.5 * p.stand_knee,
-    );
-    near(Joint::LeftShoulderPitch, &left, p.swing_arm);
-    near(Joint::RightShoulderPitch, &left, -p.swing_arm);
-    let sway = p.sway * p.amplitude;
-    for (hip, ankle) in [
-        (Joint::LeftHipRoll, Joint::LeftAnkleRoll),
-        (Joint::RightHipRoll, Joint::RightAnkleRoll),
+    ];
+    // (targets, body side +1 left / -1 right, swinging leg, supporting leg)
+    for (
+        targets,
+        side,
+        [swing_hip, swing_knee, swing_ankle],
+        [support_hip, support_knee, support_ankle],
+    ) in [
+        (&left, 1.0, right_leg, left_leg),
+        (&right, -1.0, left_leg, right_leg),
     ] {
-        assert!(
-            (left.get(hip) + sway).abs() < 1e-4,
-            "the legs lean right of the pelvis"
-        );
-        assert!((left.get(ankle) - sway).abs() < 1e-4, "the soles stay flat");
+        assert!((targets.get(Joint::WaistRoll) - side * p.amplitude).abs() < 1e-4);
+        near(swing_knee, targets, p.swing_knee);
+        near(support_knee, targets, p.stand_knee);
+        near(swing_hip, targets, p.swing_hip + 0.5 * p.swing_knee);
+        near(support_hip, targets, p.support_hip + 0.5 * p.stand_knee);
+        near(swing_ankle, targets, p.swing_ankle + 0.5 * p.swing_knee);
+        near(support_ankle, targets, p.support_ankle + 0.5 * p.stand_knee);
+        near(Joint::LeftShoulderPitch, targets, side * p.swing_arm);
+        near(Joint::RightShoulderPitch, targets, -side * p.swing_arm);
+        let sway = side * p.sway * p.amplitude;
+        for (hip, ankle) in [
+            (Joint::LeftHipRoll, Joint::LeftAnkleRoll),
+            (Joint::RightHipRoll, Joint::RightAnkleRoll),
+        ] {
+            assert!(
+                (targets.get(hip) + sway).abs() < 1e-4,
+                "the legs lean away from the side the body is on"
+            );
+            assert!(
+                (targets.get(ankle) - sway).abs() < 1e-4,
+                "the soles stay flat"
+            );
+        }
     }
-    // At t = 1.5 s it is at its rightmost: the mirror image.
-    let right = walk_until(&p, 1.5);
-    assert!((right.get(Joint::WaistRoll) + p.amplitude).abs() < 1e-4);
-    near(Joint::LeftKneePitch, &right, p.swing_knee);
-    near(Joint::RightKneePitch, &right, p.stand_knee);
-    near(
-        Joint::LeftHipPitch,
-        &right,
-        p.swing_hip + 0.5 * p.swing_knee,
-    );
-    near(
-        Joint::RightHipPitch,
-        &right,
-        p.support_hip + 0.5 * p.stand_knee,
-    );
-    near(
-        Joint::LeftAnklePitch,
-        &right,
-        p.swing_ankle + 0.5 * p.swing_knee,
-    );
-    near(Joint::LeftShoulderPitch, &right, -p.swing_arm);
-    assert!((right.get(Joint::LeftHipRoll) - sway).abs() < 1e-4);
-    assert!((right.get(Joint::RightAnkleRoll) + sway).abs() < 1e-4);
     // Joints the controller does not drive stay in the standing pose.
     for joint in Joint::ALL {
         if !WalkController::DRIVEN_JOINTS.contains(joint) {
