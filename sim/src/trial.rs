@@ -63,10 +63,13 @@ impl Default for Settings {
     /// clock. Measured on the default gaits, 200/100 Hz changed no outcome
     /// (fall, goal) but cost a third more; 100 Hz physics changed the
     /// distance walked by a factor of two. The velocity-dependent forces are
-    /// integrated explicitly: 1.4x cheaper per trial than Rapier's
-    /// semi-implicit default, and the default gaits' distances and goals
-    /// moved within their trial-to-trial spread (numbers in the commit that
-    /// made it the default).
+    /// integrated explicitly: the servos turn a joint at most 6 rad/s
+    /// (robots/robovie-m.servos.toml), so in a 6.25 ms step a link turns at
+    /// most 0.04 rad and its Coriolis and centrifugal forces barely change
+    /// within the step, where an implicit treatment would matter for fast
+    /// spinning bodies. It is 1.4x cheaper per trial than Rapier's
+    /// semi-implicit default, and the then-default gaits' distances and goals
+    /// moved within their trial-to-trial spread (numbers in commit 78b0d39).
     fn default() -> Self {
         Settings {
             physics_hz: 160,
