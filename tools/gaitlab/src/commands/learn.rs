@@ -83,13 +83,17 @@ pub struct Args {
 
 /// Runs `gaitlab learn`.
 pub fn run(args: &Args) -> Result<()> {
-    let behaviour = behaviour(args)?;
-    let requested = requested_config(args, behaviour)?;
+    // The run folder of --resume, opened once: its config.toml records the
+    // behaviour and the options the run was started with.
+    let resumed = args.resume.as_deref().map(RunFolder::open).transpose()?;
+    let recorded = resumed.as_ref().map(|(_, config)| config);
+    let behaviour = behaviour(args, recorded)?;
+    let requested = requested_config(args, behaviour, recorded)?;
     if args.print_config {
         return output::stdout(&requested.to_toml()).context("cannot write to standard output");
     }
     let command = command_line();
-    match &args.resume {
+    match resumed {
         None => {
             let real = requested.real_spec()?;
             refuse_unsupported(behaviour, &real)?;
@@ -115,8 +119,8 @@ pub fn run(args: &Args) -> Result<()> {
                 &command,
             )
         }
-        Some(dir) => {
-            let (folder, recorded) = RunFolder::open(dir)?;
+        Some((folder, recorded)) => {
+            let dir = folder.dir();
             recorded.check_identity(behaviour)?;
             let mut session = recorded.clone();
             if let Some((key, was, now)) = recorded.mismatch(&requested) {
@@ -177,16 +181,16 @@ pub fn run(args: &Args) -> Result<()> {
     }
 }
 
-/// The behaviour named on the command line, or else the one the run folder
-/// of `--resume` records (clap requires one of the two).
-fn behaviour(args: &Args) -> Result<Behaviour> {
+/// The behaviour named on the command line, or else the one `recorded` (the
+/// configuration of the `--resume` run folder) records; clap requires one
+/// of the two.
+fn behaviour(args: &Args, recorded: Option<&RunConfig>) -> Result<Behaviour> {
     if let Some(behaviour) = args.behaviour {
         return Ok(behaviour);
     }
-    let Some(dir) = &args.resume else {
+    let (Some(dir), Some(recorded)) = (&args.resume, recorded) else {
         bail!("name the behaviour: gaitlab learn walk|kick");
     };
-    let (_, recorded) = RunFolder::open(dir)?;
     match recorded.behaviour.as_deref().map(Behaviour::from_name) {
         Some(Some(behaviour)) => Ok(behaviour),
         Some(None) | None => bail!(
@@ -201,15 +205,17 @@ fn behaviour(args: &Args) -> Result<Behaviour> {
 }
 
 /// The configuration the options ask for: the file's (or the defaults),
-/// with `--seed` and `--real` applied, for the behaviour.
-fn requested_config(args: &Args, behaviour: Behaviour) -> Result<RunConfig> {
-    let mut config = match &args.config {
-        Some(path) => RunConfig::read(path)?,
-        None => match &args.resume {
-            // Resuming without --config asks for the run's own config.
-            Some(dir) => RunFolder::open(dir)?.1,
-            None => RunConfig::default(),
-        },
+/// with `--seed` and `--real` applied, for the behaviour. Resuming without
+/// `--config` asks for the run's own configuration, `recorded`.
+fn requested_config(
+    args: &Args,
+    behaviour: Behaviour,
+    recorded: Option<&RunConfig>,
+) -> Result<RunConfig> {
+    let mut config = match (&args.config, recorded) {
+        (Some(path), _) => RunConfig::read(path)?,
+        (None, Some(recorded)) => recorded.clone(),
+        (None, None) => RunConfig::default(),
     };
     if let Some(seed) = args.seed {
         config.seed = seed;
