@@ -75,40 +75,6 @@ pub struct Board<L, T, S, A, P> {
     pub storage: P,
 }
 
-/// Storage in RAM: survives nothing but is what a board without
-/// non-volatile memory (QEMU) has.
-#[derive(Debug, Clone)]
-pub struct RamStorage<const SLOTS: usize> {
-    slots: [Option<SlotEntry>; SLOTS],
-}
-
-impl<const SLOTS: usize> RamStorage<SLOTS> {
-    /// Empty storage.
-    pub const fn new() -> Self {
-        RamStorage {
-            slots: [const { None }; SLOTS],
-        }
-    }
-}
-
-impl<const SLOTS: usize> Default for RamStorage<SLOTS> {
-    fn default() -> Self {
-        Self::new()
-    }
-}
-
-impl<const SLOTS: usize> TableStorage for RamStorage<SLOTS> {
-    fn load(&mut self, slot: u8) -> Option<SlotEntry> {
-        self.slots.get(usize::from(slot))?.clone()
-    }
-
-    fn store(&mut self, slot: u8, entry: Option<&SlotEntry>) {
-        if let Some(stored) = self.slots.get_mut(usize::from(slot)) {
-            *stored = entry.cloned();
-        }
-    }
-}
-
 /// Storage in an [`onboard_protocol::record`] kept in memory that survives a
 /// reset (retained RAM, or a RAM image of a flash sector): versioned, tied
 /// to this build's parameter schemas, checksummed.
