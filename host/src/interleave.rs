@@ -227,21 +227,21 @@ impl std::fmt::Debug for Outcome {
 /// Where a batch of trials sits in a run: what its seeds and its events
 /// are derived from.
 #[derive(Debug, Clone, Copy)]
-struct Batch {
-    role: Role,
-    run_seed: u64,
-    iteration: usize,
-    generation: usize,
+pub(crate) struct Batch {
+    pub(crate) role: Role,
+    pub(crate) run_seed: u64,
+    pub(crate) iteration: usize,
+    pub(crate) generation: usize,
     /// The seed's "generation" word: the generation for simulated trials and
     /// baselines, the round for the real evaluations of [`interleaved`].
-    seed_index: u64,
+    pub(crate) seed_index: u64,
 }
 
 /// Runs `evaluator` on `points` (in chunks of its
 /// [`Evaluator::batch_limit`]), shows each chunk's results to `observer`
 /// before going on, and returns them. Trial `k` of the batch has the seed
 /// `trial_seed(run_seed, stream of role, seed_index, k)`.
-fn evaluate_population(
+pub(crate) fn evaluate_population(
     evaluator: &mut dyn Evaluator,
     observer: &mut dyn Observer,
     batch_at: Batch,
@@ -302,7 +302,7 @@ fn evaluate_population(
     Ok(results)
 }
 
-fn refs(population: &[Vec<f64>]) -> Vec<&[f64]> {
+pub(crate) fn refs(population: &[Vec<f64>]) -> Vec<&[f64]> {
     population.iter().map(Vec::as_slice).collect()
 }
 

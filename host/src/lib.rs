@@ -10,6 +10,8 @@
 //! - [`space`]: the searched parameters and the unit cube `[0, 1]^n` the
 //!   learner works in;
 //! - [`ga`]: the genetic algorithm of the paper's section IV;
+//! - [`cma`]: CMA-ES with ask and tell, the long optimisation of the
+//!   ceiling experiment;
 //! - [`correction`]: the correction function `ΔF` behind a trait: the
 //!   paper's literal kernel sum, a sequential variant, an interpolating
 //!   (solved) one, a calibrated (multi-fidelity) one and a cautious one
@@ -47,6 +49,7 @@
 
 #![forbid(unsafe_code)]
 
+pub mod cma;
 pub mod correction;
 mod error;
 pub mod evaluator;

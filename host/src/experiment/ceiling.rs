@@ -4,15 +4,23 @@
 //! the ceiling with 40 real trials has done well; one that beats the
 //! default by 3x on a robot whose ceiling is 30x has not.
 //!
-//! The search is the paper's GA with every trial real (the real-only
-//! baseline's operators), `trials` in all. A GA's best single measurement
-//! on a noisy robot is the top of many draws of noise, so the search ends by
-//! judging means: the best `finalists` distinct gaits measured during the
-//! search are measured `finalist_trials` more times each, the one with the
-//! best mean is chosen, and that gait is measured on `final_trials` fresh
-//! trials, which are the ceiling reported (mean ± sd, falls, coefficient of
-//! variation).
+//! The search spends `trials` real trials with one of two optimisers, both
+//! started at the defaults:
+//! - [`Optimiser::Cmaes`] (the default): CMA-ES ([`crate::cma`]) in the unit
+//!   cube, samples folded into it at the bounds, ranked with fallen trials
+//!   last (those that stood longer first);
+//! - [`Optimiser::Ga`]: the paper's GA with every trial real (the real-only
+//!   baseline's operators), a weaker optimiser kept for comparison.
+//!
+//! A search's best single measurement on a noisy robot is the top of many
+//! draws of noise, so the search ends by judging means: the best
+//! `finalists` distinct gaits measured during the search (and, for CMA-ES,
+//! its final mean, the strategy's own estimate of the optimum) are measured
+//! `finalist_trials` more times each, the one with the best mean is chosen,
+//! and that gait is measured on `final_trials` fresh trials, which are the
+//! ceiling reported (mean ± sd, falls, coefficient of variation).
 
+use std::cmp::Ordering;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -22,28 +30,70 @@ use serde::Serialize;
 use super::fidelity::Remeasured;
 use super::write_text;
 use crate::HostError;
-use crate::evaluator::{Candidate, Evaluator};
-use crate::interleave::{Observer, real_only};
+use crate::cma::{CmaEs, fold_into_unit};
+use crate::evaluator::{Candidate, Evaluation, Evaluator};
+use crate::interleave::{Batch, Observer, Role, evaluate_population, real_only, refs};
 use crate::run::{RunConfig, param_file};
-use crate::seed::{Stream, trial_seed};
+use crate::seed::{Stream, generation_rng, trial_seed};
 use crate::space::SearchSpace;
 
 /// Fresh trials take generation numbers far above the search's own:
 /// finalist `k` the number `FRESH + k`, the chosen gait `FRESH + FINAL`.
 const FRESH: u64 = u64::MAX - 16;
 const FINAL: u64 = 15;
-/// The finalists that have a generation number of their own below `FINAL`.
-const MAX_FINALISTS: usize = FINAL as usize;
+/// The finalists that have a generation number of their own below `FINAL`
+/// (one place kept for CMA-ES's final mean).
+const MAX_FINALISTS: usize = FINAL as usize - 1;
+
+/// The optimiser of the ceiling's search.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Optimiser {
+    /// CMA-ES from the defaults.
+    Cmaes,
+    /// The paper's GA from the defaults, every trial real.
+    Ga,
+}
+
+impl Optimiser {
+    /// Every optimiser, for help texts.
+    pub const ALL: [Optimiser; 2] = [Optimiser::Cmaes, Optimiser::Ga];
+
+    /// The name on the command line and in tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            Optimiser::Cmaes => "cmaes",
+            Optimiser::Ga => "ga",
+        }
+    }
+
+    /// The optimiser called `name`.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|o| o.name() == name)
+    }
+
+    fn title(self) -> &'static str {
+        match self {
+            Optimiser::Cmaes => "CMA-ES",
+            Optimiser::Ga => "GA",
+        }
+    }
+}
 
 /// How the ceiling is searched.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CeilingConfig {
-    /// The GA's operators and the run seed (as `gaitlab learn` reads them).
+    /// The run seed, and the GA's operators (as `gaitlab learn` reads them).
     pub learner: RunConfig,
+    /// The optimiser.
+    pub optimiser: Optimiser,
     /// Real trials the search spends (generations of `population`).
     pub trials: usize,
     /// Individuals per generation.
     pub population: usize,
+    /// CMA-ES's initial step size, in the unit cube (a parameter's whole
+    /// range is 1).
+    pub sigma: f64,
     /// Distinct gaits re-measured at the end of the search.
     pub finalists: usize,
     /// Fresh trials per finalist.
@@ -53,13 +103,18 @@ pub struct CeilingConfig {
 }
 
 impl CeilingConfig {
-    /// The defaults: 2000 trials in generations of 20, the best 5 measured 4
-    /// more times each, the chosen one 20 times.
+    /// The defaults: CMA-ES, 2000 trials in generations of 20 (Hansen's
+    /// default for 19 parameters is 12; more samples average the trial
+    /// noise), initial step 0.2 (a fifth of each range: the optimum's place
+    /// is unknown), the best 5 and the final mean measured 4 more times
+    /// each, the chosen one 20 times.
     pub fn new(learner: RunConfig) -> Self {
         CeilingConfig {
             learner,
+            optimiser: Optimiser::Cmaes,
             trials: 2000,
             population: 20,
+            sigma: 0.2,
             finalists: 5,
             finalist_trials: 4,
             final_trials: 20,
@@ -84,6 +139,9 @@ impl CeilingConfig {
                 ),
             );
         }
+        if !(self.sigma.is_finite() && self.sigma > 0.0 && self.sigma <= 1.0) {
+            return bad("sigma", format!("must be in (0, 1], found {}", self.sigma));
+        }
         if self.finalists == 0 || self.finalist_trials == 0 {
             return bad(
                 "finalists",
@@ -105,10 +163,12 @@ impl CeilingConfig {
         self.learner.validate()
     }
 
-    /// Real trials the whole experiment spends.
+    /// Real trials the whole experiment spends (at most: a finalist that is
+    /// also the final mean is measured once).
     pub fn real_trials(&self) -> usize {
+        let centre = usize::from(self.optimiser == Optimiser::Cmaes);
         self.generations() * self.population
-            + self.finalists * self.finalist_trials
+            + (self.finalists + centre) * self.finalist_trials
             + self.final_trials
     }
 
@@ -117,20 +177,38 @@ impl CeilingConfig {
     }
 }
 
+/// One finalist: where it came from and what it measured.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Finalist {
+    /// The point in the unit cube.
+    pub x: Vec<f64>,
+    /// Its best single trial in the search (NaN for the final mean, which
+    /// the search never measured).
+    pub best_single: f64,
+    /// The mean of its fresh trials.
+    pub fresh_mean: f64,
+    /// Whether it is CMA-ES's final mean.
+    pub centre: bool,
+}
+
 /// The ceiling found.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Ceiling {
     /// The robot's label.
     pub real: String,
+    /// The optimiser that searched.
+    pub optimiser: Optimiser,
     /// Trials spent by the search itself.
     pub search_trials: usize,
-    /// The finalists: (point, best single measurement in the search, mean of
-    /// its fresh trials).
-    pub finalists: Vec<(Vec<f64>, f64, f64)>,
+    /// The search's trials that fell.
+    pub search_falls: usize,
+    /// The finalists, in the order they were measured.
+    pub finalists: Vec<Finalist>,
     /// The chosen gait (in the unit cube).
     pub chosen: Vec<f64>,
     /// The chosen gait on its final fresh trials (`sim` is its best single
-    /// measurement in the search: this experiment has no simulation).
+    /// measurement in the search, NaN for the final mean: this experiment
+    /// has no simulation).
     pub result: Remeasured,
 }
 
@@ -141,9 +219,11 @@ impl Ceiling {
         let mut t = String::new();
         let _ = writeln!(
             t,
-            "robot `{}`; GA search of {} real trials, then the best {} gaits re-measured\n",
+            "robot `{}`; {} search of {} real trials ({} fell), then {} gaits re-measured\n",
             self.real,
+            self.optimiser.title(),
             self.search_trials,
+            self.search_falls,
             self.finalists.len()
         );
         let _ = writeln!(t, "| measure | value |\n|---|---:|");
@@ -154,28 +234,34 @@ impl Ceiling {
         );
         let _ = writeln!(t, "| falls in those trials | {} |", self.result.falls);
         let cv = self.result.cv();
+        let _ = writeln!(t, "| coefficient of variation | {} |", number(cv, 2));
         let _ = writeln!(
             t,
-            "| coefficient of variation | {} |",
-            if cv.is_finite() {
-                format!("{cv:.2}")
+            "| its best single trial during the search [{unit}] | {} |",
+            number(self.result.sim, 1)
+        );
+        for (k, f) in self.finalists.iter().enumerate() {
+            let what = if f.centre {
+                "the search's final mean".to_owned()
             } else {
-                "-".into()
-            }
-        );
-        let _ = writeln!(
-            t,
-            "| its best single trial during the search [{unit}] | {:.1} |",
-            self.result.sim
-        );
-        for (k, (_, best, fresh)) in self.finalists.iter().enumerate() {
+                format!("finalist {}", k + 1)
+            };
             let _ = writeln!(
                 t,
-                "| finalist {}: best single trial / mean of fresh trials [{unit}] | {best:.1} / {fresh:.1} |",
-                k + 1
+                "| {what}: best single trial / mean of fresh trials [{unit}] | {} / {:.1} |",
+                number(f.best_single, 1),
+                f.fresh_mean
             );
         }
         t
+    }
+}
+
+fn number(value: f64, decimals: usize) -> String {
+    if value.is_finite() {
+        format!("{value:.decimals$}")
+    } else {
+        "-".into()
     }
 }
 
@@ -187,28 +273,46 @@ pub fn search(
     observer: &mut dyn Observer,
 ) -> Result<Ceiling, HostError> {
     config.validate()?;
-    let mut learner = config.learner.interleave_config(space)?;
-    learner.ga.population = config.population;
-    learner.real_count = config.population;
-    learner.rounds = config.generations();
-    let seed = learner.seed;
-    let outcome = real_only(&learner, space.default_unit(), real, observer)?;
+    let seed = config.learner.seed;
+    let (measured, centre) = match config.optimiser {
+        Optimiser::Cmaes => cma_search(config, space, real, observer)?,
+        Optimiser::Ga => (ga_search(config, space, real, observer)?, None),
+    };
+    let search_falls = measured.iter().filter(|(_, e)| e.fell).count();
 
-    // Every distinct gait measured, best single trial first.
-    let mut measured: Vec<(Vec<f64>, f64)> = Vec::new();
-    for point in outcome.history.iter().flat_map(|r| &r.real) {
-        if point.fell {
-            continue;
-        }
-        match measured.iter_mut().find(|(x, _)| *x == point.x) {
-            Some(entry) => entry.1 = entry.1.max(point.real),
-            None => measured.push((point.x.clone(), point.real)),
+    // Every distinct gait that stood, best single trial first.
+    let mut candidates: Vec<(Vec<f64>, f64)> = Vec::new();
+    for (x, e) in measured.iter().filter(|(_, e)| !e.fell) {
+        match candidates.iter_mut().find(|(c, _)| c == x) {
+            Some(entry) => entry.1 = entry.1.max(e.fitness),
+            None => candidates.push((x.clone(), e.fitness)),
         }
     }
-    measured.sort_by(|a, b| b.1.total_cmp(&a.1));
-    measured.truncate(config.finalists);
-    if measured.is_empty() {
-        measured.push((space.default_unit(), f64::NAN));
+    candidates.sort_by(|a, b| b.1.total_cmp(&a.1));
+    candidates.truncate(config.finalists);
+    let mut finalists: Vec<Finalist> = candidates
+        .into_iter()
+        .map(|(x, best_single)| Finalist {
+            x,
+            best_single,
+            fresh_mean: f64::NAN,
+            centre: false,
+        })
+        .collect();
+    match centre {
+        Some(x) if !finalists.iter().any(|f| f.x == x) => finalists.push(Finalist {
+            x,
+            best_single: f64::NAN,
+            fresh_mean: f64::NAN,
+            centre: true,
+        }),
+        _ if finalists.is_empty() => finalists.push(Finalist {
+            x: space.default_unit(),
+            best_single: f64::NAN,
+            fresh_mean: f64::NAN,
+            centre: false,
+        }),
+        _ => {}
     }
 
     let mut fresh = |x: &[f64], which: u64, count: usize| -> Result<Vec<_>, HostError> {
@@ -220,29 +324,109 @@ pub fn search(
             .collect();
         real.evaluate(&batch)
     };
-    let mut finalists = Vec::new();
-    for (k, (x, best)) in measured.into_iter().enumerate() {
-        let trials = fresh(&x, k as u64, config.finalist_trials)?;
-        let mean = trials.iter().map(|e| e.fitness).sum::<f64>() / trials.len() as f64;
-        finalists.push((x, best, mean));
+    for (k, finalist) in finalists.iter_mut().enumerate() {
+        let trials = fresh(&finalist.x, k as u64, config.finalist_trials)?;
+        finalist.fresh_mean = trials.iter().map(|e| e.fitness).sum::<f64>() / trials.len() as f64;
     }
     let chosen = finalists
         .iter()
-        .max_by(|a, b| a.2.total_cmp(&b.2))
-        .map(|f| (f.0.clone(), f.1))
-        .unwrap_or_else(|| (space.default_unit(), f64::NAN));
-    let trials = fresh(&chosen.0, FINAL, config.final_trials)?;
+        .max_by(|a, b| a.fresh_mean.total_cmp(&b.fresh_mean))
+        .expect("there is always a finalist");
+    let trials = fresh(&chosen.x, FINAL, config.final_trials)?;
     Ok(Ceiling {
         real: real.label(),
-        search_trials: outcome.real_trials,
-        finalists,
+        optimiser: config.optimiser,
+        search_trials: measured.len(),
+        search_falls,
         result: Remeasured {
-            sim: chosen.1,
+            sim: chosen.best_single,
             real: trials.iter().map(|e| e.fitness).collect(),
             falls: trials.iter().filter(|e| e.fell).count(),
         },
-        chosen: chosen.0,
+        chosen: chosen.x.clone(),
+        finalists,
     })
+}
+
+/// Every trial of the search, with its point.
+type Measured = Vec<(Vec<f64>, Evaluation)>;
+
+/// The paper's GA, every trial real, from the defaults.
+fn ga_search(
+    config: &CeilingConfig,
+    space: &SearchSpace,
+    real: &mut dyn Evaluator,
+    observer: &mut dyn Observer,
+) -> Result<Measured, HostError> {
+    let mut learner = config.learner.interleave_config(space)?;
+    learner.ga.population = config.population;
+    learner.real_count = config.population;
+    learner.rounds = config.generations();
+    let outcome = real_only(&learner, space.default_unit(), real, observer)?;
+    Ok(outcome
+        .history
+        .iter()
+        .flat_map(|r| &r.real)
+        .map(|p| {
+            let evaluation = Evaluation {
+                fitness: p.real,
+                fell: p.fell,
+                record: Default::default(),
+            };
+            (p.x.clone(), evaluation)
+        })
+        .collect())
+}
+
+/// CMA-ES from the defaults; also returns its final mean.
+fn cma_search(
+    config: &CeilingConfig,
+    space: &SearchSpace,
+    real: &mut dyn Evaluator,
+    observer: &mut dyn Observer,
+) -> Result<(Measured, Option<Vec<f64>>), HostError> {
+    let seed = config.learner.seed;
+    let mut cma = CmaEs::new(space.default_unit(), config.sigma, config.population)?;
+    let mut measured = Vec::with_capacity(config.trials);
+    for generation in 0..config.generations() {
+        let points: Vec<Vec<f64>> = cma
+            .ask(&mut generation_rng(seed, generation as u64))
+            .iter()
+            .map(|x| fold_into_unit(x))
+            .collect();
+        let batch = Batch {
+            role: Role::Real,
+            run_seed: seed,
+            iteration: generation,
+            generation,
+            seed_index: generation as u64,
+        };
+        let evaluations = evaluate_population(real, observer, batch, &refs(&points))?;
+        cma.tell(&ranking(&evaluations))?;
+        measured.extend(points.into_iter().zip(evaluations));
+    }
+    Ok((measured, Some(fold_into_unit(&cma.mean()))))
+}
+
+/// The indices of `evaluations`, best first: those that stood by fitness,
+/// then those that fell by how long they stood (a gait that falls later is
+/// nearer one that does not), non-finite values last.
+fn ranking(evaluations: &[Evaluation]) -> Vec<usize> {
+    let key = |e: &Evaluation| -> (u8, f64) {
+        match (e.fell, e.fitness.is_finite()) {
+            (false, true) => (0, e.fitness),
+            (true, _) => (1, e.record.fell_at_s.map_or(0.0, f64::from)),
+            (false, false) => (2, 0.0),
+        }
+    };
+    let mut order: Vec<usize> = (0..evaluations.len()).collect();
+    order.sort_by(|&a, &b| {
+        let (ga, va) = key(&evaluations[a]);
+        let (gb, vb) = key(&evaluations[b]);
+        ga.cmp(&gb)
+            .then(vb.partial_cmp(&va).unwrap_or(Ordering::Equal))
+    });
+    order
 }
 
 /// Writes `ceiling` into `dir` (which must exist): `table.md`,
@@ -279,38 +463,85 @@ mod tests {
     use crate::interleave::NoObserver;
     use fuzzy_nostd::Behaviour;
 
-    #[test]
-    fn the_ceiling_climbs_a_bowl_and_reports_fresh_trials() {
-        let schema = Behaviour::Walk.schema();
-        let space = SearchSpace::from_schema(&schema);
+    /// A bowl in the unit cube with its top (100) at 0.7 in every
+    /// coordinate, counting its trials.
+    fn bowl(space: &SearchSpace, count: std::rc::Rc<std::cell::Cell<usize>>) -> impl Evaluator {
         let s = space.clone();
-        let mut real = FnEvaluator::new("fn:real", space.clone(), move |v: &[f64]| {
-            let u = s.to_unit(v);
-            100.0 - u.iter().map(|x| (x - 0.7).powi(2)).sum::<f64>() * 10.0
-        });
-        let mut config = CeilingConfig::new(RunConfig::default());
-        config.trials = 200;
-        config.population = 10;
-        config.final_trials = 3;
-        let ceiling = search(&config, &space, &mut real, &mut NoObserver).unwrap();
-        assert_eq!(ceiling.search_trials, 200);
-        assert_eq!(ceiling.result.real.len(), 3);
-        assert_eq!(ceiling.finalists.len(), 5);
-        let default = {
-            let u = space.default_unit();
-            100.0 - u.iter().map(|x| (x - 0.7).powi(2)).sum::<f64>() * 10.0
+        FnEvaluator::new("fn:real", space.clone(), move |v: &[f64]| {
+            count.set(count.get() + 1);
+            100.0 - s.to_unit(v).iter().map(|x| (x - 0.7).powi(2)).sum::<f64>() * 10.0
+        })
+    }
+
+    #[test]
+    fn both_optimisers_climb_a_bowl_and_report_fresh_trials() {
+        let space = SearchSpace::from_schema(&Behaviour::Walk.schema());
+        let default: f64 = 100.0
+            - space
+                .default_unit()
+                .iter()
+                .map(|x| (x - 0.7).powi(2))
+                .sum::<f64>()
+                * 10.0;
+        let mut found = Vec::new();
+        for optimiser in Optimiser::ALL {
+            let count = std::rc::Rc::new(std::cell::Cell::new(0));
+            let mut real = bowl(&space, count.clone());
+            let mut config = CeilingConfig::new(RunConfig::default());
+            config.optimiser = optimiser;
+            config.trials = 400;
+            config.population = 10;
+            config.final_trials = 3;
+            let ceiling = search(&config, &space, &mut real, &mut NoObserver).unwrap();
+            assert_eq!(ceiling.search_trials, 400);
+            assert_eq!(ceiling.result.real.len(), 3);
+            assert_eq!(count.get(), config.real_trials(), "{optimiser:?}");
+            let centres = ceiling.finalists.iter().filter(|f| f.centre).count();
+            assert_eq!(centres, usize::from(optimiser == Optimiser::Cmaes));
+            assert_eq!(ceiling.finalists.len(), 5 + centres);
+            let (mean, _) = ceiling.result.real_mean_sd();
+            assert!(
+                mean > default,
+                "{optimiser:?} improves: {mean} vs {default}"
+            );
+            let table = ceiling.table("mm");
+            assert!(
+                table.contains("ceiling: mean ± sd of 3 fresh trials"),
+                "{table}"
+            );
+            assert!(table.contains(optimiser.title()), "{table}");
+            found.push(mean);
+        }
+        // 19 dimensions, 400 trials: CMA-ES closes 96 % of the gap from the
+        // default to the top, the GA 44 %.
+        let closed = |mean: f64| (mean - default) / (100.0 - default);
+        assert!(closed(found[0]) > 0.9, "CMA-ES reached {}", found[0]);
+        assert!(
+            found[0] > found[1],
+            "CMA-ES {} vs GA {}",
+            found[0],
+            found[1]
+        );
+    }
+
+    #[test]
+    fn fallen_trials_rank_last_by_how_long_they_stood() {
+        let trial = |fitness: f64, fell_at_s: Option<f32>| Evaluation {
+            fitness,
+            fell: fell_at_s.is_some(),
+            record: crate::evaluator::TrialRecord {
+                fell_at_s,
+                ..Default::default()
+            },
         };
-        let (mean, _) = ceiling.result.real_mean_sd();
-        assert!(
-            mean > default,
-            "the search improves on the default: {mean} vs {default}"
-        );
-        assert!(
-            ceiling
-                .table("mm")
-                .contains("ceiling: mean ± sd of 3 fresh trials")
-        );
-        assert_eq!(config.real_trials(), 200 + 5 * 4 + 3);
+        let evaluations = [
+            trial(0.0, Some(2.0)),
+            trial(-30.0, None),
+            trial(f64::NAN, None),
+            trial(0.0, Some(9.0)),
+            trial(120.0, None),
+        ];
+        assert_eq!(ranking(&evaluations), vec![4, 1, 3, 0, 2]);
     }
 
     #[test]
@@ -323,5 +554,9 @@ mod tests {
         config.finalists = MAX_FINALISTS + 1;
         let err = config.validate().unwrap_err().to_string();
         assert!(err.contains("finalists"), "{err}");
+        config.finalists = 5;
+        config.sigma = 0.0;
+        let err = config.validate().unwrap_err().to_string();
+        assert!(err.contains("sigma"), "{err}");
     }
 }

@@ -15,7 +15,7 @@ use fuzzy_nostd::Behaviour;
 use gaitlab_host::HostError;
 use gaitlab_host::correction::ModelKind;
 use gaitlab_host::evaluator::SimEvaluator;
-use gaitlab_host::experiment::ceiling::{self, CeilingConfig};
+use gaitlab_host::experiment::ceiling::{self, CeilingConfig, Optimiser};
 use gaitlab_host::experiment::fidelity::{self, FidelityConfig};
 use gaitlab_host::experiment::one_d::{self, OneDConfig};
 use gaitlab_host::experiment::robot::{self, RobotConfig};
@@ -46,8 +46,8 @@ pub enum Experiment {
     Walk(RobotArgs),
     /// The same experiment for kicking.
     Kick(RobotArgs),
-    /// The ceiling: the best gait a long GA search finds directly on the
-    /// stand-in robot, re-measured on fresh trials.
+    /// The ceiling: the best gait a long search (CMA-ES by default) finds
+    /// directly on the stand-in robot, re-measured on fresh trials.
     Ceiling(CeilingArgs),
     /// How well the learning simulation predicts the stand-in robot: rank
     /// correlation of F_S and F_R over gaits drawn as the learner's initial
@@ -87,9 +87,16 @@ pub struct CeilingArgs {
     /// Behaviour, configuration, robot and output folder.
     #[command(flatten)]
     pub on: StandInArgs,
-    /// Real trials the search spends (then 5 finalists x 4 and 20 final trials).
+    /// Real trials the search spends (then 5 finalists and the search's
+    /// final mean x 4, and 20 final trials).
     #[arg(long, default_value_t = 2000)]
     pub trials: usize,
+    /// The optimiser: CMA-ES, or the paper's GA with every trial real.
+    #[arg(long, default_value = "cmaes", value_parser = args::optimiser())]
+    pub optimiser: Optimiser,
+    /// CMA-ES's initial step size, as a fraction of each parameter's range.
+    #[arg(long, default_value_t = 0.2)]
+    pub sigma: f64,
 }
 
 /// Arguments of `gaitlab experiment fidelity`.
@@ -288,6 +295,8 @@ fn ceiling_experiment(args: &CeilingArgs) -> Result<()> {
     let behaviour = args.on.behaviour;
     let config = CeilingConfig {
         trials: args.trials,
+        optimiser: args.optimiser,
+        sigma: args.sigma,
         ..CeilingConfig::new(learner_config(behaviour, &args.on)?)
     };
     config.validate()?;
