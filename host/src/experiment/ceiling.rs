@@ -28,6 +28,7 @@ use fuzzy_nostd::Behaviour;
 use serde::Serialize;
 
 use super::fidelity::Remeasured;
+use super::plot::{self, Figure, Line, Marker, Panel, Series, Style};
 use super::write_text;
 use crate::HostError;
 use crate::cma::{CmaEs, fold_into_unit};
@@ -191,6 +192,20 @@ pub struct Finalist {
     pub centre: bool,
 }
 
+/// One generation of the search, for judging how it went (did the step
+/// size shrink, did the falls stop).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Generation {
+    /// Its trials that fell.
+    pub falls: usize,
+    /// Its best fitness among the trials that stood (NaN if all fell).
+    pub best: f64,
+    /// Its median fitness over every trial (falls score 0).
+    pub median: f64,
+    /// CMA-ES's step size after the generation (the GA has none).
+    pub sigma: Option<f64>,
+}
+
 /// The ceiling found.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Ceiling {
@@ -202,6 +217,8 @@ pub struct Ceiling {
     pub search_trials: usize,
     /// The search's trials that fell.
     pub search_falls: usize,
+    /// The search, generation by generation.
+    pub generations: Vec<Generation>,
     /// The finalists, in the order they were measured.
     pub finalists: Vec<Finalist>,
     /// The chosen gait (in the unit cube).
@@ -257,6 +274,71 @@ impl Ceiling {
     }
 }
 
+impl Ceiling {
+    /// The search, generation by generation: best and median fitness, the
+    /// falls, and CMA-ES's step size.
+    pub fn figure(&self, unit: &str) -> Figure {
+        let series = |name: &str, style, value: &dyn Fn(&Generation) -> Option<f64>| Series {
+            name: name.to_owned(),
+            points: (self.generations.iter().enumerate())
+                .filter_map(|(g, generation)| Some((g as f64, value(generation)?)))
+                .collect(),
+            style,
+        };
+        let solid = |colour| Style::new(colour, Line::Solid, Marker::None, 2);
+        let mut panels = vec![
+            Panel {
+                y_label: format!("fitness [{unit}]"),
+                series: vec![
+                    series("best that stood", solid(plot::BLUE), &|g| Some(g.best)),
+                    series("median (falls score 0)", solid(plot::VERMILION), &|g| {
+                        Some(g.median)
+                    }),
+                ],
+            },
+            Panel {
+                y_label: "falls [trials]".to_owned(),
+                series: vec![series("falls", solid(plot::BLACK), &|g| {
+                    Some(g.falls as f64)
+                })],
+            },
+        ];
+        if self.generations.iter().any(|g| g.sigma.is_some()) {
+            panels.push(Panel {
+                y_label: "step size [fraction of range]".to_owned(),
+                series: vec![series("CMA-ES sigma", solid(plot::GREEN), &|g| g.sigma)],
+            });
+        }
+        let (mean, sd) = self.result.real_mean_sd();
+        Figure {
+            title: format!(
+                "Ceiling search on {} ({})",
+                self.real,
+                self.optimiser.title()
+            ),
+            caption: format!(
+                "ceiling {mean:.1} ± {sd:.1} {unit} over {} fresh trials; {} of {} search trials fell",
+                self.result.real.len(),
+                self.search_falls,
+                self.search_trials
+            ),
+            x_label: "generation".to_owned(),
+            panels,
+            size: (1000, 900),
+        }
+    }
+
+    /// The generations as CSV.
+    pub fn generations_csv(&self) -> String {
+        let mut csv = String::from("generation,falls,best,median,sigma\n");
+        for (g, r) in self.generations.iter().enumerate() {
+            let sigma = r.sigma.map_or(String::new(), |s| s.to_string());
+            let _ = writeln!(csv, "{g},{},{},{},{sigma}", r.falls, r.best, r.median);
+        }
+        csv
+    }
+}
+
 fn number(value: f64, decimals: usize) -> String {
     if value.is_finite() {
         format!("{value:.decimals$}")
@@ -274,11 +356,24 @@ pub fn search(
 ) -> Result<Ceiling, HostError> {
     config.validate()?;
     let seed = config.learner.seed;
-    let (measured, centre) = match config.optimiser {
+    let Searched {
+        measured,
+        centre,
+        sigmas,
+    } = match config.optimiser {
         Optimiser::Cmaes => cma_search(config, space, real, observer)?,
-        Optimiser::Ga => (ga_search(config, space, real, observer)?, None),
+        Optimiser::Ga => Searched {
+            measured: ga_search(config, space, real, observer)?,
+            centre: None,
+            sigmas: Vec::new(),
+        },
     };
     let search_falls = measured.iter().filter(|(_, e)| e.fell).count();
+    let generations = measured
+        .chunks(config.population)
+        .enumerate()
+        .map(|(g, trials)| summarise(trials, sigmas.get(g).copied()))
+        .collect();
 
     // Every distinct gait that stood, best single trial first.
     let mut candidates: Vec<(Vec<f64>, f64)> = Vec::new();
@@ -338,6 +433,7 @@ pub fn search(
         optimiser: config.optimiser,
         search_trials: measured.len(),
         search_falls,
+        generations,
         result: Remeasured {
             sim: chosen.best_single,
             real: trials.iter().map(|e| e.fitness).collect(),
@@ -350,6 +446,16 @@ pub fn search(
 
 /// Every trial of the search, with its point.
 type Measured = Vec<(Vec<f64>, Evaluation)>;
+
+/// What a search leaves behind.
+struct Searched {
+    /// Every trial, in generation order.
+    measured: Measured,
+    /// CMA-ES's final mean (in the unit cube).
+    centre: Option<Vec<f64>>,
+    /// CMA-ES's step size after each generation.
+    sigmas: Vec<f64>,
+}
 
 /// The paper's GA, every trial real, from the defaults.
 fn ga_search(
@@ -378,16 +484,31 @@ fn ga_search(
         .collect())
 }
 
-/// CMA-ES from the defaults; also returns its final mean.
+/// One generation's figures.
+fn summarise(trials: &[(Vec<f64>, Evaluation)], sigma: Option<f64>) -> Generation {
+    let mut fitness: Vec<f64> = trials.iter().map(|(_, e)| e.fitness).collect();
+    fitness.sort_by(f64::total_cmp);
+    let stood = trials.iter().filter(|(_, e)| !e.fell);
+    Generation {
+        falls: trials.len() - stood.clone().count(),
+        best: stood.map(|(_, e)| e.fitness).fold(f64::NAN, f64::max),
+        median: fitness.get(fitness.len() / 2).copied().unwrap_or(f64::NAN),
+        sigma,
+    }
+}
+
+/// CMA-ES from the defaults; also returns its final mean and its step size
+/// after each generation.
 fn cma_search(
     config: &CeilingConfig,
     space: &SearchSpace,
     real: &mut dyn Evaluator,
     observer: &mut dyn Observer,
-) -> Result<(Measured, Option<Vec<f64>>), HostError> {
+) -> Result<Searched, HostError> {
     let seed = config.learner.seed;
     let mut cma = CmaEs::new(space.default_unit(), config.sigma, config.population)?;
     let mut measured = Vec::with_capacity(config.trials);
+    let mut sigmas = Vec::with_capacity(config.generations());
     for generation in 0..config.generations() {
         let points: Vec<Vec<f64>> = cma
             .ask(&mut generation_rng(seed, generation as u64))
@@ -403,9 +524,14 @@ fn cma_search(
         };
         let evaluations = evaluate_population(real, observer, batch, &refs(&points))?;
         cma.tell(&ranking(&evaluations))?;
+        sigmas.push(cma.sigma());
         measured.extend(points.into_iter().zip(evaluations));
     }
-    Ok((measured, Some(fold_into_unit(&cma.mean()))))
+    Ok(Searched {
+        measured,
+        centre: Some(fold_into_unit(&cma.mean())),
+        sigmas,
+    })
 }
 
 /// The indices of `evaluations`, best first: those that stood by fitness,
@@ -445,15 +571,23 @@ pub fn write(
     let gait = param_file(behaviour, &ceiling.chosen)?.to_toml();
     let readme = format!(
         "# Ceiling\n\nMade by `{command}`.\n\n{table}\n\
-         The chosen gait is `ceiling.toml`. See host/src/experiment/ceiling.rs for \
+         The chosen gait is `ceiling.toml`; the search generation by generation is \
+         `search.png` (data: `search.csv`). See host/src/experiment/ceiling.rs for \
          how the search and the re-measurement work.\n"
     );
-    Ok(vec![
+    let mut written = vec![
         write_text(dir, "table.md", &table)?,
         write_text(dir, "ceiling.json", &json)?,
         write_text(dir, "ceiling.toml", &gait)?,
+        write_text(dir, "search.csv", ceiling.generations_csv())?,
         write_text(dir, "README.md", &readme)?,
-    ])
+    ];
+    written.extend(plot::write(
+        &ceiling.figure(behaviour.fitness_unit()),
+        dir,
+        "search",
+    )?);
+    Ok(written)
 }
 
 #[cfg(test)]
@@ -510,6 +644,11 @@ mod tests {
                 "{table}"
             );
             assert!(table.contains(optimiser.title()), "{table}");
+            assert_eq!(ceiling.generations.len(), 40);
+            let figure = ceiling.figure("mm");
+            assert_eq!(figure.panels.len(), 2 + centres, "sigma only for CMA-ES");
+            plot::render(&figure, "search.png").unwrap();
+            assert_eq!(ceiling.generations_csv().lines().count(), 41);
             found.push(mean);
         }
         // 19 dimensions, 400 trials: CMA-ES closes 96 % of the gap from the
