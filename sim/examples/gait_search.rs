@@ -115,11 +115,18 @@ fn main() {
         })
         .collect();
     // Gaits that step come first (a walking default must lift its feet),
-    // then by the worst fitness.
-    scored.sort_by(|a, b| {
-        (b.1 >= 0.005)
+    // then by the worst fitness. RANK=lift,MIN: gaits whose worst fitness is
+    // at least MIN come first, then by the worst lift (a default's clearance
+    // is its margin against a floor or a servo that is not quite the model).
+    let by_lift: Option<f64> = std::env::var("RANK").ok().map(|v| {
+        let min = v.strip_prefix("lift,").expect("RANK=lift,MIN");
+        min.parse().expect("MIN")
+    });
+    scored.sort_by(|a, b| match by_lift {
+        Some(min) => (b.0 >= min).cmp(&(a.0 >= min)).then(b.1.total_cmp(&a.1)),
+        None => (b.1 >= 0.005)
             .cmp(&(a.1 >= 0.005))
-            .then(b.0.total_cmp(&a.0))
+            .then(b.0.total_cmp(&a.0)),
     });
     for (fitness, lift, gait) in scored.iter().take(10) {
         println!(

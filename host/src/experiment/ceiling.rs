@@ -107,7 +107,7 @@ impl CeilingConfig {
     /// The defaults: CMA-ES, 2000 trials in generations of 20 (Hansen's
     /// default for 19 parameters is 12; more samples average the trial
     /// noise), initial step 0.2 (a fifth of each range: the optimum's place
-    /// is unknown), the best 5 and the final mean measured 4 more times
+    /// is unknown), the best 5 and the final mean measured 8 more times
     /// each, the chosen one 20 times.
     pub fn new(learner: RunConfig) -> Self {
         CeilingConfig {
@@ -117,7 +117,7 @@ impl CeilingConfig {
             population: 20,
             sigma: 0.2,
             finalists: 5,
-            finalist_trials: 4,
+            finalist_trials: 8,
             final_trials: 20,
         }
     }

@@ -88,7 +88,7 @@ pub struct CeilingArgs {
     #[command(flatten)]
     pub on: StandInArgs,
     /// Real trials the search spends (then 5 finalists and the search's
-    /// final mean x 4, and 20 final trials).
+    /// final mean x 8, and 20 final trials).
     #[arg(long, default_value_t = 2000)]
     pub trials: usize,
     /// The optimiser: CMA-ES, or the paper's GA with every trial real.
