@@ -104,18 +104,29 @@ pub struct CeilingConfig {
 }
 
 impl CeilingConfig {
+    /// Real trials of the search by default.
+    pub const DEFAULT_TRIALS: usize = 2000;
+    /// CMA-ES's initial step by default (see [`CeilingConfig::new`]).
+    pub const DEFAULT_SIGMA: f64 = 0.05;
+
     /// The defaults: CMA-ES, 2000 trials in generations of 20 (Hansen's
     /// default for 19 parameters is 12; more samples average the trial
-    /// noise), initial step 0.2 (a fifth of each range: the optimum's place
-    /// is unknown), the best 5 and the final mean measured 8 more times
-    /// each, the chosen one 20 times.
+    /// noise), initial step 0.05 of each range, the best 5 and the final
+    /// mean measured 8 more times each, the chosen one 20 times.
+    ///
+    /// The step: a stand-in robot's gaits that stand are a narrow region
+    /// around the default (of 800 gaits drawn within 15 % of each range of
+    /// it, 50 did not fall in the learning simulation). On worn-servos,
+    /// 2000 trials from the default reached 1371 ± 27 mm at sigma 0.2 (58 %
+    /// of the search's trials fell and its mean ended among falls),
+    /// 3172 ± 893 mm at 0.08 (47 % fell) and 4631 ± 472 mm at 0.05 (40 %).
     pub fn new(learner: RunConfig) -> Self {
         CeilingConfig {
             learner,
             optimiser: Optimiser::Cmaes,
-            trials: 2000,
+            trials: Self::DEFAULT_TRIALS,
             population: 20,
-            sigma: 0.2,
+            sigma: Self::DEFAULT_SIGMA,
             finalists: 5,
             finalist_trials: 8,
             final_trials: 20,

@@ -89,13 +89,13 @@ pub struct CeilingArgs {
     pub on: StandInArgs,
     /// Real trials the search spends (then 5 finalists and the search's
     /// final mean x 8, and 20 final trials).
-    #[arg(long, default_value_t = 2000)]
+    #[arg(long, default_value_t = CeilingConfig::DEFAULT_TRIALS)]
     pub trials: usize,
     /// The optimiser: CMA-ES, or the paper's GA with every trial real.
     #[arg(long, default_value = "cmaes", value_parser = args::optimiser())]
     pub optimiser: Optimiser,
     /// CMA-ES's initial step size, as a fraction of each parameter's range.
-    #[arg(long, default_value_t = 0.2)]
+    #[arg(long, default_value_t = CeilingConfig::DEFAULT_SIGMA)]
     pub sigma: f64,
 }
 
