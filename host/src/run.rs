@@ -34,10 +34,14 @@ use serde::Deserialize;
 
 use crate::HostError;
 use crate::correction::ModelKind;
-use crate::evaluator::Evaluator;
+use crate::evaluator::{Evaluation, Evaluator};
+use crate::experiment::mean_sd;
 use crate::experiment::plot::{self, Figure, Line, Marker, Panel, Series, Style};
 use crate::ga::{GaConfig, Initialisation};
-use crate::interleave::{EvaluationEvent, InterleaveConfig, Observer, Outcome, Role, interleaved};
+use crate::interleave::{
+    Batch, EvaluationEvent, InterleaveConfig, Observer, Outcome, Role, evaluate_population,
+    interleaved,
+};
 use crate::journal::{Entry, Journal, Replay};
 use crate::param_file::ParamFile;
 use crate::space::SearchSpace;
@@ -164,6 +168,9 @@ pub struct RunConfig {
     pub initialisation: String,
     /// Spend the first real evaluation on the initial population.
     pub real_first: bool,
+    /// Fresh real trials of `best.toml` after the run, apart from the
+    /// learning budget (0: none).
+    pub remeasure: usize,
 }
 
 impl Default for RunConfig {
@@ -185,9 +192,17 @@ impl Default for RunConfig {
             eligibility: 0.5,
             initialisation: "defaults".to_owned(),
             real_first: false,
+            remeasure: 5,
         }
     }
 }
+
+/// The most fresh trials `remeasure` may ask for.
+const MAX_REMEASURE: usize = 100;
+
+/// The seed word of the re-measurement's trials, far above any round or
+/// generation of the learning itself.
+const REMEASURE: u64 = u64::MAX - 1;
 
 /// One key of the file: its name, its value as TOML, and its documentation.
 struct Key {
@@ -283,6 +298,12 @@ impl RunConfig {
             return bad(
                 "simulation",
                 "needs an environment: nominal or a profile".to_owned(),
+            );
+        }
+        if self.remeasure > MAX_REMEASURE {
+            return bad(
+                "remeasure",
+                format!("must be at most {MAX_REMEASURE}, found {}", self.remeasure),
             );
         }
         if self.initialisation().is_none() {
@@ -509,6 +530,13 @@ impl RunConfig {
                 doc: "Spend the first real evaluation on the initial population, before any \
                       simulated generation (a variant; Table I simulates h generations first).",
             },
+            Key {
+                name: "remeasure",
+                value: self.remeasure.to_string(),
+                doc: "Fresh real trials of best.toml after the run, reported as mean ± sd apart \
+                      from the learning budget: on a noisy robot a gait is worth its mean, not \
+                      its luckiest trial. 0: none; at most 100.",
+            },
         ]
     }
 
@@ -609,7 +637,12 @@ impl RunFolder {
                 ),
             });
         }
-        let config = RunConfig::read(&config_path)?;
+        let mut config = RunConfig::read(&config_path)?;
+        if !recorded_keys(&config_path)?.contains("remeasure") {
+            // Made before runs re-measured their result: resumed exactly as
+            // it was made, without the fresh trials.
+            config.remeasure = 0;
+        }
         Ok((
             RunFolder {
                 dir: dir.to_owned(),
@@ -657,6 +690,17 @@ impl RunFolder {
     }
 }
 
+/// The top-level keys a configuration file holds.
+fn recorded_keys(path: &Path) -> Result<std::collections::BTreeSet<String>, HostError> {
+    let text = std::fs::read_to_string(path).map_err(io("read run configuration", path))?;
+    let table: toml::Table = toml::from_str(&text).map_err(|e| HostError::ConfigFile {
+        file: path.display().to_string(),
+        line: None,
+        message: e.message().trim().to_owned(),
+    })?;
+    Ok(table.keys().cloned().collect())
+}
+
 /// Shows every evaluation to the journal first (which flushes it to disk),
 /// then to another observer (progress).
 struct JournalFirst<'a> {
@@ -682,8 +726,20 @@ pub struct Replayed {
     pub real_ran: usize,
 }
 
-/// Runs Table I for `behaviour` with `config`, journaling every evaluation
-/// in `journal` before it is used, and answering from `entries` (the
+/// A finished learning run.
+#[derive(Debug)]
+pub struct Learned {
+    /// What the learner returned and how it got there.
+    pub outcome: Outcome,
+    /// `best.toml` (the returned `X*`) on `remeasure` fresh real trials.
+    pub remeasured: Vec<Evaluation>,
+    /// Trials answered from the journal.
+    pub replayed: Replayed,
+}
+
+/// Runs Table I for `behaviour` with `config`, then measures the returned
+/// `X*` on `config.remeasure` fresh real trials; journals every evaluation
+/// in `journal` before it is used, and answers from `entries` (the
 /// journal's lines when resuming; empty for a new run) every trial already
 /// journaled. `observer` sees each evaluation after the journal has it.
 pub fn execute(
@@ -694,7 +750,7 @@ pub fn execute(
     journal: &mut Journal,
     entries: &[Entry],
     observer: &mut dyn Observer,
-) -> Result<(Outcome, Replayed), HostError> {
+) -> Result<Learned, HostError> {
     let space = SearchSpace::from_schema(&behaviour.schema());
     let learner = config.interleave_config(&space)?;
     let path = journal.path().to_owned();
@@ -711,14 +767,25 @@ pub fn execute(
         &mut real,
         &mut observer,
     )?;
-    Ok((
+    let fresh = vec![outcome.returned.x.as_slice(); config.remeasure];
+    let at = outcome.history.len();
+    let batch = Batch {
+        role: Role::Real,
+        run_seed: config.seed,
+        iteration: at,
+        generation: at,
+        seed_index: REMEASURE,
+    };
+    let remeasured = evaluate_population(&mut real, &mut observer, batch, &fresh)?;
+    Ok(Learned {
         outcome,
-        Replayed {
+        remeasured,
+        replayed: Replayed {
             simulated: sim.replayed(),
             real: real.replayed(),
             real_ran: real.ran(),
         },
-    ))
+    })
 }
 
 /// The parameter file of a point of the unit cube (as the simulation runs
@@ -745,8 +812,6 @@ pub struct ResultContext<'a> {
     pub evaluators: (String, String),
     /// The command line that made (or resumed) the run.
     pub command: &'a str,
-    /// Trials answered from the journal.
-    pub replayed: Replayed,
     /// Pictures made outside this crate (the filmstrip of `best.toml`),
     /// written into the folder and shown in the summary after the curve.
     pub figures: Vec<ExtraFigure>,
@@ -776,6 +841,46 @@ pub struct Headline {
     pub returned_fell: bool,
     /// The best `F_R` measured.
     pub best_real: Option<f64>,
+    /// `X*` on fresh real trials after the run.
+    pub remeasured: Option<Remeasured>,
+}
+
+/// A gait's fresh real trials: what it walks on average.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Remeasured {
+    /// Trials.
+    pub trials: usize,
+    /// Mean fitness (a fall scores 0).
+    pub mean: f64,
+    /// Sample standard deviation.
+    pub sd: f64,
+    /// Trials that fell.
+    pub falls: usize,
+}
+
+impl Remeasured {
+    /// The figures of `trials`; `None` when there are none.
+    pub fn of(trials: &[Evaluation]) -> Option<Self> {
+        if trials.is_empty() {
+            return None;
+        }
+        let fitness: Vec<f64> = trials.iter().map(|e| e.fitness).collect();
+        let (mean, sd) = mean_sd(&fitness);
+        Some(Remeasured {
+            trials: trials.len(),
+            mean,
+            sd,
+            falls: trials.iter().filter(|e| e.fell).count(),
+        })
+    }
+
+    /// `mean ± sd UNIT over N fresh real trials (F fell)`.
+    pub fn describe(&self, unit: &str) -> String {
+        format!(
+            "{:.1} ± {:.1} {unit} over {} fresh real trials ({} fell)",
+            self.mean, self.sd, self.trials, self.falls
+        )
+    }
 }
 
 impl Headline {
@@ -783,6 +888,20 @@ impl Headline {
     /// there): `X*` is then not the set to put on the robot.
     pub fn advice(&self) -> Option<String> {
         let best = self.best_real?;
+        if let Some(fresh) = &self.remeasured {
+            // One trial of another gait against a mean of fresh ones is
+            // noise against a measurement: only falls speak.
+            return (2 * fresh.falls > fresh.trials).then(|| {
+                format!(
+                    "X* (`{}`) fell in {} of its {} fresh real trials; the best real trial \
+                     (`{}`) scored {best:.1} once: try that one, and measure it again",
+                    files::BEST,
+                    fresh.falls,
+                    fresh.trials,
+                    files::BEST_REAL
+                )
+            });
+        }
         let r = self.returned_real?;
         if self.returned_fell {
             Some(format!(
@@ -880,9 +999,10 @@ fn curve_figure(
 /// returns the headline numbers.
 pub fn write_results(
     folder: &RunFolder,
-    outcome: &Outcome,
+    learned: &Learned,
     context: &ResultContext<'_>,
 ) -> Result<Headline, HostError> {
+    let outcome = &learned.outcome;
     let behaviour = context.behaviour;
     let unit = behaviour.fitness_unit();
     let reals: Vec<(usize, &crate::interleave::RealPoint)> = outcome
@@ -953,6 +1073,7 @@ pub fn write_results(
         returned_real,
         returned_fell,
         best_real: outcome.best_real.as_ref().map(|b| b.fitness),
+        remeasured: Remeasured::of(&learned.remeasured),
     };
     let figure = curve_figure(outcome, context, &headline, unit, &reals, so_far_points);
     let drawn = plot::render(&figure, files::CURVE_PNG)?;
@@ -962,18 +1083,19 @@ pub fn write_results(
         folder.write_new(&extra.file, &extra.bytes)?;
     }
 
-    let summary = summary(folder, outcome, context, &headline, unit);
+    let summary = summary(folder, learned, context, &headline, unit);
     folder.write_new(files::SUMMARY, summary.as_bytes())?;
     Ok(headline)
 }
 
 fn summary(
     folder: &RunFolder,
-    outcome: &Outcome,
+    learned: &Learned,
     context: &ResultContext<'_>,
     headline: &Headline,
     unit: &str,
 ) -> String {
+    let outcome = &learned.outcome;
     let c = context.config;
     let name = context.behaviour.name();
     let dir = folder.dir().display();
@@ -997,7 +1119,7 @@ fn summary(
         outcome.sim_trials,
         outcome.real_trials
     );
-    let r = context.replayed;
+    let r = learned.replayed;
     if r.simulated + r.real > 0 {
         let _ = writeln!(
             s,
@@ -1015,9 +1137,18 @@ fn summary(
     );
     let _ = writeln!(
         s,
-        "| real fitness F_R of X* | {} |",
+        "| real fitness F_R of X* (during the run) | {} |",
         opt(headline.returned_real)
     );
+    if let Some(fresh) = &headline.remeasured {
+        let _ = writeln!(
+            s,
+            "| **X* re-measured** after the run, apart from the {} real trials of learning | \
+             {} |",
+            outcome.real_trials,
+            fresh.describe(unit)
+        );
+    }
     let _ = writeln!(
         s,
         "| best real fitness F_R measured (`best-real.toml`) | {} |",
@@ -1123,6 +1254,7 @@ mod tests {
             ("real = \"robot\"\n", "real"),
             ("behaviour = \"run\"\n", "behaviour"),
             ("initialisation = \"random\"\n", "initialisation"),
+            ("remeasure = 101\n", "remeasure"),
         ] {
             let error = RunConfig::parse(text, "my.toml").unwrap_err().to_string();
             assert!(error.contains(&format!("`{key}`")), "{text}: {error}");
@@ -1169,7 +1301,20 @@ mod tests {
         assert_eq!(std::fs::read(dir.join("a.txt")).unwrap(), b"one");
         let (_, recorded) = RunFolder::open(&dir).unwrap();
         assert_eq!(recorded, config);
+        assert_eq!(recorded.remeasure, 5);
         assert!(!folder.is_finished());
+        // A folder made before runs re-measured their result resumes as it
+        // was made: without the fresh trials.
+        let path = dir.join(files::CONFIG);
+        let text = std::fs::read_to_string(&path).unwrap();
+        let old: String = text
+            .lines()
+            .filter(|l| !l.starts_with("remeasure"))
+            .map(|l| format!("{l}\n"))
+            .collect();
+        std::fs::write(&path, old).unwrap();
+        let (_, recorded) = RunFolder::open(&dir).unwrap();
+        assert_eq!(recorded.remeasure, 0);
         std::fs::remove_dir_all(&dir).unwrap();
         let error = RunFolder::open(&dir).unwrap_err().to_string();
         assert!(error.contains("not a gaitlab learn run folder"), "{error}");

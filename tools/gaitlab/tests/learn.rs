@@ -1,6 +1,7 @@
 //! `gaitlab learn` end to end, each run its own process as a user runs it,
 //! on a tiny configuration (population 4, h = 1, 2 real evaluations of 2:
-//! 12 simulated and 4 real trials on the `heavy-battery` reality profile):
+//! 12 simulated and 4 real trials on the `heavy-battery` reality profile,
+//! then `best.toml` on 2 fresh real trials):
 //! the run folder and its files, the same seed giving the same run, resume
 //! after `kill -9` reaching the uninterrupted result without running a real
 //! trial twice, and the refusals (bad configuration keys, a non-empty
@@ -18,7 +19,7 @@ use gaitlab_host::ParamFile;
 use gaitlab_host::run::RunConfig;
 use support::{GAITLAB, fails, ok, scratch};
 
-const TINY: &str = "population = 4\nh = 1\nrounds = 2\nreal_count = 2\n";
+const TINY: &str = "population = 4\nh = 1\nrounds = 2\nreal_count = 2\nremeasure = 2\n";
 
 fn write(path: &Path, text: &str) -> PathBuf {
     std::fs::write(path, text).unwrap();
@@ -122,7 +123,26 @@ fn a_run_writes_its_folder_and_the_same_seed_gives_the_same_run() {
         assert!(svg.contains(text), "curve.svg lacks {text}");
     }
     let lines = journal(&a);
-    assert_eq!(lines.len(), 12 + 4, "every evaluation is journaled");
+    assert_eq!(lines.len(), 12 + 4 + 2, "every evaluation is journaled");
+    // After the learning, best.toml on 2 fresh real trials (their own seeds),
+    // reported apart from the 4 of the learning budget.
+    let best = ParamFile::read_as(Behaviour::Walk, &a.join("best.toml")).unwrap();
+    let fresh = &lines[16..];
+    assert!(
+        fresh
+            .iter()
+            .all(|l| l["role"] == "real" && l["x"] == fresh[0]["x"])
+    );
+    assert_ne!(fresh[0]["seed"], fresh[1]["seed"]);
+    let x: Vec<f64> = serde_json::from_value(fresh[0]["x"].clone()).unwrap();
+    let again = gaitlab_host::run::param_file(Behaviour::Walk, &x).unwrap();
+    assert_eq!(again, best, "the re-measured gait is best.toml");
+    assert!(out.contains("best.toml re-measured: "), "{out}");
+    assert!(
+        summary.contains("re-measured** after the run, apart from the 4 real trials")
+            && summary.contains("over 2 fresh real trials"),
+        "{summary}"
+    );
 
     run(&b);
     assert_eq!(
@@ -194,7 +214,7 @@ fn a_killed_run_resumes_to_the_uninterrupted_result() {
     child.kill().unwrap();
     child.wait().unwrap();
     let journaled = real_lines(&killed);
-    assert!((1..4).contains(&journaled), "{journaled} real lines");
+    assert!((1..6).contains(&journaled), "{journaled} real lines");
     assert!(!killed.join("summary.md").exists());
 
     // Resuming with another seed or configuration is refused, naming it.
@@ -241,10 +261,10 @@ fn a_killed_run_resumes_to_the_uninterrupted_result() {
         .filter(|l| l["role"] == "real")
         .map(|l| l["seed"].as_u64().unwrap())
         .collect();
-    assert_eq!(reals.len(), 4, "every real trial once");
+    assert_eq!(reals.len(), 4 + 2, "every real trial once");
     assert_eq!(
         reals.iter().collect::<HashSet<_>>().len(),
-        4,
+        4 + 2,
         "no real trial twice"
     );
     assert_eq!(
@@ -389,7 +409,7 @@ fn learning_on_a_robot_over_serial() {
         .into_iter()
         .filter(|l| l["role"] == "real")
         .collect();
-    assert_eq!(reals.len(), 4);
+    assert_eq!(reals.len(), 4 + 2);
     for line in &reals {
         assert_eq!(line["evaluator"], real.as_str());
         assert!(line["fitness"].as_f64().unwrap().is_finite(), "{line}");
@@ -429,9 +449,13 @@ fn learning_with_an_external_tracker() {
         .iter()
         .map(|l| l["fitness"].as_f64().unwrap())
         .collect();
-    assert_eq!(measured, [5.0, 15.0, 25.0, 35.0]);
+    assert_eq!(measured, [5.0, 15.0, 25.0, 35.0, 45.0, 55.0]);
+    assert!(
+        printed.contains("best.toml re-measured: 50.0 ± 7.1 mm over 2 fresh real trials (0 fell)"),
+        "the last two trials are the re-measurement, apart from the best: {printed}"
+    );
     assert!(reals.iter().all(|l| l["evaluator"] == real));
-    for n in 1..=4 {
+    for n in 1..=6 {
         let file = out.join("trials").join(format!("trial-{n:02}.toml"));
         ParamFile::read_as(Behaviour::Walk, &file).unwrap();
     }

@@ -265,8 +265,8 @@ impl Evaluators {
         let environment = Environment::named(&config.simulation)
             .with_context(|| format!("the config's `simulation` = {:?}", config.simulation))?;
         simulator.check(&environment)?;
-        let total =
-            (config.rounds * config.h + 1) * config.population + config.rounds * config.real_count;
+        let real_total = config.rounds * config.real_count + config.remeasure;
+        let total = (config.rounds * config.h + 1) * config.population + real_total;
         let bar = ProgressBar::new(total as u64);
         bar.set_style(
             ProgressStyle::with_template(
@@ -299,7 +299,6 @@ impl Evaluators {
                 if !std::io::stdin().is_terminal() {
                     eprintln!("note: --real operator reads the measurements from standard input");
                 }
-                let total = config.rounds * config.real_count;
                 Box::new(Suspended {
                     inner: OperatorEvaluator::new(
                         behaviour,
@@ -307,7 +306,7 @@ impl Evaluators {
                         std::io::stderr(),
                         &dir.join("trials"),
                         done,
-                        total,
+                        real_total,
                     ),
                     bar: bar.clone(),
                 })
@@ -357,7 +356,8 @@ fn learn(
         &mut progress,
     );
     evaluators.bar.finish_and_clear();
-    let (outcome, replayed) = result?;
+    let learned = result?;
+    let (outcome, replayed) = (&learned.outcome, learned.replayed);
     let figure_start = Instant::now();
     let filmstrip = best_filmstrip(config, behaviour, folder, &outcome.returned.x)?;
     let context = ResultContext {
@@ -365,10 +365,9 @@ fn learn(
         config,
         evaluators: labels,
         command,
-        replayed,
         figures: vec![filmstrip],
     };
-    let headline = run::write_results(folder, &outcome, &context)?;
+    let headline = run::write_results(folder, &learned, &context)?;
     let unit = behaviour.fitness_unit();
     let dir = folder.dir().display();
     let opt = |v: Option<f64>| v.map_or("not measured".to_owned(), |v| format!("{v:.1} {unit}"));
@@ -381,6 +380,9 @@ fn learn(
         opt(headline.best_real),
         files::BEST_REAL,
     );
+    if let Some(fresh) = &headline.remeasured {
+        text += &format!("best.toml re-measured: {}\n", fresh.describe(unit));
+    }
     if let Some(advice) = headline.advice() {
         text += &format!("note: {advice}\n");
     }
