@@ -1,18 +1,20 @@
 //! The robot firmware on QEMU's `mps2-an386`: the protocol on UART0, the
-//! controller on SysTick. `cargo run` (from `firmware/`) starts it with UART0
-//! on a pseudo-terminal; `gaitlab robot --port /dev/pts/N` talks to it.
+//! controller on SysTick, the log through defmt over semihosting. `cargo run`
+//! (from `firmware/`) starts it with UART0 on a pseudo-terminal and the log
+//! decoded (`cargo xtask qemu`); `gaitlab robot --port /dev/pts/N` talks to
+//! it.
 
 #![no_std]
 #![no_main]
 #![forbid(unsafe_code)]
 
 use cortex_m_rt::entry;
-use cortex_m_semihosting::hprintln;
+use cortex_m_semihosting::debug;
+use defmt_semihosting as _;
 use fuzzy_nostd::Behaviour;
 use gaitlab_firmware::board::mps2_an386::{self, SLOTS};
 use gaitlab_firmware::robot::Robot;
 use onboard_protocol::{Error, HandlerConfig, PROTOCOL_VERSION, record};
-use panic_semihosting as _;
 
 /// The control period: 80 Hz, the simulation's control rate
 /// (`gaitlab_sim::Settings::default()`), so that a parameter set runs on the
@@ -24,15 +26,15 @@ const CONTROL_PERIOD_US: u32 = 12_500;
 #[entry]
 fn main() -> ! {
     let Some(board) = mps2_an386::take() else {
-        panic!("the board was taken twice");
+        defmt::panic!("the board was taken twice");
     };
     let config = HandlerConfig {
         period_us: CONTROL_PERIOD_US,
         ..HandlerConfig::DEFAULT
     };
     let robot: Robot<_, _, _, _, _, SLOTS> = Robot::new(board, config);
-    hprintln!(
-        "gaitlab-firmware {}: protocol {} on UART0, {} slots, tick every {} us",
+    defmt::info!(
+        "gaitlab-firmware {=str}: protocol {=u8} on UART0, {=usize} slots, tick every {=u32} us",
         env!("CARGO_PKG_VERSION"),
         PROTOCOL_VERSION,
         SLOTS,
@@ -41,8 +43,8 @@ fn main() -> ! {
     let storage = &robot.board().storage;
     match storage.ignored() {
         Some(reason) => log_ignored(reason),
-        None => hprintln!(
-            "table: restored {} committed sets from the retained record",
+        None => defmt::info!(
+            "table: restored {=usize} committed sets from the retained record",
             robot.handler().table().iter().count()
         ),
     }
@@ -51,8 +53,8 @@ fn main() -> ! {
             Error::RecordEntry { slot, code } => (slot, code.code()),
             _ => (u8::MAX, u8::MAX),
         };
-        hprintln!(
-            "table: slot {} refused (error code {}); {} slots start empty",
+        defmt::warn!(
+            "table: slot {=u8} refused (error code {=u8}); {=u8} slots start empty",
             slot,
             code,
             slots
@@ -62,10 +64,9 @@ fn main() -> ! {
 }
 
 /// Logs why the retained record was ignored, as a kind and two numbers
-/// (what the record has, what this build expects) rather than through
-/// `Error`'s `Display`, which formats floats for other variants: that alone
-/// is about 20 KiB of flash, and one line for every kind keeps the log code
-/// small.
+/// (what the record has, what this build expects), in the words `cargo
+/// xtask golden` check 4 looks for. (`Error`'s `Display` formats floats for
+/// other variants; the firmware links no `core::fmt` formatting at all.)
 fn log_ignored(reason: &Error) {
     let (kind, found, expected) = match *reason {
         Error::RecordMissing { found } => (
@@ -89,10 +90,36 @@ fn log_ignored(reason: &Error) {
         Error::RecordTooShort { len, needed } => ("memory", len as u64, needed as u64),
         _ => ("other", 0, 0),
     };
-    hprintln!(
-        "table: ignored ({}): {:#x} in the record, {:#x} expected; the table starts empty",
+    defmt::info!(
+        "table: ignored ({=str}): {=u64:#x} in the record, {=u64:#x} expected; the table \
+         starts empty",
         kind,
         found,
         expected
     );
+}
+
+/// A panic: its place in the log (the message would need `core::fmt`), then
+/// QEMU exits with a failure (on a probe, the debugger sees the exit call).
+#[panic_handler]
+fn panic(info: &core::panic::PanicInfo) -> ! {
+    match info.location() {
+        Some(at) => defmt::error!("panicked at {=str}:{=u32}", at.file(), at.line()),
+        None => defmt::error!("panicked"),
+    }
+    exit_failure()
+}
+
+/// `defmt::panic!` (its message is logged already): exits as a panic does.
+#[defmt::panic_handler]
+fn defmt_panic() -> ! {
+    exit_failure()
+}
+
+/// Ends the run with a failure status (QEMU's exit code 1).
+fn exit_failure() -> ! {
+    debug::exit(debug::EXIT_FAILURE);
+    loop {
+        cortex_m::asm::wfi();
+    }
 }

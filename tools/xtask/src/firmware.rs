@@ -59,7 +59,9 @@ use crate::ci::ROBOT_TARGET;
 #[path = "../../../firmware/src/golden.rs"]
 pub mod golden;
 
+pub mod log;
 mod retained;
+pub mod runner;
 
 /// The firmware workspace, relative to the root.
 pub const FIRMWARE_DIR: &str = "firmware";
@@ -68,7 +70,7 @@ pub const FIRMWARE_DIR: &str = "firmware";
 pub const BENCH_NAME: &str = "firmware";
 
 /// The QEMU system emulator for ARM.
-const QEMU: &str = "qemu-system-arm";
+pub const QEMU: &str = "qemu-system-arm";
 
 /// What installs QEMU on Debian and Ubuntu (CI's machines and ours).
 const QEMU_INSTALL: &str = "apt-get update && apt-get install -y qemu-system-arm";
@@ -208,9 +210,8 @@ pub fn link(root: &Path, scale: Scale) -> Result<()> {
     let robot = QemuRobot::start(&elf)?;
     let result = link_checks(robot.stream.try_clone()?, scale);
     let log = robot.stop();
-    let figures = result.with_context(|| {
-        format!("golden check 3 or 2 failed; the firmware's semihosting log:\n{log}")
-    })?;
+    let figures = result
+        .with_context(|| format!("golden check 3 or 2 failed; the firmware's log:\n{log}"))?;
     println!(
         "    ok: {} parameter sets uploaded, read back byte-identical with the host's hashes; \
          {} bytes of noise dropped and counted; {} damaged upload frames (bit flipped, cut, \
@@ -719,11 +720,14 @@ fn hil_check(client: &mut Client<UnixStream>) -> Result<(u32, u64)> {
 }
 
 /// The robot firmware running in QEMU with UART0 on a Unix socket and
-/// QEMU's QMP (its machine protocol, JSON lines) on another, for resets.
+/// QEMU's QMP (its machine protocol, JSON lines) on another, for resets;
+/// its defmt log (QEMU's standard output) and QEMU's own messages (its
+/// standard error) in files apart, so that no text gets between frames.
 struct QemuRobot {
     child: std::process::Child,
     stream: UnixStream,
     dir: PathBuf,
+    table: log::LogTable,
     /// The QMP connection, opened on the first [`QemuRobot::reset`].
     qmp: Option<std::io::BufReader<UnixStream>>,
 }
@@ -740,11 +744,13 @@ impl QemuRobot {
         let dir =
             std::env::temp_dir().join(format!("gaitlab-firmware-{}{name}", std::process::id()));
         std::fs::create_dir_all(&dir)?;
+        let table = log::LogTable::read(elf)?;
         let socket = dir.join("uart0.sock");
         let qmp = dir.join("qmp.sock");
         let _ = std::fs::remove_file(&socket);
         let _ = std::fs::remove_file(&qmp);
-        let log = std::fs::File::create(dir.join("semihosting.log"))?;
+        let defmt = std::fs::File::create(dir.join(DEFMT_FILE))?;
+        let messages = std::fs::File::create(dir.join(QEMU_FILE))?;
         let chardev = format!(
             "socket,id=uart0,path={},server=on,wait=off",
             socket.display()
@@ -760,8 +766,8 @@ impl QemuRobot {
             .arg("-kernel")
             .arg(elf)
             .stdin(Stdio::null())
-            .stdout(log.try_clone()?)
-            .stderr(log)
+            .stdout(defmt)
+            .stderr(messages)
             .spawn()
             .with_context(|| format!("could not start {QEMU}"))?;
         let deadline = Instant::now() + Duration::from_secs(10);
@@ -772,6 +778,7 @@ impl QemuRobot {
                         child,
                         stream,
                         dir,
+                        table,
                         qmp: None,
                     });
                 }
@@ -781,8 +788,7 @@ impl QemuRobot {
                 Err(e) => {
                     let _ = child.kill();
                     let _ = child.wait();
-                    let log =
-                        std::fs::read_to_string(dir.join("semihosting.log")).unwrap_or_default();
+                    let log = logged(&table, &dir);
                     let _ = std::fs::remove_dir_all(&dir);
                     bail!(
                         "could not connect to the firmware's UART at {}: {e}\n{log}",
@@ -793,9 +799,9 @@ impl QemuRobot {
         }
     }
 
-    /// What the firmware logged so far (QEMU's output).
+    /// What the firmware logged so far, decoded, and what QEMU said.
     fn log(&self) -> String {
-        std::fs::read_to_string(self.dir.join("semihosting.log")).unwrap_or_default()
+        logged(&self.table, &self.dir)
     }
 
     /// Resets the whole machine (QMP `system_reset`, as the reset button
@@ -835,6 +841,25 @@ impl QemuRobot {
         let _ = std::fs::remove_dir_all(&self.dir);
         log
     }
+}
+
+/// The file in a [`QemuRobot`]'s folder that takes QEMU's standard output:
+/// the firmware's defmt frames.
+const DEFMT_FILE: &str = "defmt.bin";
+
+/// The file that takes QEMU's standard error: its own messages.
+const QEMU_FILE: &str = "qemu.log";
+
+/// The firmware's log in `dir` so far, decoded with `table`, then QEMU's
+/// messages if it had any.
+fn logged(table: &log::LogTable, dir: &Path) -> String {
+    let frames = std::fs::read(dir.join(DEFMT_FILE)).unwrap_or_default();
+    let mut text = table.decode(&frames);
+    let messages = std::fs::read_to_string(dir.join(QEMU_FILE)).unwrap_or_default();
+    if !messages.trim().is_empty() {
+        text += &format!("(QEMU) {}\n", messages.trim_end());
+    }
+    text
 }
 
 /// The next QMP line that is not an event (greeting, return or error).

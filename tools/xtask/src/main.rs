@@ -11,6 +11,8 @@
 //! - `cargo xtask bench [NAME]` runs one benchmark of [`BENCHES`], or lists them;
 //!   `cargo xtask bench sim --vs-mujoco` also runs the same trials in MuJoCo
 //!   ([`mujoco`]), installing it under `target/` if missing.
+//! - `cargo xtask qemu ELF`: a firmware ELF in QEMU with its defmt log
+//!   decoded (`cargo run` in `firmware/` runs this).
 //! - `cargo xtask fuzzylite`: fuzzy-nostd against fuzzylite's example suite
 //!   ([`fuzzylite`]), installing pyfuzzylite under `target/` if missing.
 //!
@@ -135,6 +137,13 @@ enum Task {
     /// target/fuzzylite-venv if missing), within 1e-3 absolute or relative;
     /// prints a table per example and fails if a supported example fails.
     Fuzzylite,
+    /// Run a firmware ELF in QEMU's mps2-an386, as `cargo run` in firmware/
+    /// does (its runner): UART0 on a pseudo-terminal (QEMU prints its path),
+    /// the firmware's defmt log decoded to standard output.
+    Qemu {
+        /// The firmware ELF (built with defmt).
+        elf: PathBuf,
+    },
 }
 
 /// Runs the task; prints an error as one plain line (no backtrace, even with
@@ -154,6 +163,7 @@ fn main() -> ExitCode {
             harness_args,
         } => bench(&root, name.as_deref(), vs_mujoco, &harness_args),
         Task::Fuzzylite => fuzzylite::run(&root),
+        Task::Qemu { elf } => firmware::runner::run(&elf),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

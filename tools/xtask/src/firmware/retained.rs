@@ -270,7 +270,11 @@ fn expect_boot(robot: &QemuRobot, boots: usize, expected: &str) -> Result<String
     let deadline = Instant::now() + BOOT_TIMEOUT;
     loop {
         let log = robot.log();
-        let lines: Vec<&str> = log.lines().filter(|l| l.starts_with("table: ")).collect();
+        let lines: Vec<&str> = log
+            .lines()
+            .map(super::log::message)
+            .filter(|l| l.starts_with("table: "))
+            .collect();
         if let Some(line) = lines.get(boots - 1) {
             if !line.starts_with(expected) {
                 bail!("start {boots} logged `{line}`, expected `{expected}...`");
@@ -321,7 +325,7 @@ fn never_run(client: &mut Client<std::os::unix::net::UnixStream>, slot: u8) -> R
 /// Stops QEMU; on failure adds what the firmware logged.
 fn finish<T>(robot: QemuRobot, result: Result<T>) -> Result<T> {
     let log = robot.stop();
-    result.with_context(|| format!("the firmware's semihosting log:\n{log}"))
+    result.with_context(|| format!("the firmware's log:\n{log}"))
 }
 
 /// The address and size of section `name` of a 32-bit little-endian ELF.
