@@ -35,7 +35,7 @@ use std::time::{SystemTime, UNIX_EPOCH};
 use serde::{Deserialize, Serialize};
 
 use crate::HostError;
-use crate::evaluator::{Candidate, Evaluation, Evaluator};
+use crate::evaluator::{Candidate, Evaluation, Evaluator, TrialRecord};
 use crate::interleave::{EvaluationEvent, Observer, Role};
 
 /// One line of a journal, as read back.
@@ -56,11 +56,29 @@ pub struct Entry {
     pub seed: u64,
     /// The point in the unit cube.
     pub x: Vec<f64>,
-    /// The evaluation.
-    #[serde(flatten)]
-    pub evaluation: Evaluation,
+    /// The evaluation's fitness (the line holds [`Evaluation`]'s fields at
+    /// its top level; they are read one by one, not through
+    /// `#[serde(flatten)]`, which loses numbers when serde_json's
+    /// `arbitrary_precision` is on, as a workspace build with the firmware
+    /// log decoder turns it on).
+    pub fitness: f64,
+    /// Whether the trial fell.
+    pub fell: bool,
+    /// What was measured.
+    pub record: TrialRecord,
     /// Wall-clock time of the write, ms since the Unix epoch.
     pub unix_ms: u128,
+}
+
+impl Entry {
+    /// The evaluation the line records.
+    pub fn evaluation(&self) -> Evaluation {
+        Evaluation {
+            fitness: self.fitness,
+            fell: self.fell,
+            record: self.record,
+        }
+    }
 }
 
 /// An append-only JSON-lines journal of evaluations.
@@ -218,7 +236,7 @@ impl<E: Evaluator> Replay<E> {
             recorded: entries
                 .iter()
                 .filter(|e| e.role == role)
-                .map(|e| (e.seed, (e.x.clone(), e.evaluation)))
+                .map(|e| (e.seed, (e.x.clone(), e.evaluation())))
                 .collect(),
             replayed: 0,
             ran: 0,
