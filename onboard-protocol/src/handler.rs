@@ -24,11 +24,14 @@
 //! - **Watchdog.** During a trial, after [`HandlerConfig::watchdog_ms`]
 //!   without a valid frame from the host the trial stops in the safe pose
 //!   ([`JointTargets::STANDING`]) and ends as [`TrialEnd::Watchdog`].
-//! - **Falls.** When the accelerometer's horizontal magnitude stays above
-//!   [`HandlerConfig::fall_accel`] for [`HandlerConfig::fall_ticks`] ticks
-//!   (a tilt of about 45 degrees with the default), the trial ends as
-//!   [`TrialEnd::Fell`]. A non-finite reading counts as over the limit: a
-//!   broken sensor cannot vouch that the robot is upright.
+//! - **Falls.** Each tick of a trial, before the controller steps, the
+//!   accelerometer reading goes through [`HandlerConfig::fall`] (a
+//!   [`FallDetector`]): when its horizontal magnitude has stayed above
+//!   6.9 m/s² for 5 ticks with the default (a tilt past 45 degrees for
+//!   62.5 ms at the robot's 80 Hz; see [`crate::fall`]), the trial ends as [`TrialEnd::Fell`] on that tick,
+//!   without stepping. A non-finite reading counts as over the limit: a
+//!   broken sensor cannot vouch that the robot is upright. The simulation's
+//!   in-process trial applies the same rule to the same readings.
 //! - **Bad input.** Frames that fail COBS, length, id or CRC checks are
 //!   dropped and counted ([`Stats`]); frames that pass the CRC but are
 //!   malformed or of another protocol version get an error reply. The
@@ -36,6 +39,7 @@
 
 use fuzzy_nostd::{Behaviour, JointTargets};
 
+use crate::fall::{FallDetector, FallRule};
 use crate::frame::{self, FrameReader, RawFrame};
 use crate::table::{ActiveController, MotionTable, SlotEntry};
 use crate::wire::{
@@ -86,15 +90,14 @@ pub struct HandlerConfig {
     pub watchdog_ms: u32,
     /// The longest trial, in ms.
     pub max_trial_ms: u32,
-    /// The horizontal acceleration that means the robot is tilting over, in m/s².
-    pub fall_accel: f32,
-    /// For how many consecutive ticks it must last to count as a fall.
-    pub fall_ticks: u16,
+    /// When the accelerometer says the robot has fallen.
+    pub fall: FallRule,
 }
 
 impl HandlerConfig {
     /// 100 Hz control, a 1 s watchdog, trials up to 2 minutes, a fall at
-    /// 6.9 m/s² (sin 45° · g) for 5 ticks.
+    /// 6.9 m/s² (sin 45° · g) for 5 ticks ([`FallRule::DEFAULT`]; the
+    /// firmware and the emulated robot tick at 80 Hz, the simulation's rate).
     pub const DEFAULT: HandlerConfig = HandlerConfig {
         firmware: FirmwareVersion {
             major: 0,
@@ -104,8 +107,7 @@ impl HandlerConfig {
         period_us: 10_000,
         watchdog_ms: 1_000,
         max_trial_ms: 120_000,
-        fall_accel: 6.9,
-        fall_ticks: 5,
+        fall: FallRule::DEFAULT,
     };
 
     /// The control period in seconds (see [`period_seconds`]).
@@ -152,7 +154,7 @@ struct Trial {
     total: u32,
     telemetry_every: u16,
     lockstep: bool,
-    tilted: u16,
+    fall: FallDetector,
 }
 
 /// The last reply, for repeated requests.
@@ -521,7 +523,7 @@ impl<const SLOTS: usize> Core<SLOTS> {
             total,
             telemetry_every,
             lockstep,
-            tilted: 0,
+            fall: FallDetector::new(self.config.fall),
         });
         self.last_rx_ms = now_ms;
         Ok(Response::TrialStarted {
@@ -551,24 +553,11 @@ impl<const SLOTS: usize> Core<SLOTS> {
         }
     }
 
-    /// Updates the running trial's tilt count with `accel`; whether it fell.
+    /// Gives `accel` to the running trial's fall detector; whether it fell.
     fn fell(&mut self, accel: [f32; 2]) -> bool {
-        let limit = self.config.fall_accel;
-        let [x, y] = accel;
-        let magnitude2 = x * x + y * y;
-        let over = !magnitude2.is_finite() || magnitude2 > limit * limit;
-        let fall_ticks = self.config.fall_ticks.max(1);
-        match &mut self.trial {
-            Some(trial) => {
-                trial.tilted = if over {
-                    trial.tilted.saturating_add(1)
-                } else {
-                    0
-                };
-                trial.tilted >= fall_ticks
-            }
-            None => false,
-        }
+        self.trial
+            .as_mut()
+            .is_some_and(|trial| trial.fall.update(accel))
     }
 
     /// One controller step of the running trial, if it is not over.

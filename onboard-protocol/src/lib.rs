@@ -63,6 +63,7 @@
 #![forbid(unsafe_code)]
 
 mod error;
+pub mod fall;
 pub mod frame;
 pub mod handler;
 #[cfg(feature = "std")]
@@ -72,6 +73,7 @@ pub mod table;
 pub mod wire;
 
 pub use error::Error;
+pub use fall::{FallDetector, FallRule};
 pub use frame::{Frame, FrameReader, RawFrame};
 pub use handler::{Body, Fed, Handler, HandlerConfig, Tick, period_seconds};
 pub use table::{MotionTable, SlotEntry, params_hash};
