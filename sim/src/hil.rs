@@ -29,9 +29,12 @@ pub fn slot(slots: u8) -> u8 {
 /// with a message (a golden check comparing each tick). The robot's clock
 /// must be the simulation's; the parameters go to [`slot`]`(slots)`.
 ///
-/// The trial ends when the simulation's does, or when the robot's own fall
-/// detector stops it (its accelerometer rule, [`onboard_protocol::HandlerConfig::fall_accel`]):
-/// the result then says it fell at that tick, as a real trial would.
+/// The trial ends when the simulation's does. The simulation applies the
+/// robot's own fall rule ([`crate::Settings::fall`]) to the readings it
+/// sends: when that rule ends the trial, the robot is sent the reading once
+/// more and must stop as fallen without stepping, on the same tick. A robot
+/// that stops otherwise (another fall rule, another trial length) is an
+/// error: the two sides no longer compute the same trial.
 pub fn lockstep_trial<T: Read + Write>(
     client: &mut Client<T>,
     simulator: &Simulator,
@@ -65,34 +68,27 @@ pub fn lockstep_trial<T: Read + Write>(
     client
         .hil_begin(slot, seconds)
         .map_err(robot("starting the lockstep trial".into()))?;
+    let mut running = true;
     while !session.is_over() {
         let tick = session.next_tick();
-        let sensors = onboard_protocol::Sensors {
-            accel: session.accelerometer(),
-        };
         let step = client
-            .hil_step(sensors)
+            .hil_step(sensors(&session))
             .map_err(robot(format!("lockstep tick {tick}")))?;
         if !step.running && step.tick + 1 == tick {
             // The robot ended the trial before stepping this tick.
             let report = client.report().map_err(robot(format!(
                 "asking why the trial ended before tick {tick}"
             )))?;
-            match report.map(|r| r.end) {
-                Some(TrialEnd::Fell) => {
-                    session.robot_fell();
-                    break;
-                }
-                end => {
-                    return Err(SimError::Lockstep {
-                        message: format!(
-                            "the robot ended the trial after tick {} ({end:?}); the \
-                             simulation had not",
-                            step.tick
-                        ),
-                    });
-                }
-            }
+            return Err(SimError::Lockstep {
+                message: format!(
+                    "the robot ended the trial after tick {} ({:?}); the simulation, \
+                     applying the robot's fall rule to the same readings, had not (does \
+                     the robot use another fall rule than {:?}?)",
+                    step.tick,
+                    report.map(|r| r.end),
+                    settings.fall
+                ),
+            });
         }
         if step.tick != tick {
             return Err(SimError::Lockstep {
@@ -114,6 +110,10 @@ pub fn lockstep_trial<T: Read + Write>(
                 ),
             });
         }
+        running = step.running;
+    }
+    if session.tipped() && running {
+        confirm_fall(client, &session)?;
     }
     let running = client
         .heartbeat()
@@ -122,4 +122,42 @@ pub fn lockstep_trial<T: Read + Write>(
         client.stop().map_err(robot("stopping the trial".into()))?;
     }
     Ok(session.finish())
+}
+
+/// The accelerometer reading the robot is sent for the session's next tick.
+fn sensors(session: &crate::Session) -> onboard_protocol::Sensors {
+    onboard_protocol::Sensors {
+        accel: session.accelerometer(),
+    }
+}
+
+/// After the robot's fall rule ended the simulated trial: the robot, sent
+/// the same last reading, must stop as fallen before stepping the next tick.
+fn confirm_fall<T: Read + Write>(
+    client: &mut Client<T>,
+    session: &crate::Session,
+) -> Result<(), SimError> {
+    let robot = |action: &str| {
+        let action = action.to_owned();
+        move |source| SimError::Robot { action, source }
+    };
+    let ticks = session.next_tick() - 1;
+    let step = client.hil_step(sensors(session)).map_err(robot(
+        "sending the reading the simulation saw the robot fall on",
+    ))?;
+    let report = client
+        .report()
+        .map_err(robot("asking why the trial ended"))?;
+    let end = report.map(|r| (r.end, r.ticks));
+    if step.running || end != Some((TrialEnd::Fell, ticks)) {
+        return Err(SimError::Lockstep {
+            message: format!(
+                "the simulation saw the robot's fall rule end the trial after tick {ticks}; \
+                 given the same reading the robot answered tick {} (running: {}) and \
+                 reports {end:?}",
+                step.tick, step.running
+            ),
+        });
+    }
+    Ok(())
 }

@@ -31,6 +31,7 @@ pub mod trial;
 
 pub use batch::Job;
 pub use error::SimError;
+pub use onboard_protocol::FallRule;
 pub use profile::{Environment, ModelDetail, ServoProfile};
 pub use robot::{PlacedBox, RobotModel};
 pub use session::Session;

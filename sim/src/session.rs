@@ -1,6 +1,7 @@
 //! A trial advanced one control tick at a time by its caller.
 
 use fuzzy_nostd::{Behaviour, JointTargets};
+use onboard_protocol::FallDetector;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use rapier3d::prelude::*;
@@ -34,6 +35,8 @@ pub struct Session {
     standing_height: f32,
     previous_velocity: Vector,
     accelerometer: [f32; 2],
+    fall_detector: FallDetector,
+    tipped: bool,
     fell_at_s: Option<f32>,
     goal_at_s: Option<f32>,
 }
@@ -67,6 +70,8 @@ impl Session {
             standing_height: start.z,
             previous_velocity: Vector::ZERO,
             accelerometer: [0.0, 0.0],
+            fall_detector: FallDetector::new(settings.fall),
+            tipped: false,
             fell_at_s: None,
             goal_at_s: None,
             scene,
@@ -152,9 +157,13 @@ impl Session {
             in_torso.y + self.accelerometer_noise.sample(&mut self.rng),
         ];
 
+        // The robot's rule sees this reading at the start of its next tick
+        // (before stepping its controller), so a fall it detects ends the
+        // trial here, after this tick, as the pose rule does.
+        self.tipped = self.fall_detector.update(self.accelerometer);
         let upright = (*torso.rotation() * Vector::Z).z;
         let root = scene.world.bodies[scene.robot.root].translation();
-        if upright < 0.5 || root.z < 0.6 * self.standing_height {
+        if self.tipped || upright < 0.5 || root.z < 0.6 * self.standing_height {
             self.fell_at_s = Some(self.now);
             return;
         }
@@ -166,14 +175,12 @@ impl Session {
         }
     }
 
-    /// Records that the robot's own fall detector ended the trial now (a
-    /// lockstep trial: the firmware watches its accelerometer and stops a
-    /// trial that tilts over, which this simulation's pose check may see
-    /// only later). A trial already over keeps how it ended.
-    pub fn robot_fell(&mut self) {
-        if !self.is_over() {
-            self.fell_at_s = Some(self.now);
-        }
+    /// Whether the robot's accelerometer rule ([`Settings::fall`](crate::Settings::fall))
+    /// ended the trial (the pose rule may have fired on the same tick): a
+    /// robot given [`Session::accelerometer`] next would stop its trial as
+    /// fallen without stepping.
+    pub fn tipped(&self) -> bool {
+        self.tipped
     }
 
     /// Ends the trial: the tracker measures the end position (with the

@@ -15,8 +15,12 @@
 //!   a goal stands 0.3 m further on; the fitness is the time left when the
 //!   ball has crossed the goal line between the posts, in ms (faster is
 //!   better), and 0 if it never does;
-//! - a fall (the torso tilted more than 60 degrees, or the pelvis below 60 %
-//!   of its standing height) ends the trial with fitness 0.
+//! - a fall ends the trial with fitness 0: the torso tilted more than 60
+//!   degrees or the pelvis below 60 % of its standing height (the
+//!   simulation's pose rule), or the robot's own accelerometer rule
+//!   ([`Settings::fall`], the firmware's [`FallRule`]) on the reading the
+//!   robot would get, whichever comes first; both are checked after each
+//!   control tick, and the trial ends at the end of that tick.
 
 use fuzzy_nostd::{
     Behaviour, Controller, Joint, JointSet, KickController, KickParams, WalkController, WalkParams,
@@ -25,6 +29,8 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use rapier3d::prelude::*;
+
+use onboard_protocol::FallRule;
 
 use crate::SimError;
 use crate::pitch;
@@ -53,6 +59,10 @@ pub struct Settings {
     /// default, or explicitly, which halves the cost of assembling the
     /// multibody's mass matrix every step (vendor/README.md, patch 4).
     pub semi_implicit_velocity_forces: bool,
+    /// The robot's accelerometer fall rule, as its firmware applies it
+    /// (the firmware and the emulated robot use [`FallRule::DEFAULT`]): a
+    /// lockstep trial ends as the in-process one only if the two are equal.
+    pub fall: FallRule,
 }
 
 impl Default for Settings {
@@ -78,6 +88,7 @@ impl Default for Settings {
             walk_seconds: 20.0,
             kick_seconds: 10.0,
             semi_implicit_velocity_forces: false,
+            fall: FallRule::DEFAULT,
         }
     }
 }

@@ -3,7 +3,10 @@
 use std::path::Path;
 
 use fuzzy_nostd::{Behaviour, KickParams, WalkParams};
-use gaitlab_sim::{Environment, Gait, Job, SimError, Simulator, fitness};
+use gaitlab_sim::{
+    Environment, FallRule, Gait, Job, Settings, SimError, Simulator, Trace, fitness,
+};
+use onboard_protocol::FallDetector;
 
 fn simulator() -> Simulator {
     Simulator::robovie_m().expect("the shipped robot loads")
@@ -70,6 +73,70 @@ fn the_default_gait_walks_without_falling_and_a_wild_one_falls() {
     assert!(fallen.fell(), "{fallen:?}");
     assert!(fallen.duration_s < 20.0, "a fall ends the trial");
     assert_eq!(fallen.fitness, 0.0);
+}
+
+/// Check 1's random kick set 9 (`cargo xtask golden`; SplitMix64 through
+/// the schema's bounds) throws the robot over on `nominal`: the trial ends
+/// on the tick the robot's own accelerometer rule fires on the readings the
+/// trial records (the ones a robot in the loop is sent), 0.2125 s in, where
+/// the simulation's pose rule alone would end it at 0.35 s. The in-process
+/// trial is the one the firmware ends.
+#[test]
+fn a_fall_ends_when_the_robots_accelerometer_rule_fires() {
+    let values = [
+        0.34476247,
+        0.36895463,
+        0.24393737,
+        0.18529159,
+        0.120254464,
+        1.1891695,
+        39.706894,
+        11.619412,
+        0.02287766,
+        0.09027803,
+        0.25774622,
+        -0.5942351,
+        0.43987802,
+        -0.045521736,
+        0.77072984,
+        0.111039326,
+        0.13938513,
+        -0.093743324,
+        -0.15437503,
+        0.56570494,
+        0.10952413,
+        -0.47026837,
+        -0.48618793,
+    ];
+    let gait = Gait::Kick(KickParams::from_slice(&values).unwrap());
+    let nominal = Environment::nominal();
+    let sim = simulator();
+    let mut trace = Trace::default();
+    let fallen = sim.run_traced(&gait, &nominal, 9, Some(&mut trace));
+
+    let mut detector = FallDetector::new(sim.settings().fall);
+    let fired = trace
+        .rows
+        .iter()
+        .position(|row| detector.update(row.accelerometer))
+        .expect("the accelerometer rule fires");
+    assert_eq!(fired + 1, trace.rows.len(), "the trial ends on that tick");
+    assert_eq!(fallen.fell_at_s, Some(trace.rows[fired].time_s));
+    assert_eq!(fallen.fell_at_s, Some(0.2125));
+    assert_eq!(fallen.fitness, 0.0);
+
+    let pose_only = Settings {
+        fall: FallRule {
+            accel: f32::INFINITY,
+            ticks: u16::MAX,
+        },
+        ..sim.settings()
+    };
+    let later = sim
+        .with_settings(pose_only)
+        .unwrap()
+        .run(&gait, &nominal, 9);
+    assert_eq!(later.fell_at_s, Some(0.35), "{later:?}");
 }
 
 #[test]

@@ -10,10 +10,13 @@
 //!
 //! A session stops moving once it is over (its duration, a fall, a goal),
 //! while the handler's trial may go on (a longer `--seconds`, or the few
-//! ticks the handler's own fall detection needs). From then on the body is
-//! a robot lying or standing still: its accelerometer reads gravity alone,
-//! in the pose where it stopped, so that a robot the simulation saw fall is
-//! also seen to fall by the handler, as on the real robot.
+//! ticks the handler's own fall detection needs). When the session ended by
+//! the robot's own fall rule (which it applies to the readings the handler
+//! gets), the accelerometer keeps its last reading: the handler, given it,
+//! ends its trial as fallen on the same tick. Otherwise the body is from
+//! then on a robot lying or standing still: its accelerometer reads gravity
+//! alone, in the pose where it stopped, so that a robot the simulation saw
+//! fall is also seen to fall by the handler, as on the real robot.
 
 use fuzzy_nostd::{Behaviour, JointTargets};
 use gaitlab_sim::{Environment, Session, Simulator, TrialResult, fitness};
@@ -106,7 +109,7 @@ impl SimulatedBody {
 impl Body for SimulatedBody {
     fn accelerometer(&mut self) -> [f32; 2] {
         match &self.session {
-            Some(session) if !session.is_over() => session.accelerometer(),
+            Some(session) if !session.is_over() || session.tipped() => session.accelerometer(),
             Some(_) => at_rest(self.orientation),
             None => [0.0, 0.0],
         }

@@ -396,44 +396,76 @@ fn a_hardware_in_the_loop_trial_is_the_in_process_trial() {
         hil.extend(["--hil", port]);
         assert_eq!(ok(&hil), in_process, "{behaviour} on {profile}");
     }
-    // A kick that tips over on worn servos (the paper-shaped kick that was
-    // the default until 2026-12-18: a 1.58 Hz swing with a wind-up, whose
-    // second swing throws the full robot forward): the lockstep trial
-    // reports the fall too, and never later than the simulation's pose check
-    // sees it (the robot's own fall detector, its accelerometer over the
-    // limit for 5 ticks, may end it sooner; with the servo model of
-    // 2026-12-18 the two agree to the tick on every falling kick tried,
-    // seeds 0-4 of worn-servos and slippery-floor).
-    let falling_kick = [
+    // Two kicks that tip over. Check 1's random kick set 9 (`cargo xtask
+    // golden`) on nominal: the robot's accelerometer rule ends it after 17
+    // ticks, 0.2125 s, where the simulation's pose rule alone would at
+    // 0.35 s. The paper-shaped kick that was the default until 2026-12-18 on
+    // worn servos: the pose rule ends it first. Either way the emulated
+    // robot in the loop ends on the same tick, and the two trials are the
+    // same to the bit (digest, fitness, fall time).
+    let random_kick_9 = [
+        0.34476247,
+        0.36895463,
+        0.24393737,
+        0.18529159,
+        0.120254464,
+        1.1891695,
+        39.706894,
+        11.619412,
+        0.02287766,
+        0.09027803,
+        0.25774622,
+        -0.5942351,
+        0.43987802,
+        -0.045521736,
+        0.77072984,
+        0.111039326,
+        0.13938513,
+        -0.093743324,
+        -0.15437503,
+        0.56570494,
+        0.10952413,
+        -0.47026837,
+        -0.48618793,
+    ];
+    let paper_kick = [
         0.27, 1.58, 0.11, 0.07, 0.06, 0.26, 12.0, 36.4, 0.41, 0.29, 0.26, -0.15, 0.6, 0.03, 0.71,
         -0.04, 0.43, -0.31, 0.02, 0.15, 0.76, -0.28, 0.83,
     ];
-    let file = dir.join("falling-kick.toml");
-    let falling_kick = ParamFile::new(Behaviour::Kick, falling_kick.to_vec()).unwrap();
-    std::fs::write(&file, falling_kick.to_toml()).unwrap();
-    let options = [
-        "trial",
-        "kick",
-        "--params",
-        file.to_str().unwrap(),
-        "--profile",
-        "worn-servos",
-        "--seed",
-        "0",
-        "--json",
-    ];
-    let fell_at = |json: &str| -> f64 {
-        let value: serde_json::Value = serde_json::from_str(json).unwrap();
-        assert_eq!(value["fell"], true, "{json}");
-        value["fell_at_s"].as_f64().unwrap()
-    };
-    let in_process = fell_at(&ok(&options));
-    let mut hil = options.to_vec();
-    hil.extend(["--hil", port]);
-    let on_robot = fell_at(&ok(&hil));
-    assert!(
-        on_robot <= in_process,
-        "robot {on_robot} s, simulation {in_process} s"
-    );
+    for (name, values, profile, seed, fell_at_s) in [
+        (
+            "random-kick-9",
+            random_kick_9,
+            "nominal",
+            "9",
+            Some(0.2125f32),
+        ),
+        ("paper-kick", paper_kick, "worn-servos", "0", None),
+    ] {
+        let file = dir.join(format!("{name}.toml"));
+        let params = ParamFile::new(Behaviour::Kick, values.to_vec()).unwrap();
+        std::fs::write(&file, params.to_toml()).unwrap();
+        let options = [
+            "trial",
+            "kick",
+            "--params",
+            file.to_str().unwrap(),
+            "--profile",
+            profile,
+            "--seed",
+            seed,
+            "--json",
+        ];
+        let in_process = ok(&options);
+        let value: serde_json::Value = serde_json::from_str(&in_process).unwrap();
+        assert_eq!(value["fell"], true, "{name}: {in_process}");
+        if let Some(at) = fell_at_s {
+            let fell = value["fell_at_s"].as_f64().map(|t| t as f32);
+            assert_eq!(fell, Some(at), "{name}: {in_process}");
+        }
+        let mut hil = options.to_vec();
+        hil.extend(["--hil", port]);
+        assert_eq!(ok(&hil), in_process, "{name}");
+    }
     drop(emulator);
 }
