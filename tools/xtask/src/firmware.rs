@@ -24,10 +24,10 @@
 //!   the protocol's robustness and lossy-link tests against the firmware's
 //!   real UART, a short run in CI and their full counts with
 //!   `cargo xtask golden --firmware --soak` ([`Scale`]).
-//!   Then golden check 2 over the same link ([`hil_check`]): the default
-//!   walking trial in the Rapier world with the firmware's controller in the
-//!   loop ends in exactly the final-state digest of the same trial run
-//!   in-process.
+//!   Then golden check 2 over the same link ([`hil`]): the default walking
+//!   trial and random parameter sets (falling ones among them) in the Rapier
+//!   world with the firmware's controller in the loop end in exactly the
+//!   in-process trial's final-state digest, fitness and fall time.
 //! - [`retained`], golden check 4 (also part of `cargo xtask golden`): the
 //!   motion table survives a reset (QEMU `system_reset` over QMP), and a
 //!   damaged record, or one of another format or schema, is ignored at boot
@@ -40,7 +40,6 @@
 //! exists); otherwise the error gives the exact install command.
 
 use std::io::{ErrorKind, Read};
-use std::ops::ControlFlow;
 use std::os::unix::net::UnixStream;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -49,7 +48,6 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, Result, anyhow, bail};
 use fuzzy_nostd::{Behaviour, Controller, Joint, KickController, KickParams};
 use fuzzy_nostd::{WalkController, WalkParams};
-use gaitlab_sim::{Environment, Gait, Simulator};
 use onboard_protocol::host::Client;
 
 use crate::ci::ROBOT_TARGET;
@@ -59,6 +57,7 @@ use crate::ci::ROBOT_TARGET;
 #[path = "../../../firmware/src/golden.rs"]
 pub mod golden;
 
+mod hil;
 mod retained;
 
 /// The firmware workspace, relative to the root.
@@ -196,7 +195,7 @@ pub fn outputs(root: &Path) -> Result<()> {
 
 /// Golden check 3: parameter sets uploaded over the firmware's UART read
 /// back byte-identical, with the host's hash, and a trial's telemetry is the
-/// host's controller output; then golden check 2 ([`hil_check`]) over the
+/// host's controller output; then golden check 2 ([`hil::check`]) over the
 /// same link.
 pub fn link(root: &Path, scale: Scale) -> Result<()> {
     let elf = build(root, "gaitlab-firmware")?;
@@ -228,18 +227,27 @@ pub fn link(root: &Path, scale: Scale) -> Result<()> {
         scale.lossy_trials(),
         figures.telemetry
     );
+    let hil = &figures.hil;
     println!(
-        "    ok (check 2): the default walking trial with the firmware in the loop ({} lockstep \
-         ticks) ends in the in-process trial's final-state digest {:#018x} [{:.1}s]",
-        figures.hil.0,
-        figures.hil.1,
+        "    ok (check 2): with the firmware in the loop, the default walking trial ({} lockstep \
+         ticks, every target equal to the host's) ends in the in-process trial's final-state \
+         digest {:#018x}, and {} random parameter sets ({} per behaviour as check 1 draws them, \
+         on nominal and worn-servos; {} lockstep ticks) in its digest, fitness and fall: {} \
+         fell, {} of them ended by the accelerometer rule before the pose rule [{:.1}s]",
+        hil.default_ticks,
+        hil.default_digest,
+        hil.trials,
+        hil::RANDOM_SETS,
+        hil.ticks,
+        hil.falls,
+        hil.accel_falls,
         start.elapsed().as_secs_f64()
     );
     Ok(())
 }
 
 /// The checks of [`link`] over a connected socket, then check 2
-/// ([`hil_check`]).
+/// ([`hil::check`]).
 fn link_checks(stream: UnixStream, scale: Scale) -> Result<LinkFigures> {
     stream.set_read_timeout(Some(Duration::from_millis(20)))?;
     let mut client = Client::new(stream).with_telemetry_every(1);
@@ -367,7 +375,7 @@ fn link_checks(stream: UnixStream, scale: Scale) -> Result<LinkFigures> {
         }
     }
 
-    let hil = hil_check(&mut client)?;
+    let hil = hil::check(&mut client)?;
     Ok(LinkFigures {
         sets,
         telemetry: telemetry.len(),
@@ -607,8 +615,8 @@ struct LinkFigures {
     telemetry: usize,
     /// What went over the lossy line.
     lossy: Lossy,
-    /// The HIL trial's ticks and final-state digest.
-    hil: (u32, u64),
+    /// What check 2 compared.
+    hil: hil::HilFigures,
 }
 
 /// The canonical bits of the first `ticks` targets of `behaviour`'s
@@ -661,61 +669,6 @@ fn first_joint_difference(
          (NaN payloads normalised to 0x7fc00000)",
         got[j], expected[j]
     ))
-}
-
-/// Golden check 2: the default walking trial with the firmware's controller
-/// in the loop (lockstep over the UART: the host sends each tick's
-/// accelerometer reading, applies the targets that come back) ends in
-/// exactly the final-state digest of the same trial run in-process.
-fn hil_check(client: &mut Client<UnixStream>) -> Result<(u32, u64)> {
-    let simulator = Simulator::robovie_m().context("loading the simulated robot")?;
-    let environment = Environment::nominal();
-    let settings = simulator.settings();
-    let values = WalkParams::DEFAULT.to_array();
-    let seed = 0;
-    let gait = Gait::from_values(Behaviour::Walk, &values)?;
-    let expected = simulator.run(&gait, &environment, seed);
-
-    let dt = settings.control_period_s();
-    let planned = (settings.walk_seconds * settings.control_hz as f32).round() as u32;
-    let host = host_targets(Behaviour::Walk, &values, dt, planned)?;
-    let mut ticks = 0;
-    let result = gaitlab_sim::hil::lockstep_trial(
-        client,
-        &simulator,
-        &environment,
-        Behaviour::Walk,
-        &values,
-        seed,
-        |step, _| {
-            ticks += 1;
-            let got = step.targets.as_array().map(golden::canonical_bits);
-            match host.get(step.tick as usize - 1) {
-                Some(expected) => match first_joint_difference(step.tick, &got, expected) {
-                    Some(difference) => ControlFlow::Break(format!(
-                        "the firmware's targets differ from the host's; {difference}"
-                    )),
-                    None => ControlFlow::Continue(()),
-                },
-                None => ControlFlow::Break(format!(
-                    "tick {} is past the {planned} the host planned",
-                    step.tick
-                )),
-            }
-        },
-    )
-    .context("HIL trial")?;
-    if result.state_digest != expected.state_digest {
-        bail!(
-            "HIL trial: final-state digest {:#018x} (fitness {:.3}) after {ticks} ticks, the \
-             in-process trial's {:#018x} (fitness {:.3})",
-            result.state_digest,
-            result.fitness,
-            expected.state_digest,
-            expected.fitness
-        );
-    }
-    Ok((ticks, result.state_digest))
 }
 
 /// The robot firmware running in QEMU with UART0 on a Unix socket and
