@@ -218,6 +218,107 @@ mod tests {
         );
     }
 
+    /// Trials on the robot's own clock that the accelerometer rule ends
+    /// (check 1's random kick sets 9 and 15 on nominal, 17 and 19 ticks):
+    /// the handler, reading the body, reports the fall on the tick the
+    /// simulation's own trial ended, and the body measured the in-process
+    /// trial.
+    #[test]
+    fn the_handler_sees_the_fall_the_session_ended_on() {
+        use onboard_protocol::{
+            HandlerConfig, MAX_FRAME, Request, SlotEntry, TrialEnd, frame, params_hash,
+        };
+        let kick_9 = [
+            0.34476247,
+            0.36895463,
+            0.24393737,
+            0.18529159,
+            0.120254464,
+            1.1891695,
+            39.706894,
+            11.619412,
+            0.02287766,
+            0.09027803,
+            0.25774622,
+            -0.5942351,
+            0.43987802,
+            -0.045521736,
+            0.77072984,
+            0.111039326,
+            0.13938513,
+            -0.093743324,
+            -0.15437503,
+            0.56570494,
+            0.10952413,
+            -0.47026837,
+            -0.48618793,
+        ];
+        let kick_15 = [
+            0.2383333,
+            0.8811581,
+            0.11008684,
+            0.22462845,
+            0.29676485,
+            0.5133975,
+            58.111397,
+            14.448859,
+            0.32243493,
+            0.052218627,
+            0.48565915,
+            -0.5515118,
+            1.0246725,
+            0.1675894,
+            0.7845088,
+            0.19523236,
+            0.2506277,
+            -0.033955574,
+            -0.09480739,
+            -0.23509026,
+            0.67967093,
+            -0.06120068,
+            0.61532307,
+        ];
+        for (values, seed, ticks) in [(kick_9, 9, 17), (kick_15, 15, 19)] {
+            let simulator = Simulator::robovie_m().unwrap();
+            let environment = Environment::nominal();
+            let gait = gaitlab_sim::Gait::from_values(Behaviour::Kick, &values).unwrap();
+            let expected = simulator.run(&gait, &environment, seed);
+            assert_eq!(expected.fell_at_s, Some(ticks as f32 / 80.0));
+
+            let mut body = SimulatedBody::new(simulator, environment, seed);
+            let config = HandlerConfig {
+                period_us: body.period_us(),
+                ..HandlerConfig::DEFAULT
+            };
+            let mut handler: onboard_protocol::Handler = onboard_protocol::Handler::new(config);
+            let hash = params_hash(Behaviour::Kick, &values);
+            let entry = SlotEntry::new(Behaviour::Kick, &values, hash).unwrap();
+            handler.restore(0, entry).unwrap();
+            let run = Request::Run {
+                slot: 0,
+                duration_ms: 10_000,
+                telemetry_every: 0,
+                lockstep: false,
+            };
+            let mut out = [0u8; MAX_FRAME];
+            let len = frame::encode(1, &run, &mut out).unwrap();
+            handler.receive(&out[..len], 0, &mut body, |_| {});
+            for _ in 0..100 {
+                if handler.trial().is_none() {
+                    break;
+                }
+                let tick = handler.tick(0, &mut body, &mut out);
+                body.apply(tick.targets);
+            }
+            let report = handler.last_report().copied().expect("the trial ended");
+            assert_eq!((report.end, report.ticks), (TrialEnd::Fell, ticks));
+            let finished = body.take_finished();
+            assert_eq!(finished.len(), 1);
+            assert_eq!(finished[0].ticks, ticks);
+            assert_eq!(finished[0].result, expected);
+        }
+    }
+
     #[test]
     fn at_rest_the_accelerometer_reads_gravity() {
         assert_eq!(at_rest(UPRIGHT), [0.0, 0.0]);
