@@ -75,6 +75,20 @@ fn the_default_gait_walks_without_falling_and_a_wild_one_falls() {
     assert_eq!(fallen.fitness, 0.0);
 }
 
+/// The firmware's golden generator (seeded random parameter sets), from
+/// its one source.
+#[path = "../../firmware/src/golden.rs"]
+#[allow(dead_code)]
+mod golden;
+
+/// Check 1's random kick set `index` (`cargo xtask golden`): the firmware's
+/// own generator, so these tests follow it if it changes.
+fn golden_kick(index: u32) -> Vec<f32> {
+    let mut out = [0.0; golden::MAX_PARAMS];
+    let n = golden::params(Behaviour::Kick, index, &mut out);
+    out[..n].to_vec()
+}
+
 /// Check 1's random kick set 9 (`cargo xtask golden`; SplitMix64 through
 /// the schema's bounds) throws the robot over on `nominal`: the trial ends
 /// on the tick the robot's own accelerometer rule fires on the readings the
@@ -83,31 +97,7 @@ fn the_default_gait_walks_without_falling_and_a_wild_one_falls() {
 /// trial is the one the firmware ends.
 #[test]
 fn a_fall_ends_when_the_robots_accelerometer_rule_fires() {
-    let values = [
-        0.34476247,
-        0.36895463,
-        0.24393737,
-        0.18529159,
-        0.120254464,
-        1.1891695,
-        39.706894,
-        11.619412,
-        0.02287766,
-        0.09027803,
-        0.25774622,
-        -0.5942351,
-        0.43987802,
-        -0.045521736,
-        0.77072984,
-        0.111039326,
-        0.13938513,
-        -0.093743324,
-        -0.15437503,
-        0.56570494,
-        0.10952413,
-        -0.47026837,
-        -0.48618793,
-    ];
+    let values = golden_kick(9);
     let gait = Gait::Kick(KickParams::from_slice(&values).unwrap());
     let nominal = Environment::nominal();
     let sim = simulator();

@@ -169,6 +169,13 @@ pub fn robot_fitness(
     }
 }
 
+/// The firmware's golden generator (seeded random parameter sets), from
+/// its one source, for the tests below.
+#[cfg(test)]
+#[path = "../../../firmware/src/golden.rs"]
+#[allow(dead_code)]
+mod golden;
+
 #[cfg(test)]
 mod tests {
     use fuzzy_nostd::{Controller, WalkController, WalkParams};
@@ -218,6 +225,14 @@ mod tests {
         );
     }
 
+    /// Check 1's random kick set `index` (`cargo xtask golden`): the
+    /// firmware's own generator, so this test follows it if it changes.
+    fn golden_kick(index: u32) -> Vec<f32> {
+        let mut out = [0.0; super::golden::MAX_PARAMS];
+        let n = super::golden::params(Behaviour::Kick, index, &mut out);
+        out[..n].to_vec()
+    }
+
     /// Trials on the robot's own clock that the accelerometer rule ends
     /// (check 1's random kick sets 9 and 15 on nominal, 17 and 19 ticks):
     /// the handler, reading the body, reports the fall on the tick the
@@ -228,56 +243,8 @@ mod tests {
         use onboard_protocol::{
             HandlerConfig, MAX_FRAME, Request, SlotEntry, TrialEnd, frame, params_hash,
         };
-        let kick_9 = [
-            0.34476247,
-            0.36895463,
-            0.24393737,
-            0.18529159,
-            0.120254464,
-            1.1891695,
-            39.706894,
-            11.619412,
-            0.02287766,
-            0.09027803,
-            0.25774622,
-            -0.5942351,
-            0.43987802,
-            -0.045521736,
-            0.77072984,
-            0.111039326,
-            0.13938513,
-            -0.093743324,
-            -0.15437503,
-            0.56570494,
-            0.10952413,
-            -0.47026837,
-            -0.48618793,
-        ];
-        let kick_15 = [
-            0.2383333,
-            0.8811581,
-            0.11008684,
-            0.22462845,
-            0.29676485,
-            0.5133975,
-            58.111397,
-            14.448859,
-            0.32243493,
-            0.052218627,
-            0.48565915,
-            -0.5515118,
-            1.0246725,
-            0.1675894,
-            0.7845088,
-            0.19523236,
-            0.2506277,
-            -0.033955574,
-            -0.09480739,
-            -0.23509026,
-            0.67967093,
-            -0.06120068,
-            0.61532307,
-        ];
+        let kick_9 = golden_kick(9);
+        let kick_15 = golden_kick(15);
         for (values, seed, ticks) in [(kick_9, 9, 17), (kick_15, 15, 19)] {
             let simulator = Simulator::robovie_m().unwrap();
             let environment = Environment::nominal();

@@ -17,6 +17,20 @@ use gaitlab_host::ParamFile;
 use onboard_protocol::params_hash;
 use support::{GAITLAB, fails, gaitlab, ok, scratch, text};
 
+/// The firmware's golden generator (seeded random parameter sets), from
+/// its one source.
+#[path = "../../../firmware/src/golden.rs"]
+#[allow(dead_code)]
+mod golden;
+
+/// Check 1's random kick set `index` (`cargo xtask golden`): the firmware's
+/// own generator, so these tests follow it if it changes.
+fn golden_kick(index: u32) -> Vec<f32> {
+    let mut out = [0.0; golden::MAX_PARAMS];
+    let n = golden::params(Behaviour::Kick, index, &mut out);
+    out[..n].to_vec()
+}
+
 /// A running `gaitlab robot emulate`; killed when dropped (a failing test
 /// leaves no emulator behind).
 struct Emulator {
@@ -403,32 +417,8 @@ fn a_hardware_in_the_loop_trial_is_the_in_process_trial() {
     // worn servos: the pose rule ends it first. Either way the emulated
     // robot in the loop ends on the same tick, and the two trials are the
     // same to the bit (digest, fitness, fall time).
-    let random_kick_9 = [
-        0.34476247,
-        0.36895463,
-        0.24393737,
-        0.18529159,
-        0.120254464,
-        1.1891695,
-        39.706894,
-        11.619412,
-        0.02287766,
-        0.09027803,
-        0.25774622,
-        -0.5942351,
-        0.43987802,
-        -0.045521736,
-        0.77072984,
-        0.111039326,
-        0.13938513,
-        -0.093743324,
-        -0.15437503,
-        0.56570494,
-        0.10952413,
-        -0.47026837,
-        -0.48618793,
-    ];
-    let paper_kick = [
+    let random_kick_9 = golden_kick(9);
+    let paper_kick = vec![
         0.27, 1.58, 0.11, 0.07, 0.06, 0.26, 12.0, 36.4, 0.41, 0.29, 0.26, -0.15, 0.6, 0.03, 0.71,
         -0.04, 0.43, -0.31, 0.02, 0.15, 0.76, -0.28, 0.83,
     ];
@@ -443,7 +433,7 @@ fn a_hardware_in_the_loop_trial_is_the_in_process_trial() {
         ("paper-kick", paper_kick, "worn-servos", "0", None),
     ] {
         let file = dir.join(format!("{name}.toml"));
-        let params = ParamFile::new(Behaviour::Kick, values.to_vec()).unwrap();
+        let params = ParamFile::new(Behaviour::Kick, values).unwrap();
         std::fs::write(&file, params.to_toml()).unwrap();
         let options = [
             "trial",
