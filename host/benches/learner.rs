@@ -12,6 +12,7 @@ use gaitlab_host::correction::ModelKind;
 use gaitlab_host::evaluator::FnEvaluator;
 use gaitlab_host::ga::{Ga, GaConfig, Scored};
 use gaitlab_host::interleave::{InterleaveConfig, NoObserver, interleaved};
+use gaitlab_host::run::RunConfig;
 use gaitlab_host::seed::generation_rng;
 use gaitlab_host::space::SearchSpace;
 
@@ -56,6 +57,7 @@ fn main() {
     println!("{:<54} {:>10.2} us", "GA next_generation", per * 1e6);
 
     // The whole loop, per iteration (simulated generation or real step).
+    let defaults = RunConfig::default();
     for (rounds, h) in [(4, 5), (25, 10)] {
         for model in ModelKind::ALL {
             let config = InterleaveConfig {
@@ -67,6 +69,11 @@ fn main() {
                 model,
                 seed: 3,
                 real_first: false,
+                // `gaitlab learn`'s defaults: distinct picks, repeats, the
+                // noise estimated and smoothed.
+                distinct_radius: defaults.distinct_radius,
+                repeats: defaults.repeats(),
+                noise: defaults.noise.noise().expect("the default noise is valid"),
             };
             let runs = if rounds > 10 { 3 } else { 30 };
             let start = Instant::now();

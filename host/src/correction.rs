@@ -94,6 +94,12 @@ pub trait CorrectionModel: Send {
     /// The points measured so far and their residuals `F_R - F_S`.
     fn measured(&self) -> &Measured;
 
+    /// The measurement noise's standard deviation the model smooths with
+    /// now; `None` when it takes every measurement as exact.
+    fn noise_sd(&self) -> Option<f64> {
+        None
+    }
+
     /// A problem the model itself found while absorbing (e.g. an
     /// ill-conditioned system), if any.
     fn fault(&self) -> Option<Divergence> {
@@ -149,41 +155,117 @@ fn check_lengths(points: &[Vec<f64>], real: &[f64], simulated: &[f64]) -> Result
 }
 
 /// The points tried for real, their simulated fitness and their residuals
-/// `F_R - F_S`, the latest measurement of a point replacing earlier ones.
+/// `F_R - F_S`, and every point's repeated measurements.
+///
+/// `residuals` holds each point's latest measurement (what the paper's
+/// rules and a noise-blind interpolation use); [`Measured::mean_residual`]
+/// the mean of all of them, and [`Measured::noise_sd`] the measurement noise
+/// that the repeats show.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Measured {
     /// The distinct points, in order of first measurement.
     pub points: Vec<Vec<f64>>,
-    /// `F_S` at each point.
+    /// `F_S` at each point (latest).
     pub simulated: Vec<f64>,
     /// `F_R - F_S` at each point (latest measurement).
     pub residuals: Vec<f64>,
+    /// Every measurement of each point, summarised.
+    pub repeats: Vec<Repeats>,
+}
+
+/// The real measurements of one point: how many, their mean and their
+/// spread (Welford's running sums, exact for any order of arrival).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Repeats {
+    /// Measurements of the point.
+    pub count: usize,
+    /// Their mean `F_R`.
+    pub mean: f64,
+    /// The sum of squared deviations from `mean`.
+    squares: f64,
+}
+
+impl Repeats {
+    fn add(&mut self, real: f64) {
+        self.count += 1;
+        let before = self.mean;
+        self.mean += (real - before) / self.count as f64;
+        self.squares += (real - before) * (real - self.mean);
+    }
 }
 
 impl Measured {
-    /// Records that `x`, simulated as `simulated`, measured `real`,
-    /// replacing an earlier measurement of the same point.
+    /// Records that `x`, simulated as `simulated`, measured `real`; a point
+    /// measured before keeps its earlier measurements in its [`Repeats`].
     pub fn record(&mut self, x: &[f64], real: f64, simulated: f64) {
         let residual = real - simulated;
-        match self.points.iter().position(|p| p.as_slice() == x) {
+        let i = match self.points.iter().position(|p| p.as_slice() == x) {
             Some(i) => {
                 self.simulated[i] = simulated;
                 self.residuals[i] = residual;
+                i
             }
             None => {
                 self.points.push(x.to_vec());
                 self.simulated.push(simulated);
                 self.residuals.push(residual);
+                self.repeats.push(Repeats::default());
+                self.points.len() - 1
             }
-        }
+        };
+        self.repeats[i].add(real);
     }
 
-    /// `F_R` at each point.
+    /// `F_R` at each point (latest measurement).
     pub fn real(&self) -> impl Iterator<Item = f64> + '_ {
         self.simulated
             .iter()
             .zip(&self.residuals)
             .map(|(s, r)| s + r)
+    }
+
+    /// The mean of point `i`'s measurements minus its `F_S`.
+    pub fn mean_residual(&self, i: usize) -> f64 {
+        self.repeats[i].mean - self.simulated[i]
+    }
+
+    /// The measurement noise's standard deviation, pooled over the points
+    /// measured more than once (`Σ squared deviations / Σ (n - 1)`); `None`
+    /// until some point has been.
+    pub fn noise_sd(&self) -> Option<f64> {
+        let (squares, dof) = self
+            .repeats
+            .iter()
+            .filter(|r| r.count > 1)
+            .fold((0.0, 0usize), |(s, d), r| (s + r.squares, d + r.count - 1));
+        (dof > 0).then(|| (squares / dof as f64).sqrt())
+    }
+}
+
+/// What a correction knows of the real trials' noise: how far two
+/// measurements of the same gait differ.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum Noise {
+    /// None: every measurement is exact (the latest one of a point wins),
+    /// as Table I assumes.
+    #[default]
+    Ignored,
+    /// Estimated from the data: the pooled spread of the repeated gaits
+    /// ([`Measured::noise_sd`]); 0 until a gait has been measured twice.
+    Estimated,
+    /// Known: this standard deviation, in the fitness's unit.
+    Known(f64),
+}
+
+impl Noise {
+    /// The standard deviation to smooth with, given what was measured
+    /// (`None`: measurements are taken as exact).
+    pub fn sd(self, measured: &Measured) -> Option<f64> {
+        match self {
+            Noise::Ignored => None,
+            Noise::Estimated => Some(measured.noise_sd().unwrap_or(0.0)),
+            Noise::Known(sd) => Some(sd),
+        }
     }
 }
 
@@ -327,6 +409,9 @@ pub struct Interpolating {
     scale: f64,
     /// `b`: the offset of reality from the scaled simulation.
     offset: f64,
+    /// How noisy a measurement is: with noise, each point's mean is
+    /// smoothed, not interpolated.
+    noise: Noise,
     measured: Measured,
     weights: Vec<f64>,
     fault: Option<Divergence>,
@@ -357,6 +442,7 @@ impl Interpolating {
             inverse: None,
             scale: 1.0,
             offset: 0.0,
+            noise: Noise::Ignored,
             measured: Measured::default(),
             weights: Vec::new(),
             fault: None,
@@ -378,6 +464,26 @@ impl Interpolating {
         Interpolating {
             caution: kappa,
             ..Interpolating::new(sigma, ridge)
+        }
+    }
+
+    /// This model, told how noisy the real trials are. With
+    /// [`Noise::Ignored`] (the default) every point's latest measurement is
+    /// interpolated; otherwise each point's mean over its measurements is,
+    /// with the ridge of point `i` raised by `sd² / (n_i s²)` (a Gaussian
+    /// process's noise variance of a mean of `n_i` trials, relative to the
+    /// residuals' scale `s`), so that the correction smooths noise instead
+    /// of chasing it.
+    pub fn with_noise(self, noise: Noise) -> Self {
+        Interpolating { noise, ..self }
+    }
+
+    /// `F_R` at each measured point, as the model reads it: the latest
+    /// measurement when noise is ignored, the mean of all otherwise.
+    fn real_values(&self) -> Vec<f64> {
+        match self.noise {
+            Noise::Ignored => self.measured.real().collect(),
+            _ => self.measured.repeats.iter().map(|r| r.mean).collect(),
         }
     }
 
@@ -413,7 +519,7 @@ impl Interpolating {
         if n == 0.0 {
             return;
         }
-        let real: Vec<f64> = m.real().collect();
+        let real = self.real_values();
         let (s_mean, r_mean) = (
             m.simulated.iter().sum::<f64>() / n,
             real.iter().sum::<f64>() / n,
@@ -437,24 +543,36 @@ impl Interpolating {
         if self.calibrate {
             self.fit_calibration();
         }
+        let n = self.measured.points.len();
+        // What the calibration leaves at each point.
+        let left: Vec<f64> = self
+            .real_values()
+            .iter()
+            .zip(&self.measured.simulated)
+            .map(|(r, s)| r - (self.scale * s + self.offset))
+            .collect();
+        self.residual_scale = (left.iter().map(|r| r * r).sum::<f64>() / n.max(1) as f64).sqrt();
+        // The noise of each point's mean, relative to the residuals' scale.
+        let noise_ridge = |i: usize| match self.noise.sd(&self.measured) {
+            Some(sd) if self.residual_scale > 0.0 => {
+                sd * sd / (self.measured.repeats[i].count as f64 * self.residual_scale.powi(2))
+            }
+            _ => 0.0,
+        };
         let points = &self.measured.points;
-        let n = points.len();
         let k = DMatrix::from_fn(n, n, |i, j| {
-            kernel(&points[i], &points[j], self.sigma) + if i == j { self.ridge } else { 0.0 }
+            kernel(&points[i], &points[j], self.sigma)
+                + if i == j {
+                    self.ridge + noise_ridge(i)
+                } else {
+                    0.0
+                }
         });
         let eigen = SymmetricEigen::new(k.clone()).eigenvalues;
         let (lo, hi) = eigen.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &e| {
             (lo.min(e), hi.max(e))
         });
         let condition = if lo > 0.0 { hi / lo } else { f64::INFINITY };
-        // What the calibration leaves at each point.
-        let left: Vec<f64> = self
-            .measured
-            .real()
-            .zip(&self.measured.simulated)
-            .map(|(r, s)| r - (self.scale * s + self.offset))
-            .collect();
-        self.residual_scale = (left.iter().map(|r| r * r).sum::<f64>() / n.max(1) as f64).sqrt();
         let r = DVector::from_vec(left);
         match k.cholesky() {
             Some(cholesky) => {
@@ -523,6 +641,10 @@ impl CorrectionModel for Interpolating {
         &self.measured
     }
 
+    fn noise_sd(&self) -> Option<f64> {
+        self.noise.sd(&self.measured)
+    }
+
     fn fault(&self) -> Option<Divergence> {
         self.fault
     }
@@ -571,24 +693,30 @@ impl ModelKind {
         ModelKind::ALL.into_iter().find(|m| m.name() == name)
     }
 
-    /// An empty model of this kind with kernel width `sigma`.
-    pub fn build(self, sigma: f64) -> Box<dyn CorrectionModel> {
+    /// An empty model of this kind with kernel width `sigma`, told of the
+    /// real trials' `noise` (the paper's two kernel sums take every
+    /// measurement as exact, whatever `noise` says).
+    pub fn build(self, sigma: f64, noise: Noise) -> Box<dyn CorrectionModel> {
+        let ridge = Interpolating::DEFAULT_RIDGE;
         match self {
             ModelKind::Paper => Box::new(KernelSum::paper(sigma)),
             ModelKind::Sequential => Box::new(KernelSum::sequential(sigma)),
             ModelKind::Interpolating => {
-                Box::new(Interpolating::new(sigma, Interpolating::DEFAULT_RIDGE))
+                Box::new(Interpolating::new(sigma, ridge).with_noise(noise))
             }
-            ModelKind::Calibrated => Box::new(Interpolating::calibrated(
-                sigma,
-                Interpolating::DEFAULT_RIDGE,
-            )),
-            ModelKind::Cautious => Box::new(Interpolating::cautious(
-                sigma,
-                Interpolating::DEFAULT_RIDGE,
-                Interpolating::DEFAULT_CAUTION,
-            )),
+            ModelKind::Calibrated => {
+                Box::new(Interpolating::calibrated(sigma, ridge).with_noise(noise))
+            }
+            ModelKind::Cautious => Box::new(
+                Interpolating::cautious(sigma, ridge, Interpolating::DEFAULT_CAUTION)
+                    .with_noise(noise),
+            ),
         }
+    }
+
+    /// Whether the model can use a noise level (the interpolating family).
+    pub const fn smooths_noise(self) -> bool {
+        !matches!(self, ModelKind::Paper | ModelKind::Sequential)
     }
 }
 
@@ -803,7 +931,7 @@ mod tests {
             ModelKind::Calibrated,
             ModelKind::Cautious,
         ] {
-            let mut model = kind.build(0.6);
+            let mut model = kind.build(0.6, Noise::Ignored);
             let peaks = converged_rounds(model.as_mut());
             assert!(
                 peaks.iter().all(|&p| p < 100.0),
@@ -832,5 +960,64 @@ mod tests {
     fn mismatched_lengths_are_an_error() {
         let mut model = KernelSum::sequential(0.6);
         assert!(model.absorb(&[vec![0.0]], &[1.0, 2.0], &[0.0]).is_err());
+    }
+
+    #[test]
+    fn repeats_are_averaged_and_show_the_noise() {
+        let mut m = Measured::default();
+        assert_eq!(m.noise_sd(), None);
+        for (x, real) in [
+            (0.1, 1.0),
+            (0.2, 10.0),
+            (0.1, 3.0),
+            (0.2, 14.0),
+            (0.3, 7.0),
+            (0.2, 12.0),
+        ] {
+            m.record(&[x], real, 0.0);
+        }
+        assert_eq!(m.points.len(), 3);
+        let counts: Vec<usize> = m.repeats.iter().map(|r| r.count).collect();
+        assert_eq!(counts, [2, 3, 1]);
+        assert!((m.repeats[0].mean - 2.0).abs() < 1e-12);
+        assert!((m.repeats[1].mean - 12.0).abs() < 1e-12);
+        // The latest measurement stays what Table I's rules read.
+        assert_eq!(m.residuals, [3.0, 12.0, 7.0]);
+        // Pooled: (2 + 8) squared deviations over (1 + 2) degrees of freedom.
+        let sd = m.noise_sd().unwrap();
+        assert!((sd - (10.0f64 / 3.0).sqrt()).abs() < 1e-12, "{sd}");
+    }
+
+    #[test]
+    fn a_noise_aware_correction_smooths_a_repeated_gait() {
+        let x = vec![0.5, 0.5];
+        let far = vec![0.0, 0.0];
+        let absorb = |model: &mut Interpolating| {
+            for real in [10.0, 14.0, 12.0] {
+                model.absorb(std::slice::from_ref(&x), &[real], &[0.0]).unwrap();
+            }
+            model.absorb(std::slice::from_ref(&far), &[2.0], &[0.0]).unwrap();
+        };
+        // Exact measurements: the latest trial of the gait is its F_C.
+        let mut exact = Interpolating::new(0.4, Interpolating::DEFAULT_RIDGE);
+        absorb(&mut exact);
+        assert!((exact.corrected(&x, 0.0) - 12.0).abs() < 1e-6);
+        assert_eq!(exact.noise_sd(), None);
+        // Estimated noise (sd 2 from the three trials): the mean 12, pulled
+        // towards its neighbour's trend, never above the mean.
+        let mut smooth =
+            Interpolating::new(0.4, Interpolating::DEFAULT_RIDGE).with_noise(Noise::Estimated);
+        absorb(&mut smooth);
+        assert!((smooth.noise_sd().unwrap() - 2.0).abs() < 1e-12);
+        let fc = smooth.corrected(&x, 0.0);
+        assert!(fc < 12.0 && fc > 9.0, "{fc}");
+        // Known and large: smoothed harder.
+        let mut loud =
+            Interpolating::new(0.4, Interpolating::DEFAULT_RIDGE).with_noise(Noise::Known(20.0));
+        absorb(&mut loud);
+        assert!(loud.corrected(&x, 0.0) < fc);
+        // The paper's kernel sums ignore noise whatever they are told.
+        let paper = ModelKind::Paper.build(0.4, Noise::Known(20.0));
+        assert_eq!(paper.noise_sd(), None);
     }
 }

@@ -10,13 +10,25 @@
 //!    `F_C` (individuals that fell in simulation last), evaluate them for
 //!    real, and let the [`CorrectionModel`] absorb `(X_k, F_R, F_C)`.
 //!
+//! Two departures from Table I spend step 2's real trials better on a noisy
+//! robot (both off, `distinct_radius = 0` and `repeats = 0`, is Table I):
+//! the picks skip gaits within [`InterleaveConfig::distinct_radius`] of one
+//! already picked or measured (a converged population's best ten are ten
+//! draws of one gait), and from the second round [`InterleaveConfig::repeats`]
+//! of them re-measure the measured gaits with the best mean `F_R`. The
+//! repeats show the measurement noise, which an interpolating correction
+//! told [`Noise::Estimated`] smooths with
+//! ([`crate::correction::Measured::noise_sd`]).
+//!
 //! Step 2's simulated scores are reused by the next round's first step (the
 //! population has not changed, only `ΔF` has), so a run of `R` rounds costs
 //! `(R h + 1) · population` simulated trials and `R · real_count` real ones;
 //! it has `R (h + 1)` iterations in the paper's counting (each simulated
 //! generation and each real evaluation is one). After the last round the
 //! learner returns `X* = argmax F_C` over the final population with the
-//! final correction, and the best individual actually measured for real.
+//! final correction (and, when the correction smooths noise, over the
+//! measured gaits too, whose `F_C` is then their smoothed real mean), and
+//! the best individual actually measured for real.
 //!
 //! Every evaluation goes through the [`Observer`] before the learner uses it,
 //! which is where a journal records (and flushes) it.
@@ -31,7 +43,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::HostError;
-use crate::correction::{CorrectionModel, Divergence, Health, ModelKind};
+use crate::correction::{CorrectionModel, Divergence, Health, ModelKind, Noise};
 use crate::evaluator::{Candidate, Evaluation, Evaluator};
 use crate::ga::{Ga, GaConfig, Scored, best_index};
 use crate::seed::{Stream, generation_rng, trial_seed};
@@ -58,6 +70,22 @@ pub struct InterleaveConfig {
     /// `h` generations first): the correction then starts from a spread-out
     /// sample instead of a population the simulator has already converged.
     pub real_first: bool,
+    /// A round's new real picks are at least this far apart (Euclidean, in
+    /// the unit cube) from each other and from every gait measured before:
+    /// on a converged population, the best `real_count` by `F_C` are
+    /// near-copies of one gait, and ten draws of one gait teach the
+    /// correction one thing. 0: Table I's picks (the best by `F_C`, copies
+    /// and all).
+    pub distinct_radius: f64,
+    /// Real trials of each round after the first that re-measure the
+    /// measured gaits with the best mean `F_R` (the candidates for the
+    /// result), on fresh trials: they show the noise and average it out
+    /// where it decides. Slots that the distinct picks leave empty go to
+    /// repeats too.
+    pub repeats: usize,
+    /// What the correction knows of the real trials' noise (the
+    /// interpolating models smooth with it; the kernel sums ignore it).
+    pub noise: Noise,
 }
 
 impl InterleaveConfig {
@@ -88,6 +116,33 @@ impl InterleaveConfig {
             return bad(
                 "sigma",
                 format!("must be a finite number > 0, found {}", self.sigma),
+            );
+        }
+        if !self.distinct_radius.is_finite() || self.distinct_radius < 0.0 {
+            return bad(
+                "distinct_radius",
+                format!(
+                    "must be a finite distance >= 0 in the unit cube, found {}",
+                    self.distinct_radius
+                ),
+            );
+        }
+        if self.repeats >= self.real_count {
+            return bad(
+                "repeats",
+                format!(
+                    "must be at most {} (real_count - 1): each round keeps a slot for a new gait, found {}",
+                    self.real_count - 1,
+                    self.repeats
+                ),
+            );
+        }
+        if let Noise::Known(sd) = self.noise
+            && (!sd.is_finite() || sd < 0.0)
+        {
+            return bad(
+                "noise",
+                format!("a known noise must be a finite standard deviation >= 0, found {sd}"),
             );
         }
         Ok(())
@@ -193,7 +248,8 @@ pub struct IterationRecord {
 /// The result of a learning run.
 pub struct Outcome {
     /// What the run returns: `argmax` of the learner's fitness over the final
-    /// population (`X*` of Table I; for sim-only, by `F_S`).
+    /// population (`X*` of Table I; for sim-only, by `F_S`), and over the
+    /// measured gaits when the correction smooths noise.
     pub returned: Best,
     /// The best individual measured for real during the run (for sim-only:
     /// the returned one, measured once at the end).
@@ -352,7 +408,7 @@ pub fn interleaved(
 ) -> Result<Outcome, HostError> {
     config.validate()?;
     let ga = Ga::new(config.ga.clone(), start)?;
-    let mut model = config.model.build(config.sigma);
+    let mut model = config.model.build(config.sigma, config.noise);
     let seed = config.seed;
     let mut population = ga.initial(&mut generation_rng(seed, 0));
     let mut generation = 0usize;
@@ -418,15 +474,8 @@ pub fn interleaved(
             observer,
         )?;
         let scored = corrected(&population, &fs, model.as_ref());
-        let mut order: Vec<usize> = (0..scored.len()).collect();
-        order.sort_by(|&a, &b| {
-            let key = |s: &Scored| (!s.fell, s.fitness);
-            key(&scored[b])
-                .partial_cmp(&key(&scored[a]))
-                .unwrap_or(std::cmp::Ordering::Equal)
-        });
-        order.truncate(config.real_count);
-        let chosen: Vec<&[f64]> = order.iter().map(|&k| scored[k].x.as_slice()).collect();
+        let picks = pick_real(config, &scored, &fs, model.as_ref());
+        let chosen: Vec<&[f64]> = picks.iter().map(|p| p.x.as_slice()).collect();
         let at = Batch {
             role: Role::Real,
             run_seed: seed,
@@ -436,15 +485,15 @@ pub fn interleaved(
         };
         let fr = evaluate_population(real, observer, at, &chosen)?;
         real_trials += fr.len();
-        let points: Vec<Vec<f64>> = chosen.iter().map(|x| x.to_vec()).collect();
         let real_values: Vec<f64> = fr.iter().map(|e| e.fitness).collect();
-        let corrected_values: Vec<f64> = order.iter().map(|&k| scored[k].fitness).collect();
-        for (x, e) in points.iter().zip(&fr) {
+        for (pick, e) in picks.iter().zip(&fr) {
             if !e.fell {
-                improve(&mut best_real, x, e.fitness);
+                improve(&mut best_real, &pick.x, e.fitness);
             }
         }
-        let simulated_values: Vec<f64> = order.iter().map(|&k| fs[k].fitness).collect();
+        let simulated_values: Vec<f64> = picks.iter().map(|p| p.simulated).collect();
+        let corrected_values: Vec<f64> = picks.iter().map(|p| p.corrected).collect();
+        let points: Vec<Vec<f64>> = picks.into_iter().map(|p| p.x).collect();
         model.absorb(&points, &real_values, &simulated_values)?;
         let health = model.health();
         if divergence.is_none() {
@@ -472,7 +521,25 @@ pub fn interleaved(
     }
 
     let fs = cached.expect("at least one round ran");
-    let returned = best_of(&corrected(&population, &fs, model.as_ref()));
+    let mut candidates = corrected(&population, &fs, model.as_ref());
+    if model.noise_sd().is_some() {
+        // With noise accounted for, `F_C` at a measured gait is its smoothed
+        // real mean, so the measured gaits compete too. (Taken as exact,
+        // their `F_C` would be their latest, often luckiest, trial.)
+        let measured = model.measured();
+        candidates.extend(
+            measured
+                .points
+                .iter()
+                .zip(&measured.simulated)
+                .map(|(x, &s)| Scored {
+                    x: x.clone(),
+                    fitness: model.corrected(x, s),
+                    fell: false,
+                }),
+        );
+    }
+    let returned = best_of(&candidates);
     Ok(Outcome {
         returned,
         best_real,
@@ -482,6 +549,95 @@ pub fn interleaved(
         divergence,
         correction: model,
     })
+}
+
+/// A gait chosen for a real trial, with the `F_S` and `F_C` it is scored
+/// with.
+struct Pick {
+    x: Vec<f64>,
+    simulated: f64,
+    corrected: f64,
+}
+
+/// A round's `real_count` real trials: the population's best by `F_C`
+/// (gaits that fell in simulation last), skipping any within
+/// [`InterleaveConfig::distinct_radius`] of one picked or measured before,
+/// then [`InterleaveConfig::repeats`] (and any slot left empty) re-measuring
+/// the measured gaits with the best mean `F_R`.
+fn pick_real(
+    config: &InterleaveConfig,
+    scored: &[Scored],
+    fs: &[Evaluation],
+    model: &dyn CorrectionModel,
+) -> Vec<Pick> {
+    let mut order: Vec<usize> = (0..scored.len()).collect();
+    order.sort_by(|&a, &b| {
+        let key = |s: &Scored| (!s.fell, s.fitness);
+        key(&scored[b])
+            .partial_cmp(&key(&scored[a]))
+            .unwrap_or(std::cmp::Ordering::Equal)
+    });
+    let measured = model.measured();
+    let repeat_slots = if measured.points.is_empty() {
+        0
+    } else {
+        config.repeats
+    };
+    let near = |a: &[f64], b: &[f64]| {
+        let d2: f64 = a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum();
+        d2.sqrt() < config.distinct_radius
+    };
+    let mut taken: Vec<usize> = Vec::with_capacity(config.real_count);
+    for &k in &order {
+        if taken.len() + repeat_slots == config.real_count {
+            break;
+        }
+        let x = &scored[k].x;
+        let crowded = taken.iter().any(|&t| near(x, &scored[t].x))
+            || measured.points.iter().any(|p| near(x, p));
+        if !crowded {
+            taken.push(k);
+        }
+    }
+    if measured.points.is_empty() {
+        // Nothing to repeat yet: fill up with the crowded ones, best first.
+        for &k in &order {
+            if taken.len() == config.real_count {
+                break;
+            }
+            if !taken.contains(&k) {
+                taken.push(k);
+            }
+        }
+    }
+    let mut picks: Vec<Pick> = taken
+        .into_iter()
+        .map(|k| Pick {
+            x: scored[k].x.clone(),
+            simulated: fs[k].fitness,
+            corrected: scored[k].fitness,
+        })
+        .collect();
+    // The measured gaits by mean F_R, best first; among equals, the one
+    // measured fewer times.
+    let mut ranked: Vec<usize> = (0..measured.points.len()).collect();
+    ranked.sort_by(|&a, &b| {
+        let (ra, rb) = (&measured.repeats[a], &measured.repeats[b]);
+        rb.mean
+            .partial_cmp(&ra.mean)
+            .unwrap_or(std::cmp::Ordering::Equal)
+            .then(ra.count.cmp(&rb.count))
+    });
+    let missing = config.real_count - picks.len();
+    picks.extend(ranked.iter().cycle().take(missing).map(|&i| {
+        let (x, simulated) = (&measured.points[i], measured.simulated[i]);
+        Pick {
+            x: x.clone(),
+            simulated,
+            corrected: model.corrected(x, simulated),
+        }
+    }));
+    picks
 }
 
 /// A plain GA on one evaluator for `generations` generations; returns the
@@ -569,7 +725,7 @@ pub fn real_only(
         history,
         sim_trials: 0,
         divergence: None,
-        correction: config.model.build(config.sigma),
+        correction: config.model.build(config.sigma, Noise::Ignored),
     })
 }
 
@@ -614,14 +770,14 @@ pub fn sim_only(
         real_trials: 1,
         history,
         divergence: None,
-        correction: config.model.build(config.sigma),
+        correction: config.model.build(config.sigma, Noise::Ignored),
     })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::evaluator::FnEvaluator;
+    use crate::evaluator::{Candidate, FnEvaluator};
     use crate::ga::Initialisation;
     use crate::space::SearchSpace;
 
@@ -642,6 +798,9 @@ mod tests {
             model,
             seed: 7,
             real_first: false,
+            distinct_radius: 0.0,
+            repeats: 0,
+            noise: Noise::Ignored,
         }
     }
 
@@ -784,6 +943,124 @@ mod tests {
             change(&mut c);
             let error = c.validate().unwrap_err().to_string();
             assert!(error.contains(key), "{key}: {error}");
+        }
+    }
+
+    /// `f_r` plus a noise of ±1 drawn from the trial's seed: a repeated gait
+    /// measures differently, as on a robot.
+    struct NoisyReal;
+
+    impl Evaluator for NoisyReal {
+        fn label(&self) -> String {
+            "noisy F_R".to_owned()
+        }
+
+        fn evaluate(&mut self, batch: &[Candidate<'_>]) -> Result<Vec<Evaluation>, HostError> {
+            Ok(batch
+                .iter()
+                .map(|c| {
+                    let draw = (c.seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) >> 11) as f64;
+                    let noise = 2.0 * draw / (1u64 << 53) as f64 - 1.0;
+                    Evaluation {
+                        fitness: f_r(&space().to_values(c.x)) + noise,
+                        fell: false,
+                        record: Default::default(),
+                    }
+                })
+                .collect())
+        }
+    }
+
+    #[test]
+    fn real_trials_go_to_distinct_gaits_and_repeat_the_best_measured() {
+        let mut c = config(ModelKind::Interpolating);
+        c.distinct_radius = 0.05;
+        c.repeats = 2;
+        c.noise = Noise::Estimated;
+        let mut sim = FnEvaluator::new("F_S", space(), f_s);
+        let out = interleaved(
+            &c,
+            space().default_unit(),
+            &mut sim,
+            &mut NoisyReal,
+            &mut NoObserver,
+        )
+        .unwrap();
+        assert_eq!(out.real_trials, c.real_budget());
+        let distance = |a: &[f64], b: &[f64]| {
+            a.iter()
+                .zip(b)
+                .map(|(x, y)| (x - y).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        };
+        // Every gait measured before, with its measurements.
+        let mut earlier: Vec<(Vec<f64>, Vec<f64>)> = Vec::new();
+        let rounds = out.history.iter().filter(|r| !r.real.is_empty());
+        for (round, record) in rounds.enumerate() {
+            assert_eq!(record.real.len(), c.real_count, "round {round}");
+            let (repeated, new): (Vec<&RealPoint>, Vec<&RealPoint>) = record
+                .real
+                .iter()
+                .partition(|p| earlier.iter().any(|(x, _)| *x == p.x));
+            if round == 0 {
+                assert!(repeated.is_empty());
+            } else {
+                assert!(repeated.len() >= c.repeats, "round {round}");
+                let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+                let best = earlier
+                    .iter()
+                    .max_by(|a, b| mean(&a.1).total_cmp(&mean(&b.1)))
+                    .unwrap();
+                assert_eq!(repeated[0].x, best.0, "round {round}");
+            }
+            // Each new gait is apart from those before it, except for the
+            // first round's fill-up (nothing to repeat yet) once the
+            // population has no distinct gait left.
+            let crowded: Vec<bool> = (0..new.len())
+                .map(|i| {
+                    let mut others = new[..i]
+                        .iter()
+                        .map(|p| &p.x)
+                        .chain(earlier.iter().map(|e| &e.0));
+                    others.any(|b| distance(&new[i].x, b) < c.distinct_radius)
+                })
+                .collect();
+            let apart = crowded.iter().take_while(|&&c| !c).count();
+            if round > 0 {
+                assert_eq!(apart, new.len(), "round {round}");
+            } else {
+                assert!(apart >= 1 && crowded[apart..].iter().all(|&c| c));
+            }
+            for p in &record.real {
+                match earlier.iter_mut().find(|(x, _)| *x == p.x) {
+                    Some((_, values)) => values.push(p.real),
+                    None => earlier.push((p.x.clone(), vec![p.real])),
+                }
+            }
+        }
+        // The repeats showed the noise (uniform ±1: sd 0.58).
+        let sd = out.correction.noise_sd().expect("noise is estimated");
+        assert!(sd > 0.1 && sd < 1.5, "{sd}");
+    }
+
+    #[test]
+    fn table_i_picks_the_best_by_corrected_fitness_copies_and_all() {
+        // Radius 0 and no repeats: the round's best `real_count` by F_C.
+        let c = config(ModelKind::Interpolating);
+        let mut sim = FnEvaluator::new("F_S", space(), f_s);
+        let mut real = FnEvaluator::new("F_R", space(), f_r);
+        let out = interleaved(
+            &c,
+            space().default_unit(),
+            &mut sim,
+            &mut real,
+            &mut NoObserver,
+        )
+        .unwrap();
+        for record in out.history.iter().filter(|r| !r.real.is_empty()) {
+            let corrected: Vec<f64> = record.real.iter().map(|p| p.corrected).collect();
+            assert!(corrected.windows(2).all(|w| w[0] >= w[1]), "{corrected:?}");
         }
     }
 }

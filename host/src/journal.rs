@@ -313,7 +313,7 @@ impl<E: Evaluator> Evaluator for Replay<E> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::correction::ModelKind;
+    use crate::correction::{ModelKind, Noise};
     use crate::evaluator::FnEvaluator;
     use crate::ga::{GaConfig, Initialisation};
     use crate::interleave::{InterleaveConfig, Outcome, interleaved};
@@ -336,6 +336,10 @@ mod tests {
             model: ModelKind::Interpolating,
             seed: 9,
             real_first: false,
+            // Distinct picks and repeats: replay must follow them too.
+            distinct_radius: 0.05,
+            repeats: 1,
+            noise: Noise::Estimated,
         }
     }
 

@@ -33,7 +33,7 @@ use fuzzy_nostd::Behaviour;
 use serde::Deserialize;
 
 use crate::HostError;
-use crate::correction::ModelKind;
+use crate::correction::{ModelKind, Noise};
 use crate::evaluator::{Evaluation, Evaluator};
 use crate::experiment::mean_sd;
 use crate::experiment::plot::{self, Figure, Line, Marker, Panel, Series, Style};
@@ -171,6 +171,45 @@ pub struct RunConfig {
     /// Fresh real trials of `best.toml` after the run, apart from the
     /// learning budget (0: none).
     pub remeasure: usize,
+    /// New real picks of a round are at least this far apart in the unit
+    /// cube (0: Table I's picks).
+    pub distinct_radius: f64,
+    /// The share of each round's real trials (after the first) that
+    /// re-measure the best measured gaits.
+    pub repeat_share: f64,
+    /// The real trials' noise as the correction knows it: `"estimated"`
+    /// (from the repeats), `"ignored"` or a standard deviation.
+    pub noise: NoiseKey,
+}
+
+/// The `noise` key's value: a name, or a known standard deviation in the
+/// fitness's unit.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(untagged)]
+pub enum NoiseKey {
+    /// `"estimated"` or `"ignored"`.
+    Name(String),
+    /// A known standard deviation.
+    Sd(f64),
+}
+
+impl NoiseKey {
+    /// The noise this value names; `None` for an unknown name.
+    pub fn noise(&self) -> Option<Noise> {
+        match self {
+            NoiseKey::Name(name) if name == "estimated" => Some(Noise::Estimated),
+            NoiseKey::Name(name) if name == "ignored" => Some(Noise::Ignored),
+            NoiseKey::Name(_) => None,
+            NoiseKey::Sd(sd) => Some(Noise::Known(*sd)),
+        }
+    }
+
+    fn to_toml(&self) -> String {
+        match self {
+            NoiseKey::Name(name) => quoted(name),
+            NoiseKey::Sd(sd) => float(*sd),
+        }
+    }
 }
 
 impl Default for RunConfig {
@@ -193,6 +232,9 @@ impl Default for RunConfig {
             initialisation: "defaults".to_owned(),
             real_first: false,
             remeasure: 5,
+            distinct_radius: 0.08,
+            repeat_share: 0.2,
+            noise: NoiseKey::Name("estimated".to_owned()),
         }
     }
 }
@@ -306,6 +348,21 @@ impl RunConfig {
                 format!("must be at most {MAX_REMEASURE}, found {}", self.remeasure),
             );
         }
+        if !(0.0..1.0).contains(&self.repeat_share) {
+            return bad(
+                "repeat_share",
+                format!(
+                    "must be in [0, 1) (each round keeps a slot for a new gait), found {}",
+                    self.repeat_share
+                ),
+            );
+        }
+        if self.noise.noise().is_none() {
+            return bad(
+                "noise",
+                "expected \"estimated\", \"ignored\" or a standard deviation (a number)".to_owned(),
+            );
+        }
         if self.initialisation().is_none() {
             return bad(
                 "initialisation",
@@ -326,6 +383,13 @@ impl RunConfig {
             "uniform" => Some(Initialisation::Uniform),
             _ => None,
         }
+    }
+
+    /// Repeats per round: `repeat_share` of `real_count`, rounded down,
+    /// leaving at least one slot for a new gait.
+    pub fn repeats(&self) -> usize {
+        let share = (self.repeat_share * self.real_count as f64 + 1e-9).floor() as usize;
+        share.min(self.real_count.saturating_sub(1))
     }
 
     /// The correction model.
@@ -361,6 +425,12 @@ impl RunConfig {
             model: self.model_kind(),
             seed: self.seed,
             real_first: self.real_first,
+            distinct_radius: self.distinct_radius,
+            repeats: self.repeats(),
+            noise: self.noise.noise().ok_or(HostError::InvalidConfig {
+                key: "noise",
+                message: "expected \"estimated\", \"ignored\" or a number".to_owned(),
+            })?,
         })
     }
 
@@ -531,6 +601,35 @@ impl RunConfig {
                       simulated generation (a variant; Table I simulates h generations first).",
             },
             Key {
+                name: "distinct_radius",
+                value: float(self.distinct_radius),
+                doc: "A round's new real picks (the best by corrected fitness) are at least \
+                      this far apart, in the unit cube, from each other and from every gait \
+                      measured before; the default 0.08 is one mutation step of the walking \
+                      schema, closer than which two gaits differ by less than the trial \
+                      noise can tell. 0: Table I's picks (on a converged population, near \
+                      copies of one gait).",
+            },
+            Key {
+                name: "repeat_share",
+                value: float(self.repeat_share),
+                doc: "The share of each round's real trials, after the first round, that \
+                      re-measure the measured gaits with the best mean real fitness on fresh \
+                      trials (rounded down: the default 0.2 of 10 is 2): they estimate the \
+                      noise and average it where it decides the result. Slots the distinct \
+                      picks leave empty are repeats too. In [0, 1).",
+            },
+            Key {
+                name: "noise",
+                value: self.noise.to_toml(),
+                doc: "The real trials' noise as the correction knows it: \"estimated\" (the \
+                      pooled spread of the repeated gaits; the interpolating models then \
+                      smooth each gait's mean by it, and the measured gaits compete for \
+                      best.toml by their smoothed mean), \"ignored\" (every trial exact, \
+                      as Table I) or a known standard deviation in the fitness's unit. The \
+                      kernel sums (paper, sequential) always ignore it.",
+            },
+            Key {
                 name: "remeasure",
                 value: self.remeasure.to_string(),
                 doc: "Fresh real trials of best.toml after the run, reported as mean ± sd apart \
@@ -638,10 +737,18 @@ impl RunFolder {
             });
         }
         let mut config = RunConfig::read(&config_path)?;
-        if !recorded_keys(&config_path)?.contains("remeasure") {
+        let recorded = recorded_keys(&config_path)?;
+        if !recorded.contains("remeasure") {
             // Made before runs re-measured their result: resumed exactly as
             // it was made, without the fresh trials.
             config.remeasure = 0;
+        }
+        if !recorded.contains("noise") {
+            // Made before the real budget was spread and noise-aware:
+            // resumed exactly as it was made, with Table I's picks.
+            config.distinct_radius = 0.0;
+            config.repeat_share = 0.0;
+            config.noise = NoiseKey::Name("ignored".to_owned());
         }
         Ok((
             RunFolder {
@@ -1119,6 +1226,25 @@ fn summary(
         outcome.sim_trials,
         outcome.real_trials
     );
+    let measured = outcome.correction.measured();
+    let twice = measured.repeats.iter().filter(|r| r.count > 1).count();
+    let noise = match outcome.correction.noise_sd() {
+        Some(sd) if twice > 0 => {
+            format!("the noise estimated from them, sd {sd:.1} {unit}, smoothed by the correction")
+        }
+        Some(sd) => format!("noise sd {sd:.1} {unit} smoothed by the correction"),
+        None => "every trial taken as exact".to_owned(),
+    };
+    let _ = writeln!(
+        s,
+        "\nThe real trials measured {} distinct gaits (new picks at least {} apart in the unit \
+         cube, {} repeats per round after the first); {} measured more than once; {}.",
+        measured.points.len(),
+        c.distinct_radius,
+        c.repeats(),
+        twice,
+        noise
+    );
     let r = learned.replayed;
     if r.simulated + r.real > 0 {
         let _ = writeln!(
@@ -1255,11 +1381,17 @@ mod tests {
             ("behaviour = \"run\"\n", "behaviour"),
             ("initialisation = \"random\"\n", "initialisation"),
             ("remeasure = 101\n", "remeasure"),
+            ("repeat_share = 1.0\n", "repeat_share"),
+            ("distinct_radius = -0.1\n", "distinct_radius"),
+            ("noise = \"loud\"\n", "noise"),
+            ("noise = -3.0\n", "noise"),
         ] {
             let error = RunConfig::parse(text, "my.toml").unwrap_err().to_string();
             assert!(error.contains(&format!("`{key}`")), "{text}: {error}");
             assert!(error.starts_with("my.toml:"), "{text}: {error}");
         }
+        let known = RunConfig::parse("noise = 12\n", "my.toml").unwrap();
+        assert_eq!(known.noise.noise(), Some(Noise::Known(12.0)));
         let error = RunConfig::parse("seed = 1\nh = 0\n", "my.toml")
             .unwrap_err()
             .to_string();
@@ -1312,9 +1444,25 @@ mod tests {
             .filter(|l| !l.starts_with("remeasure"))
             .map(|l| format!("{l}\n"))
             .collect();
-        std::fs::write(&path, old).unwrap();
+        std::fs::write(&path, &old).unwrap();
         let (_, recorded) = RunFolder::open(&dir).unwrap();
         assert_eq!(recorded.remeasure, 0);
+        assert_eq!((recorded.distinct_radius, recorded.repeats()), (0.08, 2));
+        // One made before distinct picks, repeats and the noise estimate:
+        // Table I's picks, measurements taken as exact.
+        let older: String = old
+            .lines()
+            .filter(|l| {
+                !["distinct_radius", "repeat_share", "noise"]
+                    .iter()
+                    .any(|k| l.starts_with(k))
+            })
+            .map(|l| format!("{l}\n"))
+            .collect();
+        std::fs::write(&path, older).unwrap();
+        let (_, recorded) = RunFolder::open(&dir).unwrap();
+        assert_eq!((recorded.distinct_radius, recorded.repeats()), (0.0, 0));
+        assert_eq!(recorded.noise.noise(), Some(Noise::Ignored));
         std::fs::remove_dir_all(&dir).unwrap();
         let error = RunFolder::open(&dir).unwrap_err().to_string();
         assert!(error.contains("not a gaitlab learn run folder"), "{error}");

@@ -4,7 +4,7 @@
 //! interleaved loop runs with the simulation on both sides.
 
 use fuzzy_nostd::Behaviour;
-use gaitlab_host::correction::ModelKind;
+use gaitlab_host::correction::{ModelKind, Noise};
 use gaitlab_host::evaluator::{Candidate, Evaluator, SimEvaluator};
 use gaitlab_host::ga::GaConfig;
 use gaitlab_host::interleave::{InterleaveConfig, NoObserver, interleaved};
@@ -86,6 +86,9 @@ fn interleaving_runs_on_the_simulation() {
         model: ModelKind::default(),
         seed: 1,
         real_first: false,
+        distinct_radius: 0.0,
+        repeats: 0,
+        noise: Noise::Ignored,
     };
     let mut sim = SimEvaluator::new(simulator(), Environment::nominal(), Behaviour::Walk);
     let mut real = SimEvaluator::new(simulator(), Environment::nominal(), Behaviour::Walk);

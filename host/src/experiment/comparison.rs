@@ -354,7 +354,7 @@ mod tests {
             sim_trials: 0,
             real_trials: real.iter().map(|r| r.len()).sum(),
             divergence: None,
-            correction: ModelKind::Paper.build(0.5),
+            correction: ModelKind::Paper.build(0.5, crate::correction::Noise::Ignored),
         }
     }
 

@@ -44,7 +44,7 @@ use super::comparison::{self, Afterwards, Method, MethodResult};
 use super::plot::{self, Figure, Line, Marker, Panel, Series, Style};
 use super::write_text;
 use crate::HostError;
-use crate::correction::ModelKind;
+use crate::correction::{ModelKind, Noise};
 use crate::evaluator::FnEvaluator;
 use crate::ga::{GaConfig, Initialisation};
 use crate::interleave::{InterleaveConfig, NoObserver, Outcome};
@@ -163,6 +163,10 @@ impl OneDConfig {
             model,
             seed,
             real_first: self.real_first,
+            // The paper's 1-D experiment: Table I's picks, noise-free trials.
+            distinct_radius: 0.0,
+            repeats: 0,
+            noise: Noise::Ignored,
         };
         config.validate()?;
         Ok(config)

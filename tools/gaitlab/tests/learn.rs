@@ -19,7 +19,10 @@ use gaitlab_host::ParamFile;
 use gaitlab_host::run::RunConfig;
 use support::{GAITLAB, fails, ok, scratch};
 
-const TINY: &str = "population = 4\nh = 1\nrounds = 2\nreal_count = 2\nremeasure = 2\n";
+/// A tiny run: 2 rounds of 2 real trials, the second one a repeat (so that
+/// resuming replays a repeat and the noise estimate too).
+const TINY: &str =
+    "population = 4\nh = 1\nrounds = 2\nreal_count = 2\nremeasure = 2\nrepeat_share = 0.5\n";
 
 fn write(path: &Path, text: &str) -> PathBuf {
     std::fs::write(path, text).unwrap();
