@@ -994,9 +994,13 @@ mod tests {
         let far = vec![0.0, 0.0];
         let absorb = |model: &mut Interpolating| {
             for real in [10.0, 14.0, 12.0] {
-                model.absorb(std::slice::from_ref(&x), &[real], &[0.0]).unwrap();
+                model
+                    .absorb(std::slice::from_ref(&x), &[real], &[0.0])
+                    .unwrap();
             }
-            model.absorb(std::slice::from_ref(&far), &[2.0], &[0.0]).unwrap();
+            model
+                .absorb(std::slice::from_ref(&far), &[2.0], &[0.0])
+                .unwrap();
         };
         // Exact measurements: the latest trial of the gait is its F_C.
         let mut exact = Interpolating::new(0.4, Interpolating::DEFAULT_RIDGE);

@@ -148,6 +148,17 @@ impl InterleaveConfig {
         Ok(())
     }
 
+    /// These constants with Table I's real picks: the best `real_count` by
+    /// `F_C`, no repeats, every measurement taken as exact.
+    pub fn table_i(self) -> Self {
+        InterleaveConfig {
+            distinct_radius: 0.0,
+            repeats: 0,
+            noise: Noise::Ignored,
+            ..self
+        }
+    }
+
     /// Real trials a run spends: `rounds * real_count`.
     pub fn real_budget(&self) -> usize {
         self.rounds * self.real_count

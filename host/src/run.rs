@@ -605,10 +605,11 @@ impl RunConfig {
                 value: float(self.distinct_radius),
                 doc: "A round's new real picks (the best by corrected fitness) are at least \
                       this far apart, in the unit cube, from each other and from every gait \
-                      measured before; the default 0.08 is one mutation step of the walking \
-                      schema, closer than which two gaits differ by less than the trial \
-                      noise can tell. 0: Table I's picks (on a converged population, near \
-                      copies of one gait).",
+                      measured before. The default 0.08 is a little under the length of one \
+                      mutation (0.095 for walking, 0.11 for kicking): a gait closer than that \
+                      to one measured is a mutation of it, whose measurement mostly tells the \
+                      correction the same thing again (the default kernel is 0.61 there). \
+                      0: Table I's picks (on a converged population, near copies of one gait).",
             },
             Key {
                 name: "repeat_share",

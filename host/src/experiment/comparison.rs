@@ -65,6 +65,11 @@ impl Method {
                     model,
                     ..config.clone()
                 };
+                // The paper's row is Table I in full: its real picks too.
+                let config = match model {
+                    ModelKind::Paper => config.table_i(),
+                    _ => config,
+                };
                 interleave::interleaved(&config, start, sim, real, observer)
             }
             Method::RealOnly => interleave::real_only(config, start, real, observer),
