@@ -42,6 +42,65 @@ pub struct TrialRecord {
     pub duration_s: Option<f32>,
     /// The simulation's final-state digest.
     pub state_digest: Option<u64>,
+    /// What the robot itself reported about a trial over its serial link
+    /// (how it ended, its ticks), kept beside the measurement when the
+    /// trial was measured by an operator or a tracker
+    /// ([`crate::measure`]). Left out of the journal when `None`, so
+    /// journals without it read and write as before.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robot: Option<RobotReport>,
+}
+
+/// How a trial over the serial link ended, as the robot reported it (a
+/// trial stopped early or by the watchdog is not a measurement and never
+/// reaches a record).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RobotEnd {
+    /// It ran its whole length.
+    Completed,
+    /// The robot's fall rule (its accelerometer) ended it.
+    Fell,
+}
+
+/// The robot's own report of a trial over the serial link: what it knows
+/// without a tracker, journaled beside what was measured.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct RobotReport {
+    /// How the trial ended.
+    pub end: RobotEnd,
+    /// Control ticks run.
+    pub ticks: u32,
+    /// How long it ran, in s (ticks times the robot's control period).
+    pub seconds: f32,
+    /// The end position in mm from the robot's own tracker, when it has one
+    /// (an emulated body does; a robot on the bench does not).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub x_mm: Option<f64>,
+    /// The sideways end position in mm from the robot's own tracker.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub y_mm: Option<f64>,
+}
+
+impl RobotReport {
+    /// Whether the robot reported a fall.
+    pub fn fell(&self) -> bool {
+        self.end == RobotEnd::Fell
+    }
+
+    /// The report in words, for the operator's prompt: `completed 1600
+    /// ticks (20.00 s)` or `reports a fall at 3.21 s (257 ticks)`.
+    pub fn describe(&self) -> String {
+        match self.end {
+            RobotEnd::Completed => {
+                format!("completed {} ticks ({:.2} s)", self.ticks, self.seconds)
+            }
+            RobotEnd::Fell => format!(
+                "reports a fall at {:.2} s ({} ticks)",
+                self.seconds, self.ticks
+            ),
+        }
+    }
 }
 
 impl From<&TrialResult> for TrialRecord {
@@ -53,6 +112,7 @@ impl From<&TrialResult> for TrialRecord {
             goal_at_s: r.goal_at_s,
             duration_s: Some(r.duration_s),
             state_digest: Some(r.state_digest),
+            robot: None,
         }
     }
 }

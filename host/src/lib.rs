@@ -26,6 +26,8 @@
 //!   results (`gaitlab learn`), resumable after a kill;
 //! - [`operator`]: real trials measured by a person at the keyboard;
 //! - [`tracker`]: real trials measured by an external command (a tracker);
+//! - [`measure`]: the real-robot loop: a robot over its serial link runs
+//!   each trial, an operator or a tracker measures it (`measure`);
 //! - [`experiment`]: the paper's experiments (the 1-D example), with tables
 //!   and plots;
 //! - [`HostError`]: the crate's one error type.
@@ -57,6 +59,7 @@ pub mod experiment;
 pub mod ga;
 pub mod interleave;
 pub mod journal;
+pub mod measure;
 pub mod operator;
 pub mod param_file;
 pub mod run;

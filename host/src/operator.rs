@@ -4,6 +4,11 @@
 //! walking the end position `x y` in mm, for kicking the time of the goal;
 //! `f` for a fall. A wrong answer is explained and asked again.
 //!
+//! The asking is [`Operator`], shared with a robot over the serial link
+//! whose trials a person measures (`gaitlab learn --real serial:PORT
+//! --measure operator`, see [`crate::measure`]): there gaitlab uploads and
+//! starts each trial, and the person only measures it.
+//!
 //! The input and output are any reader and writer, so that tests (and a
 //! terminal) drive it alike.
 
@@ -139,11 +144,87 @@ pub fn write_trial_params(
     Ok(path)
 }
 
+/// A person at the keyboard who answers for trials: the prompt and the
+/// answer loop that [`OperatorEvaluator`] and a robot over the serial link
+/// measured by hand (`--measure operator`) share. A wrong answer is
+/// explained and asked again; the end of the input is an error that says
+/// the trial is not recorded and runs again on `--resume`.
+pub struct Operator<R, W> {
+    input: R,
+    output: W,
+}
+
+impl<R: BufRead, W: Write> Operator<R, W> {
+    /// An operator answering on `input`, prompted on `output`.
+    pub fn new(input: R, output: W) -> Self {
+        Operator { input, output }
+    }
+
+    fn failed(message: String) -> HostError {
+        HostError::Evaluator {
+            evaluator: "operator".to_owned(),
+            message,
+        }
+    }
+
+    /// Writes `text` (a prompt or a note) and flushes it.
+    pub fn say(&mut self, text: &str) -> Result<(), HostError> {
+        self.output
+            .write_all(text.as_bytes())
+            .and_then(|()| self.output.flush())
+            .map_err(|e| Self::failed(format!("cannot write the prompt: {e}")))
+    }
+
+    /// Reads one line (an answer, or Enter) for real trial `number`.
+    pub fn read_line(&mut self, number: usize) -> Result<String, HostError> {
+        let mut line = String::new();
+        let n = self
+            .input
+            .read_line(&mut line)
+            .map_err(|e| Self::failed(format!("cannot read the answer: {e}")))?;
+        if n == 0 {
+            return Err(Self::failed(format!(
+                "the input ended before real trial {number} was measured: nothing of it is \
+                 recorded, and resuming the run (--resume) runs that trial again"
+            )));
+        }
+        Ok(line)
+    }
+
+    /// Asks what real trial `number` of `behaviour` measured until the
+    /// answer is valid ([`parse_answer`]; `trial_seconds` bounds a goal's
+    /// time), and returns it.
+    pub fn measure(
+        &mut self,
+        behaviour: Behaviour,
+        number: usize,
+        trial_seconds: f32,
+    ) -> Result<Answer, HostError> {
+        let question = match behaviour {
+            Behaviour::Walk => {
+                "  when it has stopped: its end position `x y` in mm (x forward, y to the \
+                 left of the start), or `f` if it fell\n> "
+            }
+            Behaviour::Kick => {
+                "  when it has stopped: the time of the goal in s after the start, `n` for \
+                 no goal, or `f` if it fell\n> "
+            }
+        };
+        loop {
+            self.say(question)?;
+            let line = self.read_line(number)?;
+            match parse_answer(behaviour, &line, trial_seconds) {
+                Ok(answer) => return Ok(answer),
+                Err(problem) => self.say(&format!("  {problem}; again:\n"))?,
+            }
+        }
+    }
+}
+
 /// Real trials run and measured by a person at the keyboard.
 pub struct OperatorEvaluator<R, W> {
     behaviour: Behaviour,
-    input: R,
-    output: W,
+    operator: Operator<R, W>,
     dir: PathBuf,
     done: usize,
     total: usize,
@@ -165,8 +246,7 @@ impl<R: BufRead, W: Write> OperatorEvaluator<R, W> {
     ) -> Self {
         OperatorEvaluator {
             behaviour,
-            input,
-            output,
+            operator: Operator::new(input, output),
             dir: dir.to_owned(),
             done,
             total,
@@ -174,70 +254,27 @@ impl<R: BufRead, W: Write> OperatorEvaluator<R, W> {
         }
     }
 
-    fn failed(&self, message: String) -> HostError {
-        HostError::Evaluator {
-            evaluator: "operator".to_owned(),
-            message,
-        }
-    }
-
-    fn say(&mut self, text: &str) -> Result<(), HostError> {
-        self.output
-            .write_all(text.as_bytes())
-            .and_then(|()| self.output.flush())
-            .map_err(|e| self.failed(format!("cannot write the prompt: {e}")))
-    }
-
-    fn read_line(&mut self) -> Result<String, HostError> {
-        let mut line = String::new();
-        let n = self
-            .input
-            .read_line(&mut line)
-            .map_err(|e| self.failed(format!("cannot read the answer: {e}")))?;
-        if n == 0 {
-            return Err(self.failed(
-                "the input ended before the trial was measured (resume the run with --resume)"
-                    .to_owned(),
-            ));
-        }
-        Ok(line)
-    }
-
     fn one(&mut self, candidate: &Candidate<'_>) -> Result<Evaluation, HostError> {
-        self.done += 1;
-        let number = self.done;
+        let number = self.done + 1;
         let path = write_trial_params(self.behaviour, &self.dir, number, candidate.x)?;
-        self.say(&format!(
+        self.operator.say(&format!(
             "\nreal trial {number} of {}: parameter set {}\n  put it on the robot (gaitlab \
              robot --port PORT upload --slot 0 {}), place the robot on the start mark \
-             facing +x, and press Enter; then run the trial\n> ",
+             facing +x, and press Enter; then run the trial (if the input ends before you \
+             answer, nothing of this trial is recorded and --resume asks for it again)\n> ",
             self.total,
             path.display(),
             path.display()
         ))?;
-        self.read_line()?;
-        let question = match self.behaviour {
-            Behaviour::Walk => {
-                "  when it has stopped: its end position `x y` in mm (x forward, y to the \
-                 left of the start), or `f` if it fell\n> "
-            }
-            Behaviour::Kick => {
-                "  when it has stopped: the time of the goal in s after the start, `n` for \
-                 no goal, or `f` if it fell\n> "
-            }
-        };
-        loop {
-            self.say(question)?;
-            let line = self.read_line()?;
-            match parse_answer(self.behaviour, &line, self.trial_seconds) {
-                Ok(answer) => {
-                    let evaluation = evaluation(self.behaviour, answer, self.trial_seconds);
-                    self.say(&format!("  recorded: fitness {:.1}\n", evaluation.fitness))?;
-                    return Ok(evaluation);
-                }
-                Err(problem) => self.say(&format!("  {problem}; again:\n"))?,
-            }
-        }
+        self.operator.read_line(number)?;
+        let answer = self
+            .operator
+            .measure(self.behaviour, number, self.trial_seconds)?;
+        let evaluation = evaluation(self.behaviour, answer, self.trial_seconds);
+        self.operator
+            .say(&format!("  recorded: fitness {:.1}\n", evaluation.fitness))?;
+        self.done = number;
+        Ok(evaluation)
     }
 }
 

@@ -43,6 +43,7 @@ use crate::interleave::{
     interleaved,
 };
 use crate::journal::{Entry, Journal, Replay};
+use crate::measure::MeasureSpec;
 use crate::param_file::ParamFile;
 use crate::space::SearchSpace;
 
@@ -155,8 +156,12 @@ pub struct RunConfig {
     pub model: String,
     /// The simulation's environment (`nominal`, or a profile).
     pub simulation: String,
-    /// The real evaluator: `reality:NAME`, `serial:PORT` or `operator`.
+    /// The real evaluator: `reality:NAME`, `serial:PORT`, `operator` or
+    /// `tracker:COMMAND`.
     pub real: String,
+    /// How the trials of a robot over `serial:` are measured: `robot` (its
+    /// own report), `operator` or `tracker:COMMAND` ([`crate::measure`]).
+    pub measure: String,
     /// The robot's motion-table slot that real trials over `serial:` use.
     pub slot: u8,
     /// Fraction of the non-elite places filled by crossover.
@@ -226,6 +231,7 @@ impl Default for RunConfig {
             model: ModelKind::default().name().to_owned(),
             simulation: "nominal".to_owned(),
             real: "reality:heavy-battery".to_owned(),
+            measure: "robot".to_owned(),
             slot: 0,
             crossover_fraction: 0.7,
             eligibility: 0.5,
@@ -336,6 +342,9 @@ impl RunConfig {
         if let Err(message) = RealSpec::parse(&self.real) {
             return bad("real", message);
         }
+        if let Err(message) = MeasureSpec::parse(&self.measure) {
+            return bad("measure", message);
+        }
         if self.simulation.is_empty() {
             return bad(
                 "simulation",
@@ -403,6 +412,31 @@ impl RunConfig {
             key: "real",
             message,
         })
+    }
+
+    /// How the real trials are measured. Anything but `robot` needs a robot
+    /// over the serial link (`real = "serial:PORT"`): the other real
+    /// evaluators measure their own trials, so it is refused with them,
+    /// naming `measure`. (A file is checked here, not when it is read, so
+    /// that `--real` may still supply the serial link.)
+    pub fn measure_spec(&self) -> Result<MeasureSpec, HostError> {
+        let measure =
+            MeasureSpec::parse(&self.measure).map_err(|message| HostError::InvalidConfig {
+                key: "measure",
+                message,
+            })?;
+        let real = self.real_spec()?;
+        if measure != MeasureSpec::Robot && !matches!(real, RealSpec::Serial(_)) {
+            return Err(HostError::InvalidConfig {
+                key: "measure",
+                message: format!(
+                    "`{measure}` measures the trials of a robot over the serial link, but \
+                     `real` = \"{real}\" measures its own: use it with --real serial:PORT, or \
+                     leave --measure out"
+                ),
+            });
+        }
+        Ok(measure)
     }
 
     /// The learner's constants over `space` (the mutation steps are the
@@ -563,12 +597,27 @@ impl RunConfig {
                 doc: "Where real trials run (`--real` overrides it): \"reality:NAME\" (a \
                       reality profile standing in for the robot: worn-servos, \
                       slippery-floor, heavy-battery or a profile file), \"serial:PORT\" (a \
-                      robot or `gaitlab robot emulate` over the serial protocol; walking \
-                      only), \"operator\" (you measure each trial and type the result) or \
+                      robot or `gaitlab robot emulate` over the serial protocol, its trials \
+                      measured as `measure` says), \"operator\" (you put each parameter set \
+                      on the robot, run the trial and type the result) or \
                       \"tracker:COMMAND\" (`sh -c COMMAND` per trial, with GAITLAB_PARAMS \
                       the trial's parameter file and GAITLAB_BEHAVIOUR, GAITLAB_TRIAL, \
                       GAITLAB_SEED, GAITLAB_SECONDS set; its last output line is the \
                       measurement: `x y` in mm, a goal time in s or `n`, or `f`).",
+            },
+            Key {
+                name: "measure",
+                value: quoted(&self.measure),
+                doc: "How the trials of a robot over the serial link (real = \"serial:PORT\") \
+                      are measured (`--measure` overrides it): \"robot\" (its own report: \
+                      the end position from its tracker, which the emulated robot has and a \
+                      robot on the bench does not; walking only), \"operator\" (gaitlab \
+                      uploads and starts each trial, you type what you measured) or \
+                      \"tracker:COMMAND\" (the same, measured by `sh -c COMMAND` after each \
+                      trial, as for real = \"tracker:...\", with GAITLAB_ROBOT_END, \
+                      GAITLAB_ROBOT_TICKS and GAITLAB_ROBOT_SECONDS set too). A trial fell if \
+                      the robot or the measurement says so; the journal keeps both. Only \
+                      \"robot\" with another `real`.",
             },
             Key {
                 name: "slot",
@@ -1386,6 +1435,8 @@ mod tests {
             ("distinct_radius = -0.1\n", "distinct_radius"),
             ("noise = \"loud\"\n", "noise"),
             ("noise = -3.0\n", "noise"),
+            ("measure = \"bogus\"\n", "measure"),
+            ("measure = \"tracker:\"\n", "measure"),
         ] {
             let error = RunConfig::parse(text, "my.toml").unwrap_err().to_string();
             assert!(error.contains(&format!("`{key}`")), "{text}: {error}");
@@ -1464,9 +1515,70 @@ mod tests {
         let (_, recorded) = RunFolder::open(&dir).unwrap();
         assert_eq!((recorded.distinct_radius, recorded.repeats()), (0.0, 0));
         assert_eq!(recorded.noise.noise(), Some(Noise::Ignored));
+        // One made before `measure`: its robot's own report, as then, and
+        // the same configuration as a run asking for the default.
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert!(text.contains("\nmeasure = \"robot\"\n"), "{text}");
+        let before_measure: String = text
+            .lines()
+            .filter(|l| !l.starts_with("measure"))
+            .map(|l| format!("{l}\n"))
+            .collect();
+        std::fs::write(&path, before_measure).unwrap();
+        let (_, without) = RunFolder::open(&dir).unwrap();
+        assert_eq!(without.measure, "robot");
+        assert_eq!(without, recorded);
         std::fs::remove_dir_all(&dir).unwrap();
         let error = RunFolder::open(&dir).unwrap_err().to_string();
         assert!(error.contains("not a gaitlab learn run folder"), "{error}");
+    }
+
+    #[test]
+    fn measure_is_for_a_robot_over_serial_only() {
+        let default = RunConfig::default();
+        assert_eq!(default.measure, "robot");
+        assert_eq!(default.measure_spec().unwrap(), MeasureSpec::Robot);
+        let serial = |measure: &str| RunConfig {
+            real: "serial:/dev/ttyUSB0".to_owned(),
+            measure: measure.to_owned(),
+            ..RunConfig::default()
+        };
+        assert_eq!(
+            serial("operator").measure_spec().unwrap(),
+            MeasureSpec::Operator
+        );
+        assert_eq!(
+            serial("tracker:./cam").measure_spec().unwrap(),
+            MeasureSpec::Tracker("./cam".into())
+        );
+        let error = serial("bogus").measure_spec().unwrap_err().to_string();
+        assert!(
+            error.contains("`measure`") && error.contains("tracker:COMMAND"),
+            "{error}"
+        );
+        for real in ["reality:worn-servos", "operator", "tracker:./cam"] {
+            let config = RunConfig {
+                real: real.to_owned(),
+                measure: "operator".to_owned(),
+                ..RunConfig::default()
+            };
+            let error = config.measure_spec().unwrap_err().to_string();
+            assert!(
+                error.contains("`measure`") && error.contains(real) && error.contains("serial"),
+                "{error}"
+            );
+        }
+        // A file may name the measure without the link: `--real` gives it.
+        let file = RunConfig::parse("measure = \"operator\"\n", "my.toml").unwrap();
+        assert!(file.measure_spec().is_err());
+        // Recorded like every key, so a resume with another is refused.
+        let full = serial("tracker:./cam")
+            .for_behaviour(Behaviour::Walk)
+            .unwrap();
+        assert_eq!(RunConfig::parse(&full.to_toml(), "c").unwrap(), full);
+        let other = serial("operator").for_behaviour(Behaviour::Walk).unwrap();
+        let (key, _, _) = full.mismatch(&other).unwrap();
+        assert_eq!(key, "measure");
     }
 
     #[test]

@@ -16,6 +16,12 @@
 //! | `GAITLAB_SEED` | the trial's seed |
 //! | `GAITLAB_SECONDS` | the trial's length in s |
 //!
+//! Measuring a robot's trials over the serial link (`--real serial:PORT
+//! --measure tracker:COMMAND`), the command runs after the robot has run
+//! the trial, with the robot's report in three more variables:
+//! `GAITLAB_ROBOT_END` (`completed` or `fell`), `GAITLAB_ROBOT_TICKS` and
+//! `GAITLAB_ROBOT_SECONDS` (see [`crate::measure`]).
+//!
 //! The last non-empty line it prints is the measurement. A command that
 //! fails, prints no valid measurement or runs past [`TRACKER_TIMEOUT`] is
 //! an error naming it and what it printed: nothing is recorded, and a
@@ -31,37 +37,56 @@ use gaitlab_sim::Settings;
 
 use crate::HostError;
 use crate::evaluator::{Candidate, Evaluation, Evaluator};
-use crate::operator::{evaluation, parse_answer, write_trial_params};
+use crate::operator::{Answer, evaluation, parse_answer, write_trial_params};
 
 /// The longest a tracker command may take for one trial.
 pub const TRACKER_TIMEOUT: Duration = Duration::from_secs(600);
 
-/// Real trials measured by an external command (see the module docs).
-pub struct TrackerEvaluator {
-    behaviour: Behaviour,
+/// An external command that measures trials (see the module docs): the
+/// running, the time limit and the reading of its answer, shared by
+/// [`TrackerEvaluator`] and a robot over the serial link measured by a
+/// tracker (`--measure tracker:COMMAND`, see [`crate::measure`]).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Tracker {
     command: String,
-    dir: PathBuf,
-    done: usize,
     timeout: Duration,
 }
 
-impl TrackerEvaluator {
-    /// Runs `command` for each trial; parameter files go into `dir`,
-    /// numbered from `done + 1` (the trials already done).
-    pub fn new(behaviour: Behaviour, command: &str, dir: &Path, done: usize) -> Self {
-        TrackerEvaluator {
-            behaviour,
+/// One trial for a [`Tracker`] to measure: what its variables say.
+#[derive(Debug, Clone, Copy)]
+pub struct TrackerTrial<'a> {
+    /// The behaviour (`GAITLAB_BEHAVIOUR`).
+    pub behaviour: Behaviour,
+    /// The real trial's number, from 1 (`GAITLAB_TRIAL`).
+    pub number: usize,
+    /// Its parameter file (`GAITLAB_PARAMS`).
+    pub params: &'a Path,
+    /// Its seed (`GAITLAB_SEED`).
+    pub seed: u64,
+    /// Its length in s (`GAITLAB_SECONDS`); it also bounds a goal's time.
+    pub seconds: f32,
+    /// Further variables (the robot's report after a trial over serial).
+    pub env: &'a [(&'a str, String)],
+}
+
+impl Tracker {
+    /// `command`, run with `sh -c`, at most [`TRACKER_TIMEOUT`] per trial.
+    pub fn new(command: &str) -> Self {
+        Tracker {
             command: command.to_owned(),
-            dir: dir.to_owned(),
-            done,
             timeout: TRACKER_TIMEOUT,
         }
     }
 
-    /// The same evaluator with another time limit per trial.
+    /// The same tracker with another time limit per trial.
     pub fn with_timeout(mut self, timeout: Duration) -> Self {
         self.timeout = timeout;
         self
+    }
+
+    /// `tracker:COMMAND`.
+    pub fn label(&self) -> String {
+        format!("tracker:{}", self.command)
     }
 
     fn failed(&self, message: String) -> HostError {
@@ -71,18 +96,24 @@ impl TrackerEvaluator {
         }
     }
 
-    fn one(&mut self, candidate: &Candidate<'_>) -> Result<Evaluation, HostError> {
-        let number = self.done + 1;
-        let path = write_trial_params(self.behaviour, &self.dir, number, candidate.x)?;
-        let seconds = Settings::default().trial_seconds(self.behaviour);
-        let mut child = Command::new("sh")
+    /// Runs the command for `trial` and reads its measurement (the last
+    /// non-empty line of its output, [`parse_answer`]). A failure, a run past
+    /// the time limit or no valid measurement is an error naming the trial.
+    pub fn measure(&self, trial: &TrackerTrial<'_>) -> Result<Answer, HostError> {
+        let number = trial.number;
+        let mut command = Command::new("sh");
+        command
             .arg("-c")
             .arg(&self.command)
-            .env("GAITLAB_PARAMS", &path)
-            .env("GAITLAB_BEHAVIOUR", self.behaviour.name())
+            .env("GAITLAB_PARAMS", trial.params)
+            .env("GAITLAB_BEHAVIOUR", trial.behaviour.name())
             .env("GAITLAB_TRIAL", number.to_string())
-            .env("GAITLAB_SEED", candidate.seed.to_string())
-            .env("GAITLAB_SECONDS", seconds.to_string())
+            .env("GAITLAB_SEED", trial.seed.to_string())
+            .env("GAITLAB_SECONDS", trial.seconds.to_string());
+        for (name, value) in trial.env {
+            command.env(name, value);
+        }
+        let mut child = command
             .stdin(Stdio::null())
             .stdout(Stdio::piped())
             .stderr(Stdio::inherit())
@@ -120,7 +151,7 @@ impl TrackerEvaluator {
         if !status.success() {
             return Err(self.failed(format!(
                 "trial {number} ({}) failed with {status}; nothing was recorded",
-                path.display()
+                trial.params.display()
             )));
         }
         let last = text.lines().rev().find(|l| !l.trim().is_empty());
@@ -130,8 +161,48 @@ impl TrackerEvaluator {
                  a goal time, `n` or `f`"
             )));
         };
-        let answer = parse_answer(self.behaviour, last, seconds).map_err(|problem| {
-            self.failed(format!("trial {number} printed `{last}`: {problem}"))
+        parse_answer(trial.behaviour, last, trial.seconds)
+            .map_err(|problem| self.failed(format!("trial {number} printed `{last}`: {problem}")))
+    }
+}
+
+/// Real trials measured by an external command (see the module docs).
+pub struct TrackerEvaluator {
+    behaviour: Behaviour,
+    tracker: Tracker,
+    dir: PathBuf,
+    done: usize,
+}
+
+impl TrackerEvaluator {
+    /// Runs `command` for each trial; parameter files go into `dir`,
+    /// numbered from `done + 1` (the trials already done).
+    pub fn new(behaviour: Behaviour, command: &str, dir: &Path, done: usize) -> Self {
+        TrackerEvaluator {
+            behaviour,
+            tracker: Tracker::new(command),
+            dir: dir.to_owned(),
+            done,
+        }
+    }
+
+    /// The same evaluator with another time limit per trial.
+    pub fn with_timeout(mut self, timeout: Duration) -> Self {
+        self.tracker = self.tracker.with_timeout(timeout);
+        self
+    }
+
+    fn one(&mut self, candidate: &Candidate<'_>) -> Result<Evaluation, HostError> {
+        let number = self.done + 1;
+        let path = write_trial_params(self.behaviour, &self.dir, number, candidate.x)?;
+        let seconds = Settings::default().trial_seconds(self.behaviour);
+        let answer = self.tracker.measure(&TrackerTrial {
+            behaviour: self.behaviour,
+            number,
+            params: &path,
+            seed: candidate.seed,
+            seconds,
+            env: &[],
         })?;
         self.done = number;
         Ok(evaluation(self.behaviour, answer, seconds))
@@ -140,7 +211,7 @@ impl TrackerEvaluator {
 
 impl Evaluator for TrackerEvaluator {
     fn label(&self) -> String {
-        format!("tracker:{}", self.command)
+        self.tracker.label()
     }
 
     fn evaluate(&mut self, batch: &[Candidate<'_>]) -> Result<Vec<Evaluation>, HostError> {
