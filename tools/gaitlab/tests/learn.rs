@@ -311,7 +311,52 @@ fn bad_configurations_are_refused_naming_the_key() {
     let error = fails(&["learn", "walk", "--real", "robot"]);
     assert!(error.contains("--real"), "{error}");
     let error = fails(&["learn", "kick", "--real", "serial:/dev/null"]);
-    assert!(error.contains("goal"), "{error}");
+    assert!(
+        error.contains("goal") && error.contains("--measure"),
+        "{error}"
+    );
+    // With a measure, a kick over serial is not refused: the port is tried.
+    let nowhere = root.join("no-robot");
+    let real = format!("serial:{}", nowhere.display());
+    let error = fails(&["learn", "kick", "--real", &real, "--measure", "operator"]);
+    assert!(
+        !error.contains("goal") && error.contains("no-robot"),
+        "{error}"
+    );
+    // --measure is for a robot over serial, and has three forms.
+    let out = root.join("run-measure");
+    let error = fails(&[
+        "learn".as_ref(),
+        "walk".as_ref(),
+        "--real".as_ref(),
+        "reality:worn-servos".as_ref(),
+        "--measure".as_ref(),
+        "operator".as_ref(),
+        "--out".as_ref(),
+        out.as_os_str(),
+    ]);
+    assert!(
+        error.contains("`measure`") && error.contains("reality:worn-servos"),
+        "{error}"
+    );
+    assert!(!out.exists(), "nothing is created");
+    let error = fails(&["learn", "walk", "--measure", "bogus"]);
+    assert!(
+        error.contains("`measure`")
+            && error.contains("`bogus`")
+            && error.contains("robot")
+            && error.contains("operator")
+            && error.contains("tracker:COMMAND"),
+        "{error}"
+    );
+    let file = write(&root.join("measure.toml"), "measure = \"bogus\"\n");
+    let error = fails(&[
+        "learn".as_ref(),
+        "walk".as_ref(),
+        "--config".as_ref(),
+        file.as_os_str(),
+    ]);
+    assert!(error.contains("`measure`"), "{error}");
     std::fs::remove_dir_all(&root).unwrap();
 }
 
@@ -370,6 +415,31 @@ impl Drop for Emulator {
     }
 }
 
+#[cfg(unix)]
+impl Emulator {
+    /// Starts `gaitlab robot emulate --fast` linked from `link` and waits
+    /// for the link.
+    fn start(link: &Path) -> Emulator {
+        let emulator = Emulator(
+            Command::new(GAITLAB)
+                .args(["robot", "emulate", "--fast", "--link"])
+                .arg(link)
+                // A pipe kept open: the emulator ends when it closes.
+                .stdin(Stdio::piped())
+                .stdout(Stdio::null())
+                .stderr(Stdio::null())
+                .spawn()
+                .unwrap(),
+        );
+        let start = Instant::now();
+        while std::fs::read_link(link).is_err() {
+            assert!(start.elapsed() < Duration::from_secs(20), "no emulator");
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        emulator
+    }
+}
+
 /// Learning on a robot over the serial protocol: `gaitlab robot emulate`
 /// (the simulated body, trials run fast) behind a pseudo-terminal.
 #[cfg(unix)]
@@ -378,22 +448,7 @@ fn learning_on_a_robot_over_serial() {
     let root = scratch("serial");
     let config = write(&root.join("tiny.toml"), TINY);
     let link = root.join("robot");
-    let emulator = Emulator(
-        Command::new(GAITLAB)
-            .args(["robot", "emulate", "--fast", "--link"])
-            .arg(&link)
-            // A pipe kept open: the emulator ends when it closes.
-            .stdin(Stdio::piped())
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            .spawn()
-            .unwrap(),
-    );
-    let start = Instant::now();
-    while std::fs::read_link(&link).is_err() {
-        assert!(start.elapsed() < Duration::from_secs(20), "no emulator");
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    let emulator = Emulator::start(&link);
     let out = root.join("run");
     let real = format!("serial:{}", link.display());
     let printed = ok(&[
@@ -417,8 +472,204 @@ fn learning_on_a_robot_over_serial() {
         assert_eq!(line["evaluator"], real.as_str());
         assert!(line["fitness"].as_f64().unwrap().is_finite(), "{line}");
         assert!(line["record"]["x_mm"].as_f64().is_some(), "{line}");
+        // The robot's own report is kept in the record.
+        let end = &line["record"]["robot"]["end"];
+        assert!(end == "completed" || end == "fell", "{line}");
+        assert_eq!(line["fell"], *end == "fell", "{line}");
     }
     ParamFile::read_as(Behaviour::Walk, &out.join("best.toml")).unwrap();
+    std::fs::remove_dir_all(&root).unwrap();
+}
+
+/// `gaitlab learn ARGS` with `answers` on its standard input (what an
+/// operator types); returns its exit status, standard output and error.
+fn learn_typing(args: &[std::ffi::OsString], answers: &str) -> (bool, String, String) {
+    use std::io::Write;
+    let mut child = Command::new(GAITLAB)
+        .arg("learn")
+        .args(args)
+        .env_remove("GAITLAB_PORT")
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // A thread writes, so a full pipe cannot stall the test.
+    let mut stdin = child.stdin.take().unwrap();
+    let answers = answers.to_owned();
+    let writer = std::thread::spawn(move || {
+        let _ = stdin.write_all(answers.as_bytes());
+    });
+    let out = child.wait_with_output().unwrap();
+    writer.join().unwrap();
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// The journal's real lines.
+fn reals(dir: &Path) -> Vec<serde_json::Value> {
+    journal(dir)
+        .into_iter()
+        .filter(|l| l["role"] == "real")
+        .collect()
+}
+
+/// The real-robot loop with a tracker: the (emulated) robot runs each
+/// trial over serial, the command measures it after (knowing the robot's
+/// report), and the journal keeps the command's numbers with the robot's
+/// report beside them; a fall the robot reports is a fall.
+#[cfg(unix)]
+#[test]
+fn a_robot_over_serial_measured_by_a_tracker() {
+    let root = scratch("serial-tracker");
+    let config = write(&root.join("tiny.toml"), TINY);
+    let link = root.join("robot");
+    let emulator = Emulator::start(&link);
+    let out = root.join("run");
+    let real = format!("serial:{}", link.display());
+    let measure = "tracker:test -f \"$GAITLAB_PARAMS\" && test \"$GAITLAB_ROBOT_TICKS\" -gt 0 && \
+                   echo \"robot: $GAITLAB_ROBOT_END\" && echo \"$((GAITLAB_TRIAL * 10)) -5\"";
+    ok(&[
+        "learn".as_ref(),
+        "walk".as_ref(),
+        "--config".as_ref(),
+        config.as_os_str(),
+        "--real".as_ref(),
+        real.as_ref(),
+        "--measure".as_ref(),
+        measure.as_ref(),
+        "--out".as_ref(),
+        out.as_os_str(),
+    ]);
+    drop(emulator);
+    let effective = RunConfig::read(&out.join("config.toml")).unwrap();
+    assert_eq!(effective.measure, measure, "--measure is recorded");
+    let lines = reals(&out);
+    assert_eq!(lines.len(), 4 + 2);
+    for (n, line) in (1..).zip(&lines) {
+        let record = &line["record"];
+        assert_eq!(
+            line["evaluator"],
+            format!("{real} measured by {measure}"),
+            "{line}"
+        );
+        assert_eq!(record["x_mm"].as_f64(), Some(f64::from(n * 10)), "{line}");
+        assert_eq!(record["y_mm"].as_f64(), Some(-5.0), "{line}");
+        let robot = &record["robot"];
+        assert!(robot["ticks"].as_u64().unwrap() > 0, "{line}");
+        // The emulated body has a tracker of its own: kept, not used.
+        assert!(robot["x_mm"].is_f64(), "{line}");
+        let fell = robot["end"] == "fell";
+        assert!(fell || robot["end"] == "completed", "{line}");
+        assert_eq!(line["fell"], fell, "{line}");
+        let expected = if fell { 0.0 } else { f64::from(n * 10 - 5) };
+        assert_eq!(line["fitness"].as_f64(), Some(expected), "{line}");
+        let file = out.join("trials").join(format!("trial-{n:02}.toml"));
+        ParamFile::read_as(Behaviour::Walk, &file).unwrap();
+    }
+    std::fs::remove_dir_all(&root).unwrap();
+}
+
+/// The real-robot loop with an operator: gaitlab uploads and starts each
+/// trial (walking, then kicking, which over serial needs a measure), the
+/// operator presses Enter and types the measurement; the prompt says what
+/// the robot reported. An input that ends mid-run stops it with every
+/// answer given journaled, and the resumed run asks only for the rest.
+#[cfg(unix)]
+#[test]
+fn a_robot_over_serial_measured_by_an_operator() {
+    let root = scratch("serial-operator");
+    let config = write(&root.join("tiny.toml"), TINY);
+    let link = root.join("robot");
+    let emulator = Emulator::start(&link);
+    let real = format!("serial:{}", link.display());
+    let args = |behaviour: &str, dir: &Path| -> Vec<std::ffi::OsString> {
+        vec![
+            behaviour.into(),
+            "--config".into(),
+            config.clone().into(),
+            "--real".into(),
+            real.clone().into(),
+            "--measure".into(),
+            "operator".into(),
+            "--out".into(),
+            dir.into(),
+        ]
+    };
+
+    // Walking: Enter, then `x y` (the first answer wrong once).
+    let walk = root.join("walk");
+    let answers = format!("\n412\n412 -35\n{}", "\n300 10\n".repeat(5));
+    let (success, stdout, stderr) = learn_typing(&args("walk", &walk), &answers);
+    assert!(success, "{stderr}");
+    assert!(stdout.contains("best real fitness F_R"), "{stdout}");
+    assert!(
+        stderr.contains("real trial 1 of 6: parameter set ")
+            && stderr.contains("press Enter to start the trial"),
+        "{stderr}"
+    );
+    assert!(
+        stderr.contains("type the end position"),
+        "asked again: {stderr}"
+    );
+    assert!(
+        stderr.contains("trial 1 ran on the robot: completed ")
+            || stderr.contains("trial 1 ran on the robot: reports a fall at "),
+        "{stderr}"
+    );
+    let lines = reals(&walk);
+    assert_eq!(lines.len(), 6);
+    for (n, line) in (1..).zip(&lines) {
+        let (x, y) = if n == 1 {
+            (412.0, -35.0)
+        } else {
+            (300.0, 10.0)
+        };
+        let record = &line["record"];
+        assert_eq!(
+            (record["x_mm"].as_f64(), record["y_mm"].as_f64()),
+            (Some(x), Some(y))
+        );
+        let fell = record["robot"]["end"] == "fell";
+        assert_eq!(line["fell"], fell, "{line}");
+        let expected = if fell { 0.0 } else { x - y.abs() };
+        assert_eq!(line["fitness"].as_f64(), Some(expected), "{line}");
+        assert_eq!(line["evaluator"], format!("{real} measured by operator"));
+    }
+
+    // Kicking: the goal's time (or `n`); the input ends after 2 trials.
+    let kick = root.join("kick");
+    let (success, _, stderr) = learn_typing(&args("kick", &kick), "\n4.5\n\nn\n\n");
+    assert!(!success, "the input ended: {stderr}");
+    assert!(
+        stderr.contains("the input ended before real trial 3 was measured")
+            && stderr.contains("--resume"),
+        "{stderr}"
+    );
+    let lines = reals(&kick);
+    assert_eq!(lines.len(), 2, "both answers given are journaled");
+    let fell = lines[0]["record"]["robot"]["end"] == "fell";
+    assert_eq!(lines[0]["record"]["goal_at_s"].as_f64(), Some(4.5));
+    let expected = if fell { 0.0 } else { 5500.0 };
+    assert_eq!(lines[0]["fitness"].as_f64(), Some(expected), "{}", lines[0]);
+    assert_eq!(lines[1]["fitness"].as_f64(), Some(0.0));
+    assert!(lines[1]["record"]["goal_at_s"].is_null());
+    let resume: Vec<std::ffi::OsString> = vec!["--resume".into(), kick.clone().into()];
+    let (success, stdout, stderr) = learn_typing(&resume, &"\n6\n".repeat(4));
+    assert!(success, "{stderr}");
+    assert!(stdout.contains("2 real from the journal"), "{stdout}");
+    assert!(stderr.contains("real trial 3 of 6"), "{stderr}");
+    assert!(!stderr.contains("real trial 2 of 6"), "{stderr}");
+    let lines = reals(&kick);
+    assert_eq!(lines.len(), 6);
+    let seeds: HashSet<u64> = lines.iter().map(|l| l["seed"].as_u64().unwrap()).collect();
+    assert_eq!(seeds.len(), 6, "no real trial twice");
+    assert!(lines[2..].iter().all(|l| l["record"]["goal_at_s"] == 6.0));
+    ParamFile::read_as(Behaviour::Kick, &kick.join("best.toml")).unwrap();
+    drop(emulator);
     std::fs::remove_dir_all(&root).unwrap();
 }
 

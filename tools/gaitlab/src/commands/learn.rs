@@ -1,5 +1,6 @@
 //! `gaitlab learn walk|kick [--config FILE] [--real reality:NAME|serial:PORT|operator|tracker:COMMAND]
-//! [--seed N] [--out DIR] [--resume DIR] [--print-config]`: the main job.
+//! [--measure robot|operator|tracker:COMMAND] [--seed N] [--out DIR] [--resume DIR]
+//! [--print-config]`: the main job.
 //! Learns a gait with Table I (simulated generations interleaved with a few
 //! real trials and a correction of the simulated fitness) into a run
 //! folder, and resumes a run that was killed.
@@ -8,7 +9,10 @@
 //! `reality:worn-servos`), a robot over the serial protocol ([`SerialRobot`]
 //! here, where the protocol client is), or an operator at the keyboard
 //! ([`OperatorEvaluator`]). The library does the rest
-//! ([`gaitlab_host::run`]).
+//! ([`gaitlab_host::run`]). The real-robot loop composes them: with
+//! `--real serial:PORT --measure operator|tracker:COMMAND` gaitlab uploads
+//! and starts each trial on the robot, and the operator or the command
+//! measures it ([`gaitlab_host::measure`]).
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -18,13 +22,15 @@ use anyhow::{Context, Result, bail};
 use fuzzy_nostd::Behaviour;
 use gaitlab_host::HostError;
 use gaitlab_host::evaluator::{Candidate, Evaluation, Evaluator, SimEvaluator, TrialRecord};
+use gaitlab_host::evaluator::{RobotEnd, RobotReport};
 use gaitlab_host::interleave::{EvaluationEvent, Observer, Role};
 use gaitlab_host::journal::{Entry, Journal};
-use gaitlab_host::operator::OperatorEvaluator;
+use gaitlab_host::measure::{self, MeasureSpec};
+use gaitlab_host::operator::{Operator, OperatorEvaluator, write_trial_params};
 use gaitlab_host::run::{
     self, ExtraFigure, RealSpec, ResultContext, RunConfig, RunFolder, files, param_file,
 };
-use gaitlab_host::tracker::TrackerEvaluator;
+use gaitlab_host::tracker::{Tracker, TrackerEvaluator, TrackerTrial};
 use gaitlab_render::{Animation, Replay};
 use gaitlab_sim::{Environment, Gait, Settings, Simulator, Trace};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -56,13 +62,23 @@ pub struct Args {
     /// Where the real trials run: reality:NAME (a reality profile standing
     /// in for the robot: worn-servos, slippery-floor, heavy-battery or a
     /// profile file), serial:PORT (a robot, or `gaitlab robot emulate`, over
-    /// the serial link; walking only), operator (you run each trial and
-    /// type what you measured) or tracker:COMMAND (a command of yours runs
-    /// or measures each trial and prints `x y` in mm, or `f`; see `gaitlab
-    /// learn --print-config`). Overrides the config's `real`.
+    /// the serial link, measured as --measure says), operator (you put each
+    /// parameter set on the robot, run the trial and type what you
+    /// measured) or tracker:COMMAND (a command of yours runs or measures
+    /// each trial and prints `x y` in mm, or `f`; see `gaitlab learn
+    /// --print-config`). Overrides the config's `real`.
     /// [default: reality:heavy-battery]
     #[arg(long, value_name = "EVALUATOR")]
     pub real: Option<String>,
+    /// How the trials of --real serial:PORT are measured: robot (the
+    /// robot's own report; it needs a tracker on the robot, as `gaitlab
+    /// robot emulate` has), operator (gaitlab uploads and starts each
+    /// trial, you type the end position or the goal time) or
+    /// tracker:COMMAND (the command measures each trial after the robot ran
+    /// it). Needed to learn kicking over serial. Overrides the config's
+    /// `measure`. [default: robot]
+    #[arg(long, value_name = "HOW")]
+    pub measure: Option<String>,
     /// The run seed (overrides the config's `seed`). [default: 0]
     #[arg(long)]
     pub seed: Option<u64>,
@@ -96,7 +112,8 @@ pub fn run(args: &Args) -> Result<()> {
     match resumed {
         None => {
             let real = requested.real_spec()?;
-            refuse_unsupported(behaviour, &real)?;
+            let measure = requested.measure_spec()?;
+            refuse_unsupported(behaviour, &real, &measure)?;
             let dir = match &args.out {
                 Some(dir) => dir.clone(),
                 None => Path::new("runs").join(format!(
@@ -107,7 +124,8 @@ pub fn run(args: &Args) -> Result<()> {
             };
             // Everything is checked (and a robot reached) before the
             // folder is created.
-            let mut evaluators = Evaluators::build(&requested, behaviour, &real, &dir, 0)?;
+            let mut evaluators =
+                Evaluators::build(&requested, behaviour, (&real, &measure), &dir, 0)?;
             let (folder, mut journal) = RunFolder::create(&dir, &requested)?;
             learn(
                 &folder,
@@ -153,7 +171,8 @@ pub fn run(args: &Args) -> Result<()> {
                 return output::stdout(&text).context("cannot write to standard output");
             }
             let real = session.real_spec()?;
-            refuse_unsupported(behaviour, &real)?;
+            let measure = session.measure_spec()?;
+            refuse_unsupported(behaviour, &real, &measure)?;
             let journal_path = folder.path(files::JOURNAL);
             let (mut journal, entries) = if journal_path.exists() {
                 Journal::resume(&journal_path)?
@@ -162,7 +181,8 @@ pub fn run(args: &Args) -> Result<()> {
                 (Journal::create(&journal_path)?, Vec::new())
             };
             let done = entries.iter().filter(|e| e.role == Role::Real).count();
-            let mut evaluators = Evaluators::build(&session, behaviour, &real, dir, done)?;
+            let mut evaluators =
+                Evaluators::build(&session, behaviour, (&real, &measure), dir, done)?;
             eprintln!(
                 "resuming {}: {} journaled trials ({done} real) are not run again",
                 dir.display(),
@@ -224,15 +244,26 @@ fn requested_config(
         RealSpec::parse(real).map_err(|message| anyhow::anyhow!("--real: {message}"))?;
         config.real = real.clone();
     }
+    if let Some(measure) = &args.measure {
+        MeasureSpec::parse(measure)
+            .map_err(|message| anyhow::anyhow!("--measure (the config's `measure`): {message}"))?;
+        config.measure = measure.clone();
+    }
     Ok(config.for_behaviour(behaviour)?)
 }
 
-fn refuse_unsupported(behaviour: Behaviour, real: &RealSpec) -> Result<()> {
-    if behaviour == Behaviour::Kick && matches!(real, RealSpec::Serial(_)) {
+/// Refuses what the real evaluator cannot measure: a kick over serial from
+/// the robot's own report (it does not report the goal).
+fn refuse_unsupported(behaviour: Behaviour, real: &RealSpec, measure: &MeasureSpec) -> Result<()> {
+    if behaviour == Behaviour::Kick
+        && matches!(real, RealSpec::Serial(_))
+        && *measure == MeasureSpec::Robot
+    {
         bail!(
-            "cannot learn kicking with a robot over serial yet: a kick's fitness needs the \
-             time of the goal, which the robot does not report; use --real operator (you \
-             type the time) or --real reality:NAME"
+            "cannot learn kicking from the robot's own report over serial: a kick's fitness \
+             needs the time of the goal, which the robot does not report; add --measure \
+             operator (gaitlab starts each kick, you type the time) or --measure \
+             tracker:COMMAND, or use --real reality:NAME"
         );
     }
     Ok(())
@@ -257,7 +288,7 @@ impl Evaluators {
     fn build(
         config: &RunConfig,
         behaviour: Behaviour,
-        real: &RealSpec,
+        (real, measure): (&RealSpec, &MeasureSpec),
         dir: &Path,
         done: usize,
     ) -> Result<Evaluators> {
@@ -289,12 +320,37 @@ impl Evaluators {
                         .with_batch_limit(Some(cores)),
                 )
             }
-            RealSpec::Serial(port) => Box::new(SerialRobot::open(
-                port,
-                behaviour,
-                config.slot,
-                bar.clone(),
-            )?),
+            RealSpec::Serial(port) => {
+                let measurer = match measure {
+                    MeasureSpec::Robot => Measurer::Robot,
+                    MeasureSpec::Operator => {
+                        if !std::io::stdin().is_terminal() {
+                            eprintln!(
+                                "note: --measure operator reads the measurements from standard \
+                                 input"
+                            );
+                        }
+                        Measurer::Operator(Operator::new(
+                            std::io::stdin().lock(),
+                            std::io::stderr(),
+                        ))
+                    }
+                    MeasureSpec::Tracker(command) => Measurer::Tracker(Tracker::new(command)),
+                };
+                let trials = Trials {
+                    dir: dir.join("trials"),
+                    done,
+                    total: real_total,
+                };
+                Box::new(SerialRobot::open(
+                    port,
+                    behaviour,
+                    config.slot,
+                    bar.clone(),
+                    measurer,
+                    trials,
+                )?)
+            }
             RealSpec::Operator => {
                 if !std::io::stdin().is_terminal() {
                     eprintln!("note: --real operator reads the measurements from standard input");
@@ -594,12 +650,38 @@ impl<E: Evaluator> Evaluator for Suspended<E> {
     }
 }
 
+/// How [`SerialRobot`] measures its trials (the `measure` key).
+enum Measurer {
+    /// The robot's own report: its tracker's end position.
+    Robot,
+    /// A person at the keyboard types each measurement.
+    Operator(Operator<std::io::StdinLock<'static>, std::io::Stderr>),
+    /// A command measures each trial after the robot ran it.
+    Tracker(Tracker),
+}
+
+/// Where [`SerialRobot`] writes each trial's parameter file (for the
+/// operator and the tracker) and how it numbers them.
+struct Trials {
+    /// `trials/` in the run folder.
+    dir: PathBuf,
+    /// Real trials already journaled (the next is `done + 1`).
+    done: usize,
+    /// Real trials in the run.
+    total: usize,
+}
+
 /// A robot over the serial protocol as a real evaluator: each candidate is
 /// uploaded into one motion-table slot and run there for a trial's length
-/// (20 s of walking); its fitness is `x_e - |y_e|` in mm from the tracker's
-/// end position (0 after a fall). One trial at a time, each journaled
-/// before the next starts. If this process dies during a trial, the
-/// robot's watchdog stops it, and `--resume` runs that trial again.
+/// (20 s of walking, 10 s of kicking). Measured by the robot itself, its
+/// fitness is `x_e - |y_e|` in mm from the robot's tracker (0 after a fall);
+/// measured by an operator or a tracker command (`measure`), it is their
+/// measurement's, with the robot's report kept beside it in the record and
+/// a fall reported by either side a fall ([`measure::combine`]). One trial
+/// at a time, each journaled as soon as it is measured, before the next
+/// starts. If this process dies during a trial or before its measurement
+/// is given, nothing of it is recorded (the robot's watchdog stops a
+/// running trial), and `--resume` runs that trial again.
 pub struct SerialRobot {
     port: String,
     client: Client<Box<dyn SerialPort>>,
@@ -607,12 +689,21 @@ pub struct SerialRobot {
     slot: u8,
     wire_seconds: f32,
     bar: ProgressBar,
+    measurer: Measurer,
+    trials: Trials,
 }
 
 impl SerialRobot {
     /// Opens `port` (115200 baud), checks the handshake (protocol version
     /// and schemas) and that `slot` exists, and stops any running trial.
-    pub fn open(port: &str, behaviour: Behaviour, slot: u8, bar: ProgressBar) -> Result<Self> {
+    fn open(
+        port: &str,
+        behaviour: Behaviour,
+        slot: u8,
+        bar: ProgressBar,
+        measurer: Measurer,
+        trials: Trials,
+    ) -> Result<Self> {
         let mut client = onboard_protocol::host::open(port, 115_200)
             .with_context(|| format!("the real evaluator `serial:{port}`"))?;
         let info = client
@@ -638,6 +729,8 @@ impl SerialRobot {
             slot,
             wire_seconds,
             bar,
+            measurer,
+            trials,
         })
     }
 
@@ -649,22 +742,48 @@ impl SerialRobot {
     }
 
     fn one(&mut self, candidate: &Candidate<'_>) -> Result<Evaluation, HostError> {
+        let number = self.trials.done + 1;
         let params = param_file(self.behaviour, candidate.x)?;
+        // The operator and the tracker get the trial's parameter file, as
+        // with --real operator and --real tracker:COMMAND.
+        let path = match self.measurer {
+            Measurer::Robot => None,
+            Measurer::Operator(_) | Measurer::Tracker(_) => Some(write_trial_params(
+                self.behaviour,
+                &self.trials.dir,
+                number,
+                candidate.x,
+            )?),
+        };
         self.client
             .upload(self.slot, self.behaviour, params.values())
             .map_err(|e| self.failed(format!("upload into slot {}: {e}", self.slot)))?;
+        if let Measurer::Operator(operator) = &mut self.measurer {
+            let text = format!(
+                "\nreal trial {number} of {}: parameter set {} is on the robot ({}, slot {})\n  \
+                 place the robot on the start mark facing +x and press Enter to start the \
+                 trial (if the input ends before you have measured it, nothing of this trial \
+                 is recorded and --resume runs it again)\n> ",
+                self.trials.total,
+                path.as_deref().unwrap_or(Path::new("?")).display(),
+                self.port,
+                self.slot
+            );
+            self.bar.suspend(|| {
+                operator.say(&text)?;
+                operator.read_line(number).map(drop)
+            })?;
+        }
         let bar = self.bar.clone();
         let report: TrialReport = self
             .client
             .run(self.slot, self.wire_seconds, |t| {
                 bar.set_message(format!("robot: tick {}", t.tick));
             })
-            .map_err(|e| HostError::Evaluator {
-                evaluator: format!("serial:{}", self.port),
-                message: format!("trial from slot {}: {e}", self.slot),
-            })?;
-        match report.end {
-            TrialEnd::Completed | TrialEnd::Fell => {}
+            .map_err(|e| self.failed(format!("trial from slot {}: {e}", self.slot)))?;
+        let end = match report.end {
+            TrialEnd::Completed => RobotEnd::Completed,
+            TrialEnd::Fell => RobotEnd::Fell,
             TrialEnd::Stopped | TrialEnd::Watchdog => {
                 return Err(self.failed(format!(
                     "trial {} was stopped before its end ({:?}); the run can be resumed with \
@@ -672,31 +791,92 @@ impl SerialRobot {
                     report.trial, report.end
                 )));
             }
-        }
-        let fell = report.fallen();
-        let Some(fitness) = robot_fitness(self.behaviour, fell, report.end_position) else {
-            return Err(self.failed(
-                "the robot reported no end position (it has no tracker): measure the \
-                 trials yourself with --real operator"
-                    .to_owned(),
-            ));
         };
-        let [x, y] = report
-            .end_position
-            .map(|p| p.map(|v| f64::from(v) * 1000.0))
-            .unwrap_or_default();
         let seconds = (f64::from(report.ticks) * f64::from(self.period_us()) * 1e-6) as f32;
-        Ok(Evaluation {
-            fitness,
-            fell,
-            record: TrialRecord {
-                x_mm: Some(x),
-                y_mm: Some(y),
-                fell_at_s: fell.then_some(seconds),
-                duration_s: Some(seconds),
-                ..TrialRecord::default()
-            },
-        })
+        let own = report
+            .end_position
+            .map(|p| p.map(|v| f64::from(v) * 1000.0));
+        let robot = RobotReport {
+            end,
+            ticks: report.ticks,
+            seconds,
+            x_mm: own.map(|[x, _]| x),
+            y_mm: own.map(|[_, y]| y),
+        };
+        let trial_seconds = Settings::default().trial_seconds(self.behaviour);
+        let behaviour = self.behaviour;
+        let evaluation = match &mut self.measurer {
+            Measurer::Robot => {
+                let fell = robot.fell();
+                let Some(fitness) = robot_fitness(behaviour, fell, report.end_position) else {
+                    return Err(self.failed(
+                        "the robot reported no end position (it has no tracker): measure the \
+                         trials with --measure operator (gaitlab still runs each trial, you \
+                         type the result) or --measure tracker:COMMAND"
+                            .to_owned(),
+                    ));
+                };
+                let [x, y] = own.unwrap_or_default();
+                Evaluation {
+                    fitness,
+                    fell,
+                    record: TrialRecord {
+                        x_mm: Some(x),
+                        y_mm: Some(y),
+                        fell_at_s: fell.then_some(seconds),
+                        duration_s: Some(seconds),
+                        robot: Some(robot),
+                        ..TrialRecord::default()
+                    },
+                }
+            }
+            Measurer::Operator(operator) => self.bar.suspend(|| {
+                operator.say(&format!(
+                    "  trial {number} ran on the robot: {}\n",
+                    robot.describe()
+                ))?;
+                let answer = operator.measure(behaviour, number, trial_seconds)?;
+                let evaluation = measure::combine(behaviour, answer, robot, trial_seconds);
+                let rule = if robot.fell() {
+                    " (the robot reported a fall: the trial counts as fallen; what you typed \
+                     is kept beside it)"
+                } else {
+                    ""
+                };
+                operator.say(&format!(
+                    "  recorded: fitness {:.1}{rule}\n",
+                    evaluation.fitness
+                ))?;
+                Ok::<_, HostError>(evaluation)
+            })?,
+            Measurer::Tracker(tracker) => {
+                let env = [
+                    (
+                        "GAITLAB_ROBOT_END",
+                        match end {
+                            RobotEnd::Completed => "completed",
+                            RobotEnd::Fell => "fell",
+                        }
+                        .to_owned(),
+                    ),
+                    ("GAITLAB_ROBOT_TICKS", report.ticks.to_string()),
+                    ("GAITLAB_ROBOT_SECONDS", seconds.to_string()),
+                ];
+                let params = path.as_deref().unwrap_or(Path::new(""));
+                let trial = TrackerTrial {
+                    behaviour,
+                    number,
+                    params,
+                    seed: candidate.seed,
+                    seconds: trial_seconds,
+                    env: &env,
+                };
+                let answer = self.bar.suspend(|| tracker.measure(&trial))?;
+                measure::combine(behaviour, answer, robot, trial_seconds)
+            }
+        };
+        self.trials.done = number;
+        Ok(evaluation)
     }
 
     /// The robot's control period (from the handshake).
@@ -707,7 +887,13 @@ impl SerialRobot {
 
 impl Evaluator for SerialRobot {
     fn label(&self) -> String {
-        format!("serial:{}", self.port)
+        match &self.measurer {
+            Measurer::Robot => format!("serial:{}", self.port),
+            Measurer::Operator(_) => format!("serial:{} measured by operator", self.port),
+            Measurer::Tracker(tracker) => {
+                format!("serial:{} measured by {}", self.port, tracker.label())
+            }
+        }
     }
 
     fn evaluate(&mut self, batch: &[Candidate<'_>]) -> Result<Vec<Evaluation>, HostError> {
