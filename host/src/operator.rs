@@ -175,7 +175,9 @@ impl<R: BufRead, W: Write> Operator<R, W> {
             .map_err(|e| Self::failed(format!("cannot write the prompt: {e}")))
     }
 
-    /// Reads one line (an answer, or Enter) for real trial `number`.
+    /// Reads one line (an answer, or Enter) for real trial `number`. The
+    /// end of the input, or `q` (quit), is an error: the run stops, and the
+    /// trial, not recorded, runs again on `--resume`.
     pub fn read_line(&mut self, number: usize) -> Result<String, HostError> {
         let mut line = String::new();
         let n = self
@@ -185,6 +187,12 @@ impl<R: BufRead, W: Write> Operator<R, W> {
         if n == 0 {
             return Err(Self::failed(format!(
                 "the input ended before real trial {number} was measured: nothing of it is \
+                 recorded, and resuming the run (--resume) runs that trial again"
+            )));
+        }
+        if matches!(line.trim().to_ascii_lowercase().as_str(), "q" | "quit") {
+            return Err(Self::failed(format!(
+                "you quit before real trial {number} was measured: nothing of it is \
                  recorded, and resuming the run (--resume) runs that trial again"
             )));
         }
@@ -260,8 +268,9 @@ impl<R: BufRead, W: Write> OperatorEvaluator<R, W> {
         self.operator.say(&format!(
             "\nreal trial {number} of {}: parameter set {}\n  put it on the robot (gaitlab \
              robot --port PORT upload --slot 0 {}), place the robot on the start mark \
-             facing +x, and press Enter; then run the trial (if the input ends before you \
-             answer, nothing of this trial is recorded and --resume asks for it again)\n> ",
+             facing +x, and press Enter; then run the trial (`q` or the end of the input \
+             stops the run: nothing of this trial is recorded, and --resume asks for it \
+             again)\n> ",
             self.total,
             path.display(),
             path.display()
@@ -313,6 +322,18 @@ mod tests {
     }
 
     #[test]
+    fn q_quits_and_says_how_to_go_on() {
+        let mut operator = Operator::new(b"\n412\n Q \n".as_slice(), Vec::new());
+        // Two wrong answers are asked again; `Q` quits.
+        let error = operator.measure(Behaviour::Walk, 4, 20.0).unwrap_err();
+        let error = error.to_string();
+        assert!(
+            error.contains("you quit before real trial 4") && error.contains("--resume"),
+            "{error}"
+        );
+    }
+
+    #[test]
     fn the_operator_is_asked_again_until_the_answer_is_valid() {
         let dir = std::env::temp_dir().join(format!("gaitlab-operator-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
@@ -328,6 +349,10 @@ mod tests {
         assert!(got[1].fell && got[1].fitness == 0.0);
         let error = operator.evaluate(&batch[..1]).unwrap_err().to_string();
         assert!(error.contains("input ended"), "{error}");
+        assert!(
+            error.contains("real trial 3") && error.contains("--resume"),
+            "{error}"
+        );
         drop(operator);
         let prompts = String::from_utf8(output).unwrap();
         assert!(prompts.contains("real trial 1 of 2"), "{prompts}");

@@ -657,6 +657,18 @@ fn a_robot_over_serial_measured_by_an_operator() {
     assert_eq!(lines[0]["fitness"].as_f64(), Some(expected), "{}", lines[0]);
     assert_eq!(lines[1]["fitness"].as_f64(), Some(0.0));
     assert!(lines[1]["record"]["goal_at_s"].is_null());
+    // Another port may be given on resume, another measure not.
+    let elsewhere = format!("serial:{}", root.join("other-port").display());
+    let error = fails(&[
+        "learn".as_ref(),
+        "--resume".as_ref(),
+        kick.as_os_str(),
+        "--real".as_ref(),
+        elsewhere.as_ref(),
+        "--measure".as_ref(),
+        "tracker:echo 5".as_ref(),
+    ]);
+    assert!(error.contains("`measure`"), "{error}");
     let resume: Vec<std::ffi::OsString> = vec!["--resume".into(), kick.clone().into()];
     let (success, stdout, stderr) = learn_typing(&resume, &"\n6\n".repeat(4));
     assert!(success, "{stderr}");

@@ -141,26 +141,33 @@ pub fn run(args: &Args) -> Result<()> {
             let dir = folder.dir();
             recorded.check_identity(behaviour)?;
             let mut session = recorded.clone();
-            if let Some((key, was, now)) = recorded.mismatch(&requested) {
-                let port_only = key == "real"
+            let refused = |(key, recorded, requested): (&'static str, String, String)| {
+                HostError::RunMismatch {
+                    key,
+                    recorded,
+                    requested,
+                    hint: format!(
+                        "resume with the options of the run (its {}), or start a new run with \
+                         --out",
+                        files::CONFIG
+                    ),
+                }
+            };
+            if let Some(mismatch) = recorded.mismatch(&requested) {
+                let port_only = mismatch.0 == "real"
                     && matches!(
                         (recorded.real_spec()?, requested.real_spec()?),
                         (RealSpec::Serial(_), RealSpec::Serial(_))
                     );
                 if !port_only {
-                    return Err(HostError::RunMismatch {
-                        key,
-                        recorded: was,
-                        requested: now,
-                        hint: format!(
-                            "resume with the options of the run (its {}), or start a new run \
-                             with --out",
-                            files::CONFIG
-                        ),
-                    }
-                    .into());
+                    return Err(refused(mismatch).into());
                 }
                 session.real = requested.real.clone();
+                // Another port, and nothing else: the keys after `real`
+                // (`measure`, `slot`, ...) must still agree.
+                if let Some(mismatch) = session.mismatch(&requested) {
+                    return Err(refused(mismatch).into());
+                }
             }
             if folder.is_finished() {
                 let text = format!(
@@ -762,8 +769,8 @@ impl SerialRobot {
             let text = format!(
                 "\nreal trial {number} of {}: parameter set {} is on the robot ({}, slot {})\n  \
                  place the robot on the start mark facing +x and press Enter to start the \
-                 trial (if the input ends before you have measured it, nothing of this trial \
-                 is recorded and --resume runs it again)\n> ",
+                 trial (`q` or the end of the input before you have measured it stops the \
+                 run: nothing of this trial is recorded, and --resume runs it again)\n> ",
                 self.trials.total,
                 path.as_deref().unwrap_or(Path::new("?")).display(),
                 self.port,
