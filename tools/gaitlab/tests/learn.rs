@@ -570,6 +570,12 @@ fn a_robot_over_serial_measured_by_a_tracker() {
         let file = out.join("trials").join(format!("trial-{n:02}.toml"));
         ParamFile::read_as(Behaviour::Walk, &file).unwrap();
     }
+    assert!(
+        lines
+            .iter()
+            .any(|l| l["record"]["robot"]["end"] == "completed"),
+        "gaits near the defaults walk: the tracker's numbers are the fitness"
+    );
     std::fs::remove_dir_all(&root).unwrap();
 }
 
@@ -586,7 +592,17 @@ fn a_robot_over_serial_measured_by_an_operator() {
     let link = root.join("robot");
     let emulator = Emulator::start(&link);
     let real = format!("serial:{}", link.display());
+    // Kicks drawn uniformly: most fall, and the robot reports it.
+    let uniform = write(
+        &root.join("uniform.toml"),
+        &format!("{TINY}initialisation = \"uniform\"\n"),
+    );
     let args = |behaviour: &str, dir: &Path| -> Vec<std::ffi::OsString> {
+        let config = if behaviour == "kick" {
+            &uniform
+        } else {
+            &config
+        };
         vec![
             behaviour.into(),
             "--config".into(),
@@ -680,6 +696,26 @@ fn a_robot_over_serial_measured_by_an_operator() {
     let seeds: HashSet<u64> = lines.iter().map(|l| l["seed"].as_u64().unwrap()).collect();
     assert_eq!(seeds.len(), 6, "no real trial twice");
     assert!(lines[2..].iter().all(|l| l["record"]["goal_at_s"] == 6.0));
+    // The fall rule: a fall the robot reports is a fall, the typed goal
+    // time kept beside the robot's report.
+    let typed = [Some(4.5), None, Some(6.0), Some(6.0), Some(6.0), Some(6.0)];
+    let mut falls = 0;
+    for (line, typed) in lines.iter().zip(typed) {
+        let record = &line["record"];
+        assert_eq!(record["goal_at_s"].as_f64(), typed, "kept: {line}");
+        if record["robot"]["end"] == "fell" {
+            falls += 1;
+            assert_eq!(line["fell"], true, "{line}");
+            assert_eq!(line["fitness"].as_f64(), Some(0.0), "{line}");
+            assert_eq!(record["fell_at_s"], record["robot"]["seconds"], "{line}");
+        }
+    }
+    assert!(falls > 0, "a drawn kick falls: {lines:?}");
+    assert!(
+        stderr.contains("ran on the robot: reports a fall at ")
+            && stderr.contains("the trial counts as fallen"),
+        "{stderr}"
+    );
     ParamFile::read_as(Behaviour::Kick, &kick.join("best.toml")).unwrap();
     drop(emulator);
     std::fs::remove_dir_all(&root).unwrap();
