@@ -431,8 +431,8 @@ impl RunConfig {
                 key: "measure",
                 message: format!(
                     "`{measure}` measures the trials of a robot over the serial link, but \
-                     `real` = \"{real}\" measures its own: use it with --real serial:PORT, or \
-                     leave --measure out"
+                     `real` = \"{real}\" measures its own: give `real` = \"serial:PORT\" \
+                     (--real serial:PORT), or leave `measure` (--measure) out"
                 ),
             });
         }

@@ -252,6 +252,8 @@ fn learner_config(behaviour: Behaviour, args: &StandInArgs) -> Result<RunConfig>
     }
     learner.check_identity(behaviour)?;
     learner.validate()?;
+    // `measure` is for a robot over serial, which an experiment refuses.
+    learner.measure_spec()?;
     Ok(learner)
 }
 
@@ -354,6 +356,8 @@ fn robot_experiment(behaviour: Behaviour, args: &RobotArgs) -> Result<()> {
     if let Some(real) = &args.real {
         learner.real = real.clone();
     }
+    // `measure` is for a robot over serial, which an experiment refuses.
+    learner.measure_spec()?;
     let config = RobotConfig {
         behaviour,
         learner,
