@@ -88,6 +88,9 @@ pub struct Afterwards {
     /// The best gait measured within the budget, measured again (mean of
     /// fresh trials; `NaN` when no real trial stood).
     pub best_real_again: f64,
+    /// `X*` re-measured: the mean `F_R` of fresh trials of it, what a user
+    /// who uploads `best.toml` gets.
+    pub returned_again: f64,
 }
 
 /// A JSON `null` (how serde_json writes `NaN`) read back as `NaN`.
@@ -127,6 +130,14 @@ pub struct MethodResult {
     /// The best gait measured, measured again ([`Afterwards::best_real_again`]).
     #[serde(deserialize_with = "nan_or")]
     pub best_real_again: Vec<f64>,
+    /// `X*` re-measured ([`Afterwards::returned_again`]); empty in a
+    /// comparison made before it was.
+    #[serde(
+        default,
+        deserialize_with = "nan_or",
+        skip_serializing_if = "Vec::is_empty"
+    )]
+    pub returned_again: Vec<f64>,
     /// The best `F_R` measured so far after each real trial, in the order
     /// the trials ran.
     #[serde(deserialize_with = "nan_or_curves")]
@@ -153,6 +164,7 @@ impl MethodResult {
             returned_real: Vec::new(),
             returned_sim: Vec::new(),
             best_real_again: Vec::new(),
+            returned_again: Vec::new(),
             real_curves: Vec::new(),
             learner_curves: Vec::new(),
             diverged: 0,
@@ -169,6 +181,7 @@ impl MethodResult {
         self.returned_real.push(after.returned_real);
         self.returned_sim.push(after.returned_sim);
         self.best_real_again.push(after.best_real_again);
+        self.returned_again.push(after.returned_again);
         self.real_curves.push(real_curve(outcome));
         self.learner_curves
             .push(outcome.history.iter().map(|r| r.best.fitness).collect());
@@ -237,28 +250,56 @@ pub fn table(methods: &[MethodResult], unit: &str) -> String {
     let find = |method| methods.iter().find(|m| m.method == method);
     let sim_only = find(Method::SimOnly).map(|m| mean_sd(&m.best_real).0);
     let real_only = find(Method::RealOnly);
+    // A comparison made before X* was re-measured has no such columns.
+    let remeasured = methods.iter().any(|m| !m.returned_again.is_empty());
     let unit = if unit.is_empty() {
         String::new()
     } else {
         format!(" [{unit}]")
     };
-    let mut out = format!(
-        "| method | real trials | sim trials | best F_R measured{unit} | best again{unit} | \
-         F_R(X*){unit} | F_S(X*){unit} | gap F_S - F_R at X*{unit} | vs sim-only | \
-         vs real-only | seeds >= real-only | diverged |\n\
-         |---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n"
-    );
     let cell = |values: &[f64]| {
+        if values.is_empty() {
+            return "-".to_owned();
+        }
         let (mean, sd) = mean_sd(values);
         format!("{mean:.2} ± {sd:.2}")
     };
+    // A ratio to a baseline that did not walk forwards means nothing.
+    let ratio = |value: f64, base: Option<f64>| match base {
+        Some(base) if base > 1e-12 && value.is_finite() => format!("{:.2}x", value / base),
+        _ => "-".to_owned(),
+    };
+    let mut header: Vec<String> = [
+        "method",
+        "real trials",
+        "sim trials",
+        &format!("best F_R measured{unit}"),
+        &format!("best again{unit}"),
+        &format!("F_R(X*){unit}"),
+    ]
+    .map(str::to_owned)
+    .to_vec();
+    if remeasured {
+        header.push(format!("X* re-measured{unit}"));
+    }
+    header.extend(
+        [
+            &format!("F_S(X*){unit}"),
+            &format!("gap F_S - F_R at X*{unit}"),
+            "vs sim-only",
+            "vs real-only",
+        ]
+        .map(str::to_owned),
+    );
+    if remeasured {
+        header.push("X* re-measured vs real-only".to_owned());
+    }
+    header.extend(["seeds >= real-only", "diverged"].map(str::to_owned));
+    let mut out = format!("| {} |\n|---|", header.join(" | "));
+    out.push_str(&"---:|".repeat(header.len() - 1));
+    out.push('\n');
     for m in methods {
         let best = mean_sd(&m.best_real).0;
-        let ratio = |base: Option<f64>| match base {
-            // A ratio to a baseline that did not walk forwards means nothing.
-            Some(base) if base > 1e-12 => format!("{:.2}x", best / base),
-            _ => "-".to_owned(),
-        };
         let wins = real_only.map_or("-".to_owned(), |ro| {
             let n = m
                 .best_real
@@ -274,21 +315,32 @@ pub fn table(methods: &[MethodResult], unit: &str) -> String {
             .zip(&m.returned_real)
             .map(|(s, r)| s - r)
             .collect();
-        let _ = writeln!(
-            out,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {wins} | {} |",
+        let mut row = vec![
             m.method.name(),
-            m.real_trials,
-            m.sim_trials,
+            m.real_trials.to_string(),
+            m.sim_trials.to_string(),
             cell(&m.best_real),
             cell(&m.best_real_again),
             cell(&m.returned_real),
+        ];
+        if remeasured {
+            row.push(cell(&m.returned_again));
+        }
+        row.extend([
             cell(&m.returned_sim),
             cell(&gap),
-            ratio(sim_only),
-            ratio(real_only.map(|m| mean_sd(&m.best_real).0)),
-            m.diverged,
-        );
+            ratio(best, sim_only),
+            ratio(best, real_only.map(|m| mean_sd(&m.best_real).0)),
+        ]);
+        if remeasured {
+            let again = mean_sd(&m.returned_again).0;
+            row.push(ratio(
+                again,
+                real_only.map(|m| mean_sd(&m.returned_again).0),
+            ));
+        }
+        row.extend([wins, m.diverged.to_string()]);
+        let _ = writeln!(out, "| {} |", row.join(" | "));
     }
     out
 }
@@ -381,10 +433,11 @@ mod tests {
         for seed in 0..2 {
             let mut out = outcome(&[&[100.0]]);
             out.best_real.as_mut().unwrap().fitness = 400.0;
-            let after = |returned_real, returned_sim| Afterwards {
+            let after = |returned_real: f64, returned_sim| Afterwards {
                 returned_real,
                 returned_sim,
                 best_real_again: 90.0,
+                returned_again: returned_real - 30.0,
             };
             interleaved.push(seed, &out, after(380.0, 420.0));
             out.best_real.as_mut().unwrap().fitness = 100.0;
@@ -402,6 +455,9 @@ mod tests {
                 .to_owned()
         };
         assert!(row("interleaved").contains("| 4.00x |"), "{text}");
+        // X* re-measured: 350 against real-only's 70.
+        assert!(row("interleaved").contains("| 350.00 ± 0.00 |"), "{text}");
+        assert!(row("interleaved").contains("| 5.00x |"), "{text}");
         assert!(row("interleaved").contains("| 2/2 |"), "{text}");
         assert!(row("sim-only").contains("| 450.00 ± 0.00 |"), "{text}");
         assert!(text.contains("best F_R measured [mm]"), "{text}");

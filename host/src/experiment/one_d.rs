@@ -229,6 +229,7 @@ pub fn compare(config: &OneDConfig) -> Result<Comparison, HostError> {
                 returned_real: f_real(x),
                 returned_sim: f_sim(x),
                 best_real_again: best,
+                returned_again: f_real(x),
             };
             r.push(seed, &out, after);
         }

@@ -192,8 +192,9 @@ fn measure(
     Ok(got.iter().map(|e| e.fitness).collect())
 }
 
-/// What a finished run's gaits measure: its `X*` once each way, its best
-/// measured gait [`REPEATS`] more times for real.
+/// What a finished run's gaits measure: its `X*` once each way and
+/// [`REPEATS`] more times for real, its best measured gait [`REPEATS`] more
+/// times for real.
 fn afterwards(
     sim: &mut dyn Evaluator,
     real: &mut dyn Evaluator,
@@ -211,10 +212,12 @@ fn afterwards(
         }
         None => f64::NAN,
     };
+    let again = measure(real, Role::Real, run, x, (1 + REPEATS, REPEATS), observer)?;
     Ok(Afterwards {
         returned_real,
         returned_sim,
         best_real_again,
+        returned_again: super::mean_sd(&again).0,
     })
 }
 
@@ -296,13 +299,17 @@ impl RobotComparison {
                     || m.method == Method::RealOnly
             })
             .map(|m| {
-                let (mean, _) = super::mean_sd(&m.best_real_again);
-                format!("{} {mean:.1} {unit}", m.method.name())
+                let (best, _) = super::mean_sd(&m.best_real_again);
+                let (returned, _) = super::mean_sd(&m.returned_again);
+                format!(
+                    "{} {returned:.1} {unit} (its best measured gait: {best:.1} {unit})",
+                    m.method.name()
+                )
             })
             .collect();
         format!(
-            "F_S on {}, F_R on {}; {seeds} seeds of {} real and {} simulated trials; the best \
-             gait measured again ({REPEATS} trials): {}",
+            "F_S on {}, F_R on {}; {seeds} seeds of {} real and {} simulated trials; X* \
+             re-measured ({REPEATS} fresh trials): {}",
             self.simulation,
             self.real,
             budget.0,
