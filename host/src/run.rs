@@ -1236,12 +1236,19 @@ fn summary(
         Some(sd) => format!("noise sd {sd:.1} {unit} smoothed by the correction"),
         None => "every trial taken as exact".to_owned(),
     };
+    let picks = if c.distinct_radius > 0.0 {
+        format!(
+            "new picks at least {} apart in the unit cube",
+            c.distinct_radius
+        )
+    } else {
+        "the best by corrected fitness, as Table I".to_owned()
+    };
     let _ = writeln!(
         s,
-        "\nThe real trials measured {} distinct gaits (new picks at least {} apart in the unit \
-         cube, {} repeats per round after the first); {} measured more than once; {}.",
+        "\nThe real trials measured {} distinct gaits ({picks}; {} repeats per round after the \
+         first); {} measured more than once; {}.",
         measured.points.len(),
-        c.distinct_radius,
         c.repeats(),
         twice,
         noise
