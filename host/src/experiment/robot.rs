@@ -105,7 +105,9 @@ impl RobotConfig {
         let runs = models + 2;
         Ok((
             (models + 1) * sim_run + runs,
-            (models + 1) * c.real_budget() + 1 + runs * (1 + REPEATS as usize),
+            // Each run's X* once and REPEATS times, its best measured gait
+            // REPEATS times.
+            (models + 1) * c.real_budget() + 1 + runs * (1 + 2 * REPEATS as usize),
         ))
     }
 }
@@ -549,16 +551,30 @@ mod tests {
 
     #[test]
     fn every_method_runs_every_seed_within_the_budget() {
+        /// Counts the trials of each role it is shown.
+        #[derive(Default)]
+        struct Spent(usize, usize);
+        impl Observer for Spent {
+            fn evaluated(&mut self, events: &[EvaluationEvent<'_>]) -> Result<(), HostError> {
+                for e in events {
+                    match e.role {
+                        Role::Simulated => self.0 += 1,
+                        Role::Real => self.1 += 1,
+                    }
+                }
+                Ok(())
+            }
+        }
         let (config, mut sim, mut real) = small();
-        let comparison = compare(&config, &mut sim, &mut real, &mut NoObserver).unwrap();
+        let mut spent = Spent::default();
+        let comparison = compare(&config, &mut sim, &mut real, &mut spent).unwrap();
         assert_eq!(comparison.methods.len(), 3);
         let (sim_trials, real_trials) = config.trials_per_seed().unwrap();
-        let spent: (usize, usize) = comparison
-            .methods
-            .iter()
-            .map(|m| (m.sim_trials + 1, m.real_trials + 1 + REPEATS as usize))
-            .fold((0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
-        assert_eq!(spent, (sim_trials, real_trials));
+        let seeds = config.seeds as usize;
+        assert_eq!(
+            (spent.0, spent.1),
+            (seeds * sim_trials, seeds * real_trials)
+        );
         for m in &comparison.methods {
             assert_eq!(m.seeds, vec![0, 1]);
             assert!(m.best_real.iter().all(|v| v.is_finite()), "{m:?}");
