@@ -59,6 +59,82 @@ pub struct RobotConfig {
     pub first_seed: u64,
     /// Number of seeds.
     pub seeds: u64,
+    /// The ceiling of the same robot (`gaitlab experiment ceiling`), shown
+    /// as a reference row.
+    pub ceiling: Option<CeilingReference>,
+}
+
+/// The ceiling that `gaitlab experiment ceiling` found on the same robot:
+/// what a long optimisation directly on it reaches, re-measured on fresh
+/// trials, the figure every learner is compared with.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CeilingReference {
+    /// The `ceiling.json` it was read from.
+    pub source: String,
+    /// The optimiser that searched (`cmaes`, `ga`).
+    pub optimiser: String,
+    /// The trials its search spent.
+    pub search_trials: usize,
+    /// The chosen gait's fresh trials.
+    pub fresh: Vec<f64>,
+    /// How many of them fell.
+    pub falls: usize,
+}
+
+impl CeilingReference {
+    /// Reads the `ceiling.json` of `gaitlab experiment ceiling`; refuses one
+    /// made on another robot than `real` or for another behaviour.
+    pub fn read(path: &Path, behaviour: Behaviour, real: &str) -> Result<Self, HostError> {
+        #[derive(Deserialize)]
+        struct File {
+            real: String,
+            optimiser: String,
+            search_trials: usize,
+            chosen: Vec<f64>,
+            result: Fresh,
+        }
+        #[derive(Deserialize)]
+        struct Fresh {
+            real: Vec<f64>,
+            falls: usize,
+        }
+        let refuse = |message: String| HostError::ConfigFile {
+            file: path.display().to_string(),
+            line: None,
+            message,
+        };
+        let text = std::fs::read_to_string(path).map_err(|source| HostError::Io {
+            action: "read the ceiling",
+            path: path.to_owned(),
+            source,
+        })?;
+        let file: File = serde_json::from_str(&text).map_err(|e| {
+            refuse(format!(
+                "is not the ceiling.json of `gaitlab experiment ceiling`: {e}"
+            ))
+        })?;
+        if file.real != real {
+            return Err(refuse(format!(
+                "is the ceiling of `{}`, not of this experiment's robot `{real}`",
+                file.real
+            )));
+        }
+        let dims = behaviour.schema().len();
+        if file.chosen.len() != dims || file.result.real.is_empty() {
+            return Err(refuse(format!(
+                "is not a ceiling of {} ({dims} parameters): its gait has {}",
+                behaviour.name(),
+                file.chosen.len()
+            )));
+        }
+        Ok(CeilingReference {
+            source: path.display().to_string(),
+            optimiser: file.optimiser,
+            search_trials: file.search_trials,
+            fresh: file.result.real,
+            falls: file.result.falls,
+        })
+    }
 }
 
 impl RobotConfig {
@@ -71,6 +147,7 @@ impl RobotConfig {
             models: ModelKind::ALL.to_vec(),
             first_seed: 0,
             seeds: 10,
+            ceiling: None,
         }
     }
 
@@ -106,8 +183,11 @@ impl RobotConfig {
         Ok((
             (models + 1) * sim_run + runs,
             // Each run's X* once and REPEATS times, its best measured gait
-            // REPEATS times.
-            (models + 1) * c.real_budget() + 1 + runs * (1 + 2 * REPEATS as usize),
+            // REPEATS times; the default gait REPEATS times.
+            (models + 1) * c.real_budget()
+                + 1
+                + runs * (1 + 2 * REPEATS as usize)
+                + REPEATS as usize,
         ))
     }
 }
@@ -126,12 +206,64 @@ pub struct RobotComparison {
     /// One entry per method: the interleaved models, then real-only, then
     /// sim-only.
     pub methods: Vec<MethodResult>,
+    /// The default gait on [`REPEATS`] fresh real trials per seed (their
+    /// mean, one per seed); empty in a comparison made before it was.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub default_again: Vec<f64>,
+    /// The robot's ceiling, when the experiment was given one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ceiling: Option<CeilingReference>,
 }
 
 impl RobotComparison {
-    /// The paper's table ([`comparison::table`]), fitness in mm per trial.
+    /// The paper's table ([`comparison::table`]), fitness in mm per trial,
+    /// and, when the comparison has them, the references every learner is
+    /// judged against: the default gait and the ceiling, re-measured, and
+    /// the best interleaved model's re-measured `X*` as a share of each.
     pub fn table(&self) -> String {
-        comparison::table(&self.methods, self.unit())
+        let mut table = comparison::table(&self.methods, self.unit());
+        if self.default_again.is_empty() && self.ceiling.is_none() {
+            return table;
+        }
+        let unit = self.unit();
+        let again = |m: &MethodResult| super::mean_sd(&m.returned_again).0;
+        let best = self
+            .methods
+            .iter()
+            .filter(|m| matches!(m.method, Method::Interleaved(_)) && !m.returned_again.is_empty())
+            .max_by(|a, b| again(a).total_cmp(&again(b)));
+        let _ = writeln!(
+            table,
+            "\n| reference | real trials | re-measured [{unit}] | {} re-measured X* / it |\n\
+             |---|---:|---:|---:|",
+            best.map_or("the best interleaved".to_owned(), |m| m.method.name())
+        );
+        let share = |reference: f64| match best {
+            Some(m) if reference > 1e-12 => format!("{:.2}", again(m) / reference),
+            _ => "-".to_owned(),
+        };
+        if !self.default_again.is_empty() {
+            let (mean, sd) = super::mean_sd(&self.default_again);
+            let _ = writeln!(
+                table,
+                "| default gait | {REPEATS} per seed | {mean:.2} ± {sd:.2} (seed means) | {} |",
+                share(mean)
+            );
+        }
+        if let Some(c) = &self.ceiling {
+            let (mean, sd) = super::mean_sd(&c.fresh);
+            let _ = writeln!(
+                table,
+                "| ceiling ({} on the robot, `{}`) | {} + {} fresh | {mean:.2} ± {sd:.2}, {} fell | {} |",
+                c.optimiser,
+                c.source,
+                c.search_trials,
+                c.fresh.len(),
+                c.falls,
+                share(mean)
+            );
+        }
+        table
     }
 
     fn unit(&self) -> &'static str {
@@ -235,7 +367,19 @@ pub fn compare(
     let space = SearchSpace::from_schema(&config.behaviour.schema());
     let methods = Method::all(&config.models);
     let mut results: Vec<MethodResult> = methods.iter().map(|&m| MethodResult::new(m)).collect();
+    let mut default_again = Vec::new();
     for seed in config.first_seed..config.first_seed + config.seeds {
+        // Seed words past those of `afterwards`.
+        let first = 1 + 2 * REPEATS;
+        let default = measure(
+            real,
+            Role::Real,
+            seed,
+            &space.default_unit(),
+            (first, REPEATS),
+            observer,
+        )?;
+        default_again.push(super::mean_sd(&default).0);
         let learner = RunConfig {
             seed,
             ..config.learner.clone()
@@ -253,6 +397,8 @@ pub fn compare(
         real: real.label(),
         learner: config.learner.to_toml(),
         methods: results,
+        default_again,
+        ceiling: config.ceiling.clone(),
     })
 }
 
@@ -587,6 +733,13 @@ mod tests {
         let table = comparison.table();
         assert!(table.contains("interleaved (interpolating)"), "{table}");
         assert!(table.contains("[mm]"), "{table}");
+        // The default gait, re-measured, as the reference the share is of.
+        assert_eq!(comparison.default_again.len(), 2);
+        let default = table.lines().find(|l| l.starts_with("| default gait |"));
+        assert!(
+            default.is_some_and(|l| l.contains(" per seed |")),
+            "{table}"
+        );
     }
 
     #[test]
@@ -672,5 +825,52 @@ mod tests {
         let error = replot(&dir, "x").unwrap_err().to_string();
         assert!(error.contains("comparison.json"), "{error}");
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_ceiling_is_read_for_its_own_robot_and_behaviour_only() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../docs/experiments/ceiling-walk-worn-servos/ceiling.json");
+        let ceiling =
+            CeilingReference::read(&path, Behaviour::Walk, "reality:worn-servos").unwrap();
+        assert_eq!(ceiling.fresh.len(), 20);
+        assert_eq!(ceiling.search_trials, 2000);
+        for (behaviour, real, says) in [
+            (
+                Behaviour::Walk,
+                "reality:heavy-battery",
+                "`reality:worn-servos`",
+            ),
+            (
+                Behaviour::Kick,
+                "reality:worn-servos",
+                "not a ceiling of kick",
+            ),
+        ] {
+            let error = CeilingReference::read(&path, behaviour, real)
+                .unwrap_err()
+                .to_string();
+            assert!(error.contains(says), "{error}");
+        }
+        let table = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../docs/experiments/ceiling-walk-worn-servos/table.md");
+        let error = CeilingReference::read(&table, Behaviour::Walk, "reality:worn-servos")
+            .unwrap_err()
+            .to_string();
+        assert!(error.contains("is not the ceiling.json"), "{error}");
+
+        // In a comparison's table: the share of it the best interleaved
+        // model's re-measured X* reaches.
+        let (config, mut sim, mut real) = small();
+        let mut comparison = compare(&config, &mut sim, &mut real, &mut NoObserver).unwrap();
+        comparison.ceiling = Some(ceiling);
+        let table = comparison.table();
+        let row = table
+            .lines()
+            .find(|l| l.starts_with("| ceiling (cmaes on the robot"));
+        assert!(
+            row.is_some_and(|l| l.contains("| 2000 + 20 fresh |")),
+            "{table}"
+        );
     }
 }

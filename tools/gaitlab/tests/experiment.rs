@@ -93,3 +93,38 @@ fn the_stand_in_experiments_refuse_a_real_robot_before_any_trial() {
         assert!(err.contains("no-such-robot"), "{experiment}: {err}");
     }
 }
+
+/// `experiment walk --ceiling FILE` takes the ceiling of its own robot and
+/// behaviour only, refused before any trial or folder.
+#[test]
+fn an_experiment_refuses_the_ceiling_of_another_robot_or_behaviour() {
+    let dir = scratch("ceiling-refused");
+    let out = dir.join("out");
+    let docs = concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/experiments");
+    for (ceiling, real, says) in [
+        (
+            "ceiling-walk-worn-servos",
+            "reality:heavy-battery",
+            "reality:worn-servos",
+        ),
+        (
+            "ceiling-kick-heavy-battery",
+            "reality:heavy-battery",
+            "not a ceiling of walk",
+        ),
+    ] {
+        let file = format!("{docs}/{ceiling}/ceiling.json");
+        let err = fails(&[
+            "experiment".as_ref(),
+            "walk".as_ref(),
+            "--real".as_ref(),
+            real.as_ref(),
+            "--ceiling".as_ref(),
+            file.as_ref(),
+            "--out".as_ref(),
+            out.as_os_str(),
+        ]);
+        assert!(err.contains(says), "{ceiling} on {real}: {err}");
+        assert!(!out.exists(), "{ceiling} created the folder");
+    }
+}

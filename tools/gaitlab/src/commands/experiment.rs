@@ -18,7 +18,7 @@ use gaitlab_host::evaluator::SimEvaluator;
 use gaitlab_host::experiment::ceiling::{self, CeilingConfig, Optimiser};
 use gaitlab_host::experiment::fidelity::{self, FidelityConfig};
 use gaitlab_host::experiment::one_d::{self, OneDConfig};
-use gaitlab_host::experiment::robot::{self, RobotConfig};
+use gaitlab_host::experiment::robot::{self, CeilingReference, RobotConfig};
 use gaitlab_host::interleave::{EvaluationEvent, Observer};
 use gaitlab_host::run::{RealSpec, RunConfig};
 use gaitlab_sim::{Environment, Simulator};
@@ -123,9 +123,11 @@ pub struct PlotArgs {
 #[derive(Debug, clap::Args)]
 #[command(
     after_help = "Each seed runs every interleaved model, the real-only GA and the \
-    sim-only GA: about 1,900 trials (2 minutes on 2 cores) with the defaults. The table \
-    (best real fitness, speed-up over real-only, the F_S - F_R gap at the returned \
-    individual), figures and data go to the output folder."
+    sim-only GA, then re-measures each run's X* and the default gait on 5 fresh real \
+    trials: about 2,530 simulated and 320 real trials per seed with the defaults. The \
+    table (best real fitness, X* re-measured, speed-up over real-only, the F_S - F_R gap \
+    at the returned individual; with --ceiling, the best model's share of the default \
+    gait and of the ceiling), figures and data go to the output folder."
 )]
 pub struct RobotArgs {
     /// The learner's constants: a `gaitlab learn` configuration file (its
@@ -148,6 +150,11 @@ pub struct RobotArgs {
     /// interpolating, calibrated, cautious. [default: all]
     #[arg(long = "model", value_name = "MODEL", value_parser = model())]
     pub models: Vec<ModelKind>,
+    /// The robot's ceiling, the `ceiling.json` of `gaitlab experiment
+    /// ceiling` on the same robot and behaviour: the table then shows the
+    /// learners' re-measured result as a share of it.
+    #[arg(long, value_name = "FILE")]
+    pub ceiling: Option<PathBuf>,
     /// The folder to write into (created; must be new or empty).
     /// [default: runs/experiment-BEHAVIOUR-YYYYMMDD-HHMMSS]
     #[arg(long, value_name = "DIR")]
@@ -354,6 +361,10 @@ fn robot_experiment(behaviour: Behaviour, args: &RobotArgs) -> Result<()> {
     if let Some(real) = &args.real {
         learner.real = real.clone();
     }
+    let ceiling = match &args.ceiling {
+        Some(path) => Some(CeilingReference::read(path, behaviour, &learner.real)?),
+        None => None,
+    };
     let config = RobotConfig {
         behaviour,
         learner,
@@ -364,6 +375,7 @@ fn robot_experiment(behaviour: Behaviour, args: &RobotArgs) -> Result<()> {
         },
         first_seed: args.first_seed,
         seeds: args.seeds,
+        ceiling,
     };
     // Check everything before creating anything.
     config.validate()?;
