@@ -553,7 +553,8 @@ impl Interpolating {
             .collect();
         self.residual_scale = (left.iter().map(|r| r * r).sum::<f64>() / n.max(1) as f64).sqrt();
         // The noise of each point's mean, relative to the residuals' scale.
-        let noise_ridge = |i: usize| match self.noise.sd(&self.measured) {
+        let noise_sd = self.noise.sd(&self.measured);
+        let noise_ridge = |i: usize| match noise_sd {
             Some(sd) if self.residual_scale > 0.0 => {
                 sd * sd / (self.measured.repeats[i].count as f64 * self.residual_scale.powi(2))
             }
