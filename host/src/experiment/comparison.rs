@@ -190,6 +190,20 @@ impl MethodResult {
         self.sim_trials = outcome.sim_trials;
     }
 
+    /// Appends the seeds of `other`, a result of the same method and budget
+    /// (the parts of an experiment split by seed).
+    pub fn append(&mut self, other: MethodResult) {
+        self.seeds.extend(other.seeds);
+        self.best_real.extend(other.best_real);
+        self.returned_real.extend(other.returned_real);
+        self.returned_sim.extend(other.returned_sim);
+        self.best_real_again.extend(other.best_real_again);
+        self.returned_again.extend(other.returned_again);
+        self.real_curves.extend(other.real_curves);
+        self.learner_curves.extend(other.learner_curves);
+        self.diverged += other.diverged;
+    }
+
     /// The mean over seeds of [`MethodResult::real_curves`]: the best real
     /// fitness found after `k + 1` real trials (a fall counts as its
     /// fitness, 0).

@@ -578,25 +578,99 @@ pub fn write(
 /// The line of a folder's `README.md` that names the command that made it.
 const MADE_BY: &str = "Made by `";
 
+/// Reads the `comparison.json` of the experiment folder `dir`.
+pub fn read(dir: &Path) -> Result<RobotComparison, HostError> {
+    let path = dir.join("comparison.json");
+    let json = std::fs::read_to_string(&path).map_err(|source| HostError::Io {
+        action: "read experiment file",
+        path: path.clone(),
+        source,
+    })?;
+    serde_json::from_str(&json).map_err(|e| HostError::Plot {
+        path,
+        message: format!("it is not a robot experiment's comparison.json: {e}"),
+    })
+}
+
+/// One comparison from `parts` run on disjoint seeds of the same
+/// experiment (as `--first-seed`/`--seeds` split it over machines): every
+/// per-seed vector joined in seed order, so that the result equals the
+/// comparison of one run over all their seeds. Parts that differ in what
+/// they ran (behaviour, robot, simulation, learner, methods, ceiling) or
+/// share a seed are refused, naming the difference.
+pub fn merge(mut parts: Vec<RobotComparison>) -> Result<RobotComparison, HostError> {
+    let seeds_of = |c: &RobotComparison| c.methods.first().map_or(Vec::new(), |m| m.seeds.clone());
+    parts.sort_by_key(|c| seeds_of(c).first().copied());
+    let mut parts = parts.into_iter();
+    let Some(mut merged) = parts.next() else {
+        return Err(HostError::InvalidConfig {
+            key: "merge",
+            message: "give at least one experiment folder".to_owned(),
+        });
+    };
+    for part in parts {
+        let differs = |key: &'static str, a: String, b: String| {
+            (a != b).then(|| HostError::RunMismatch {
+                key,
+                recorded: a,
+                requested: b,
+                hint: "merge only the parts of one experiment, split by --first-seed/--seeds"
+                    .to_owned(),
+            })
+        };
+        let methods = |c: &RobotComparison| {
+            let names: Vec<String> = c.methods.iter().map(|m| m.method.name()).collect();
+            names.join(", ")
+        };
+        let ceiling = |c: &RobotComparison| format!("{:?}", c.ceiling);
+        let remeasured = |c: &RobotComparison| (!c.default_again.is_empty()).to_string();
+        if let Some(error) = [
+            differs(
+                "behaviour",
+                merged.behaviour.clone(),
+                part.behaviour.clone(),
+            ),
+            differs("real", merged.real.clone(), part.real.clone()),
+            differs(
+                "simulation",
+                merged.simulation.clone(),
+                part.simulation.clone(),
+            ),
+            differs("learner", merged.learner.clone(), part.learner.clone()),
+            differs("methods", methods(&merged), methods(&part)),
+            differs("ceiling", ceiling(&merged), ceiling(&part)),
+            differs("default_again", remeasured(&merged), remeasured(&part)),
+        ]
+        .into_iter()
+        .flatten()
+        .next()
+        {
+            return Err(error);
+        }
+        let (have, new) = (seeds_of(&merged), seeds_of(&part));
+        if let Some(seed) = new.iter().find(|s| have.contains(s)) {
+            return Err(HostError::InvalidConfig {
+                key: "seeds",
+                message: format!(
+                    "seed {seed} is in two of the folders: each part must run seeds of its own"
+                ),
+            });
+        }
+        merged.default_again.extend(part.default_again);
+        for (into, from) in merged.methods.iter_mut().zip(part.methods) {
+            into.append(from);
+        }
+    }
+    Ok(merged)
+}
+
 /// Draws the figures of the experiment folder `dir` again from its
 /// `comparison.json` (no trial is run) and rewrites its `README.md`,
 /// keeping the command that made the results and naming `command`, the
 /// one that drew the figures. Returns the files written.
 pub fn replot(dir: &Path, command: &str) -> Result<Vec<PathBuf>, HostError> {
-    let read = |name: &str| {
-        let path = dir.join(name);
-        std::fs::read_to_string(&path).map_err(|source| HostError::Io {
-            action: "read experiment file",
-            path,
-            source,
-        })
-    };
-    let json = read("comparison.json")?;
-    let comparison: RobotComparison = serde_json::from_str(&json).map_err(|e| HostError::Plot {
-        path: dir.join("comparison.json"),
-        message: format!("it is not a robot experiment's comparison.json: {e}"),
-    })?;
-    let made_by = read("README.md")
+    let comparison = read(dir)?;
+    let made_by = std::fs::read_to_string(dir.join("README.md"))
         .ok()
         .and_then(|readme| {
             let line = readme.lines().find(|l| l.starts_with(MADE_BY))?;
@@ -872,5 +946,35 @@ mod tests {
             row.is_some_and(|l| l.contains("| 2000 + 20 fresh |")),
             "{table}"
         );
+    }
+
+    #[test]
+    fn parts_split_by_seed_merge_into_the_single_run() {
+        let (config, mut sim, mut real) = small();
+        let whole = compare(&config, &mut sim, &mut real, &mut NoObserver).unwrap();
+        let part = |first_seed| {
+            let config = RobotConfig {
+                first_seed,
+                seeds: 1,
+                ..config.clone()
+            };
+            let (_, mut sim, mut real) = small();
+            compare(&config, &mut sim, &mut real, &mut NoObserver).unwrap()
+        };
+        let (first, second) = (part(0), part(1));
+        // In any order.
+        let merged = merge(vec![second.clone(), first.clone()]).unwrap();
+        assert_eq!(merged, whole);
+        assert_eq!(merged.table(), whole.table());
+
+        let error = merge(vec![first.clone(), first.clone()])
+            .unwrap_err()
+            .to_string();
+        assert!(error.contains("seed 0 is in two"), "{error}");
+        let mut other = second;
+        other.learner = other.learner.replace("h = 2", "h = 3");
+        let error = merge(vec![first, other]).unwrap_err().to_string();
+        assert!(error.contains("learner"), "{error}");
+        assert!(merge(Vec::new()).is_err());
     }
 }

@@ -56,6 +56,42 @@ fn a_committed_experiment_is_replotted_from_its_json() {
     let empty = scratch("replot-empty");
     let error = fails(&["experiment".as_ref(), "plot".as_ref(), empty.as_os_str()]);
     assert!(error.contains("comparison.json"), "{error}");
+
+    // Merged with itself: the same seeds twice, refused before any folder.
+    let merged = dir.join("merged");
+    let error = fails(&[
+        "experiment".as_ref(),
+        "merge".as_ref(),
+        dir.as_os_str(),
+        Path::new(FOLDER).as_os_str(),
+        "--out".as_ref(),
+        merged.as_os_str(),
+    ]);
+    assert!(error.contains("seed 0 is in two"), "{error}");
+    assert!(!merged.exists());
+    // Alone, a part is the experiment it was: the same table and data.
+    ok(&[
+        "experiment".as_ref(),
+        "merge".as_ref(),
+        Path::new(FOLDER).as_os_str(),
+        "--out".as_ref(),
+        merged.as_os_str(),
+    ]);
+    for name in ["comparison.json", "table.md", "fig7.csv", "learning.csv"] {
+        assert!(
+            std::fs::read(merged.join(name)).unwrap()
+                == std::fs::read(Path::new(FOLDER).join(name)).unwrap(),
+            "merged {name} differs"
+        );
+    }
+    let error = fails(&[
+        "experiment".as_ref(),
+        "merge".as_ref(),
+        empty.as_os_str(),
+        "--out".as_ref(),
+        dir.join("merged-empty").as_os_str(),
+    ]);
+    assert!(error.contains("replot-empty"), "{error}");
 }
 
 /// `ceiling` and `fidelity` spend thousands of real trials: a robot over

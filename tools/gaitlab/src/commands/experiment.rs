@@ -57,6 +57,10 @@ pub enum Experiment {
     /// Draw the figures of a robot experiment's folder again from its
     /// comparison.json (no trial is run) and rewrite its README.md.
     Plot(PlotArgs),
+    /// Join the folders of one robot experiment split by seed
+    /// (`--first-seed`/`--seeds`, e.g. one per machine or job) into the
+    /// table and figures of a single run over all their seeds.
+    Merge(MergeArgs),
 }
 
 /// Where the ceiling and fidelity experiments run: the learner's
@@ -116,6 +120,24 @@ pub struct PlotArgs {
     /// The folder of `gaitlab experiment walk|kick` (it holds comparison.json).
     #[arg(value_name = "DIR")]
     pub dir: PathBuf,
+}
+
+/// Arguments of `gaitlab experiment merge`.
+#[derive(Debug, clap::Args)]
+#[command(
+    after_help = "For example, two machines run `gaitlab experiment walk --first-seed 0 \
+    --seeds 5 --out a` and `... --first-seed 5 --seeds 5 --out b`; `gaitlab experiment \
+    merge a b --out all` then writes what `--seeds 10` would have. Folders of different \
+    experiments (another robot, learner configuration, models or ceiling) or sharing a \
+    seed are refused."
+)]
+pub struct MergeArgs {
+    /// The folders of `gaitlab experiment walk|kick` to join.
+    #[arg(value_name = "DIR", required = true)]
+    pub dirs: Vec<PathBuf>,
+    /// The folder to write into (created; must be new or empty).
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
 }
 
 /// Arguments of `gaitlab experiment walk|kick`; the defaults are the
@@ -222,6 +244,7 @@ pub fn run(args: &Args) -> Result<()> {
         Experiment::Kick(a) => robot_experiment(Behaviour::Kick, a),
         Experiment::Ceiling(a) => ceiling_experiment(a),
         Experiment::Fidelity(a) => fidelity_experiment(a),
+        Experiment::Merge(a) => merge(a),
         Experiment::Plot(a) => {
             let command = format!("gaitlab experiment plot {}", a.dir.display());
             let files = robot::replot(&a.dir, &command)?;
@@ -399,6 +422,19 @@ fn robot_experiment(behaviour: Behaviour, args: &RobotArgs) -> Result<()> {
     let command: Vec<String> = std::env::args().collect();
     robot::write(&comparison, &dir, &command.join(" "))?;
     print_table(comparison.table(), &dir)
+}
+
+fn merge(args: &MergeArgs) -> Result<()> {
+    let parts = args
+        .dirs
+        .iter()
+        .map(|dir| robot::read(dir).with_context(|| format!("the part `{}`", dir.display())))
+        .collect::<Result<Vec<_>>>()?;
+    let merged = robot::merge(parts)?;
+    prepare(&args.out)?;
+    let command: Vec<String> = std::env::args().collect();
+    robot::write(&merged, &args.out, &command.join(" "))?;
+    print_table(merged.table(), &args.out)
 }
 
 /// Counts the experiment's trials on a progress bar.
