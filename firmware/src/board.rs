@@ -11,6 +11,8 @@
 
 #[cfg(target_arch = "arm")]
 pub mod mps2_an386;
+#[cfg(feature = "board-stm32f405")]
+pub mod stm32f405;
 
 use fuzzy_nostd::JointTargets;
 use onboard_protocol::{Error, SlotEntry, record};
