@@ -52,6 +52,24 @@ pub const CI: &[Step] = &[
     Step::NoStdBuilds,
     Step::FirmwareCargo(&["fmt", "--check"]),
     Step::FirmwareCargo(&["clippy", "--all-targets", "--", "-D", "warnings"]),
+    Step::FirmwareCargo(&[
+        "clippy",
+        "--all-targets",
+        "--features",
+        "board-stm32f405",
+        "--",
+        "-D",
+        "warnings",
+    ]),
+    Step::FirmwareCargo(&[
+        "build",
+        "--profile",
+        "release-stm32",
+        "--features",
+        "board-stm32f405",
+        "--bin",
+        "stm32f405",
+    ]),
     Step::FirmwareGolden,
 ];
 
@@ -161,7 +179,7 @@ fn plan(root: &Path) -> Result<Vec<Planned>> {
                 action: Action::FirmwareCargo(args.iter().map(|a| a.to_string()).collect()),
             }),
             Step::FirmwareGolden => plan.push(Planned {
-                label: "firmware golden checks in QEMU mps2-an386".to_string(),
+                label: "firmware golden checks in QEMU mps2-an386 and netduinoplus2".to_string(),
                 action: Action::FirmwareGolden,
             }),
             Step::Fuzzylite => plan.push(Planned {

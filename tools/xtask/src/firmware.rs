@@ -32,9 +32,13 @@
 //!   motion table survives a reset (QEMU `system_reset` over QMP), and a
 //!   damaged record, or one of another format or schema, is ignored at boot
 //!   with its reason logged and its set never run.
+//! - [`stm32`], golden check 5 (also part of `cargo xtask golden`): the
+//!   STM32F405 board's firmware in QEMU's `netduinoplus2`, as far as QEMU
+//!   emulates that chip: the protocol over USART1, outputs disabled without
+//!   I²C, the table restored from flash.
 //! - [`bench`] (`cargo xtask bench firmware`): flash and static RAM of the
 //!   firmware ELF, and instructions per controller tick under
-//!   `qemu -icount shift=0`.
+//!   `qemu -icount shift=0`; flash and static RAM of the STM32F405 ELF.
 //!
 //! QEMU is installed with apt-get when missing (as root, where apt-get
 //! exists); otherwise the error gives the exact install command.
@@ -61,6 +65,7 @@ mod hil;
 pub mod log;
 mod retained;
 pub mod runner;
+mod stm32;
 
 /// The firmware workspace, relative to the root.
 pub const FIRMWARE_DIR: &str = "firmware";
@@ -85,13 +90,19 @@ const RAM_TARGET: u64 = 16 * 1024;
 /// See [`FLASH_TARGET`].
 const WALK_TICK_TARGET: f64 = 5_000.0;
 
-/// `cargo xtask golden`'s firmware part: golden checks 1, 3, 2 and 4.
+/// `cargo xtask golden`'s firmware part: golden checks 1, 3, 2, 4 and 5.
 pub fn golden(root: &Path, scale: Scale) -> Result<()> {
     crate::ci::ensure_robot_target(root)?;
     ensure_qemu()?;
     outputs(root)?;
     link(root, scale)?;
-    retained::check(&build(root, "gaitlab-firmware")?)
+    retained::check(&build(root, "gaitlab-firmware")?)?;
+    stm32::check(&build_with(
+        root,
+        stm32::BIN,
+        stm32::PROFILE,
+        &[stm32::FEATURE],
+    )?)
 }
 
 /// How hard [`link`] tries the firmware's UART: CI's short run, or the
@@ -694,6 +705,12 @@ impl QemuRobot {
     /// [`QemuRobot::start`] with more QEMU arguments; `name` tells its
     /// temporary folder from another run's in the same process.
     fn start_with(elf: &Path, name: &str, args: &[String]) -> Result<Self> {
+        Self::start_on(elf, MPS2_AN386, name, args)
+    }
+
+    /// [`QemuRobot::start_with`] on another QEMU machine (`machine`: its
+    /// `-machine` and `-cpu` arguments); its first serial port is the link.
+    fn start_on(elf: &Path, machine: &[&str], name: &str, args: &[String]) -> Result<Self> {
         let dir =
             std::env::temp_dir().join(format!("gaitlab-firmware-{}{name}", std::process::id()));
         std::fs::create_dir_all(&dir)?;
@@ -709,7 +726,7 @@ impl QemuRobot {
             socket.display()
         );
         let mut child = Command::new(QEMU)
-            .args(["-cpu", "cortex-m4", "-machine", "mps2-an386"])
+            .args(machine)
             .args(["-display", "none", "-monitor", "none"])
             .args(["-chardev", &chardev, "-serial", "chardev:uart0"])
             .arg("-qmp")
@@ -795,6 +812,9 @@ impl QemuRobot {
         log
     }
 }
+
+/// QEMU's machine for the robot firmware and the golden and bench binaries.
+const MPS2_AN386: &[&str] = &["-cpu", "cortex-m4", "-machine", "mps2-an386"];
 
 /// The file in a [`QemuRobot`]'s folder that takes QEMU's standard output:
 /// the firmware's defmt frames.
@@ -960,7 +980,10 @@ pub fn bench(root: &Path) -> Result<()> {
     ensure_qemu()?;
     let robot = build(root, "gaitlab-firmware")?;
     let bench = build(root, "bench")?;
+    let stm32 = build_with(root, stm32::BIN, stm32::PROFILE, &[stm32::FEATURE])?;
     let sizes = Sizes::of(&std::fs::read(&robot).with_context(|| robot.display().to_string())?)?;
+    let stm32_sizes =
+        Sizes::of(&std::fs::read(&stm32).with_context(|| stm32.display().to_string())?)?;
     let output = qemu(&bench, &["bench"], true)?;
     let figures = BenchOutput::parse(&output)?;
 
@@ -1051,6 +1074,30 @@ pub fn bench(root: &Path) -> Result<()> {
         "  (instructions from SysTick under -icount shift=0, calibrated with a {}-instruction \
          loop: {per_count:.2} instructions per count; default parameters; digests equal the host's)",
         figures.calibration.0
+    );
+    // The STM32F405 board: its robot state is a static (in `.bss`), so the
+    // ELF's sections count all of it.
+    println!(
+        "firmware: {} (profile {}, --features {}), STM32F405",
+        stm32.display(),
+        stm32::PROFILE,
+        stm32::FEATURE
+    );
+    row(
+        "flash",
+        format!("{} ({} B)", kib(stm32_sizes.flash), stm32_sizes.flash),
+        stm32_sizes.flash <= FLASH_TARGET,
+        "<= 64 KiB",
+    );
+    row(
+        "static RAM, 8-slot table",
+        format!(
+            "{} (.data+.bss+.uninit {} B, robot state included)",
+            kib(stm32_sizes.static_ram),
+            stm32_sizes.static_ram
+        ),
+        stm32_sizes.static_ram <= RAM_TARGET,
+        "<= 16 KiB",
     );
     if !(39.0..=41.0).contains(&per_count) {
         bail!(
@@ -1204,18 +1251,43 @@ fn elf_sections(elf: &[u8]) -> Result<Vec<ElfSection>> {
 
 /// Builds firmware binary `bin` (release) and returns its ELF.
 fn build(root: &Path, bin: &str) -> Result<PathBuf> {
+    build_with(root, bin, "release", &[])
+}
+
+/// Builds firmware binary `bin` with cargo profile `profile` and cargo
+/// `features`, and returns its ELF.
+fn build_with(root: &Path, bin: &str, profile: &str, features: &[&str]) -> Result<PathBuf> {
     let dir = root.join(FIRMWARE_DIR);
     let mut command = crate::cargo(&dir);
     // From inside firmware/, so that its .cargo/config.toml (target, linker
     // script) applies; its own target folder, whatever the caller's.
-    command.args(["build", "--release", "--bin", bin, "--target-dir", "target"]);
-    let shown = format!("(cd {FIRMWARE_DIR} && cargo build --release --bin {bin})");
+    command.args([
+        "build",
+        "--profile",
+        profile,
+        "--bin",
+        bin,
+        "--target-dir",
+        "target",
+    ]);
+    let features = features.join(",");
+    let option = if profile == "release" {
+        "--release".to_string()
+    } else {
+        format!("--profile {profile}")
+    };
+    let mut shown = format!("(cd {FIRMWARE_DIR} && cargo build {option} --bin {bin}");
+    if !features.is_empty() {
+        command.args(["--features", &features]);
+        shown += &format!(" --features {features}");
+    }
+    shown += ")";
     println!("==> {shown}");
     crate::run(command, &shown)?;
     Ok(dir
         .join("target")
         .join(ROBOT_TARGET)
-        .join("release")
+        .join(profile)
         .join(bin))
 }
 

@@ -345,6 +345,7 @@ fn section(elf: &[u8], name: &str) -> Result<(u32, u32)> {
 #[rustfmt::skip]
 #[path = "../../../../firmware/src/board.rs"]
 #[allow(dead_code, reason = "only RecordStorage and TableStorage are tested")]
+#[allow(unexpected_cfgs, reason = "board.rs names the firmware's `board-stm32f405` feature")]
 mod board;
 
 #[cfg(test)]
