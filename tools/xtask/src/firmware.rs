@@ -97,6 +97,8 @@ pub fn golden(root: &Path, scale: Scale) -> Result<()> {
     outputs(root)?;
     link(root, scale)?;
     retained::check(&build(root, "gaitlab-firmware")?)?;
+    // The STM32F405 build's controller: the same bits at its opt-level.
+    outputs_at(root, stm32::PROFILE)?;
     stm32::check(&build_with(
         root,
         stm32::BIN,
@@ -151,8 +153,17 @@ impl Scale {
 
 /// Golden check 1: the controllers' output bits, firmware against host.
 pub fn outputs(root: &Path) -> Result<()> {
-    let elf = build(root, "golden")?;
-    println!("==> golden check 1: controller output bits, firmware in QEMU mps2-an386 vs host");
+    outputs_at(root, "release")
+}
+
+/// Golden check 1 with the golden binary built with cargo profile
+/// `profile` (the STM32F405 build's `release-stm32`, opt-level "s", too).
+fn outputs_at(root: &Path, profile: &str) -> Result<()> {
+    let elf = build_with(root, "golden", profile, &[])?;
+    println!(
+        "==> golden check 1: controller output bits, firmware (profile {profile}) in QEMU \
+         mps2-an386 vs host"
+    );
     let start = Instant::now();
     let output = qemu(&elf, &["golden"], false)?;
     let firmware = parse_golden(&output)?;
@@ -981,11 +992,13 @@ pub fn bench(root: &Path) -> Result<()> {
     let robot = build(root, "gaitlab-firmware")?;
     let bench = build(root, "bench")?;
     let stm32 = build_with(root, stm32::BIN, stm32::PROFILE, &[stm32::FEATURE])?;
+    let stm32_bench = build_with(root, "bench", stm32::PROFILE, &[])?;
     let sizes = Sizes::of(&std::fs::read(&robot).with_context(|| robot.display().to_string())?)?;
     let stm32_sizes =
         Sizes::of(&std::fs::read(&stm32).with_context(|| stm32.display().to_string())?)?;
     let output = qemu(&bench, &["bench"], true)?;
     let figures = BenchOutput::parse(&output)?;
+    let stm32_figures = BenchOutput::parse(&qemu(&stm32_bench, &["bench"], true)?)?;
 
     let defaults = [
         (
@@ -1098,6 +1111,53 @@ pub fn bench(root: &Path) -> Result<()> {
         ),
         stm32_sizes.static_ram <= RAM_TARGET,
         "<= 16 KiB",
+    );
+    // Its controller at its opt-levels, counted by the bench binary built
+    // with the same profile on mps2-an386 (the same Cortex-M4 core).
+    let stm32_per_count =
+        stm32_figures.calibration.0 as f64 / stm32_figures.calibration.1.max(1) as f64;
+    for (name, digest) in [
+        (
+            "walk",
+            WalkController::new(&WalkParams::DEFAULT).map(|c| golden::run(&c, |_, _| {})),
+        ),
+        (
+            "kick",
+            KickController::new(&KickParams::DEFAULT).map(|c| golden::run(&c, |_, _| {})),
+        ),
+    ] {
+        let digest = digest.map_err(|e| anyhow!("the default {name} controller: {e}"))?;
+        let Some(&(ticks, total, max, fw_digest)) = stm32_figures
+            .ticks
+            .iter()
+            .find_map(|(n, f)| (n == name).then_some(f))
+        else {
+            bail!(
+                "the {} bench firmware printed no `{name}` line",
+                stm32::PROFILE
+            );
+        };
+        if fw_digest != digest {
+            bail!(
+                "the {} bench firmware's default {name} digest {fw_digest:#018x} differs from \
+                 the host's {digest:#018x}",
+                stm32::PROFILE
+            );
+        }
+        let mean = total as f64 * stm32_per_count / f64::from(ticks.max(1));
+        let max = max as f64 * stm32_per_count;
+        let walk = name == "walk";
+        row(
+            &format!("{name} tick (instructions)"),
+            format!("{mean:.0} mean, {max:.0} max over {ticks} ticks"),
+            !walk || mean <= WALK_TICK_TARGET,
+            if walk { "<= 5000" } else { "-" },
+        );
+    }
+    println!(
+        "  (ticks: the bench binary built with profile {} in QEMU mps2-an386, the same core; \
+         digests equal the host's)",
+        stm32::PROFILE
     );
     if !(39.0..=41.0).contains(&per_count) {
         bail!(
