@@ -2,8 +2,8 @@
 //! on USART1, the controller on SysTick, the servos and the accelerometer
 //! on I2C1, the motion table in flash sector 1, the log through defmt
 //! (semihosting, or RTT with the `rtt` feature). Built with
-//! `cargo build --release --features board-stm32f405 --bin stm32f405`
-//! (from `firmware/`); `cargo xtask golden` runs it in QEMU's
+//! `cargo build --profile release-stm32 --features board-stm32f405 --bin
+//! stm32f405` (from `firmware/`); `cargo xtask golden` runs it in QEMU's
 //! `netduinoplus2`, where no I²C device exists, so it comes up with its
 //! outputs disabled and refuses trials.
 

@@ -17,8 +17,8 @@
 //!   period, and `max_trial_ms` 0 (no trials without servos);
 //! - uploads read back byte-identical with the host's hash, the list shows
 //!   them, an erase empties a slot (which then reads back as empty);
-//! - a trial is refused with `BadDuration { max_ms: 0 }` and the table is
-//!   unchanged;
+//! - a trial and a lockstep (hardware-in-the-loop) trial are refused with
+//!   `BadDuration { max_ms: 0 }` and the table is unchanged;
 //! - each commit and erase reached the flash-writing code, which logs that
 //!   QEMU's ROM did not take the write;
 //! - a record the host builds, put into flash sector 1 by QEMU's `loader`
@@ -86,7 +86,7 @@ pub fn check(elf: &Path) -> Result<()> {
     println!(
         "    ok: on USART1, the handshake (max_trial_ms 0: no I2C controller, so no servos), \
          {sets} sets uploaded and read back byte-identical with the host's hashes, listed, one \
-         erased; a trial refused (BadDuration, max 0 ms); every commit reached the flash code \
+         erased; a trial and a lockstep trial refused (BadDuration, max 0 ms); every commit reached the flash code \
          (QEMU's ROM does not take the write: logged); {restored} [{:.1}s]",
         start.elapsed().as_secs_f64()
     );
@@ -149,8 +149,15 @@ fn protocol(robot: &QemuRobot) -> Result<usize> {
         }) => {}
         other => bail!("a trial without servos ended {other:?}, not refused"),
     }
-    if client.list().context("list after the refused trial")? != listed {
-        bail!("the refused trial changed the table");
+    match client.hil_begin(0, 1.0) {
+        Err(Error::Refused {
+            code: ErrorCode::BadDuration { max_ms: 0 },
+            ..
+        }) => {}
+        other => bail!("a lockstep trial without servos began {other:?}, not refused"),
+    }
+    if client.list().context("list after the refused trials")? != listed {
+        bail!("the refused trials changed the table");
     }
     Ok(sets.len())
 }
