@@ -13,7 +13,8 @@
 //! - [`mpu6050`]: the InvenSense MPU-6050 accelerometer on I²C, in m/s²,
 //!   turned into the robot's 2-axis reading by its mounting.
 //! - [`flash`]: a region of NOR flash that keeps one record (the motion
-//!   table), erased and programmed as a whole, and read back to verify.
+//!   table) as an append-only log of entries, each read back to verify, the
+//!   region erased only when every entry is used.
 //!
 //! The I²C drivers are generic over [`embedded_hal::i2c::I2c`], the flash
 //! region over [`embedded_storage::nor_flash::NorFlash`].

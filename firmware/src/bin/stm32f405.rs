@@ -19,7 +19,8 @@ use defmt_rtt as _;
 #[cfg(not(feature = "rtt"))]
 use defmt_semihosting as _;
 use gaitlab_firmware::board::stm32f405::{
-    self, FlashTable, ImuAccelerometer, PwmServos, SERVO_ADDRESSES, SLOTS, SysTickTimer, UsartLink,
+    self, FlashTable, Found, ImuAccelerometer, PwmServos, SERVO_ADDRESSES, SLOTS, SysTickTimer,
+    UsartLink,
 };
 use gaitlab_firmware::boot;
 use gaitlab_firmware::robot::Robot;
@@ -87,6 +88,17 @@ fn main() -> ! {
             robot.handler().table().iter().count(),
             stm32f405::TABLE_SECTOR
         ),
+    }
+    if let Found::Valid { entry, skipped } = robot.board().storage.found()
+        && skipped > 0
+    {
+        defmt::warn!(
+            "table: the newest {=u32} entries of the flash log hold no valid record (a write \
+             cut short?); entry {=u32} of {=u32} used",
+            skipped,
+            entry,
+            robot.board().storage.entries()
+        );
     }
     if let Some((reason, slots)) = storage.refused() {
         boot::log_refused(reason, slots);

@@ -10,7 +10,7 @@
 //! | [`TickTimer`] | [`SysTickTimer`]: the HAL's SysTick counter (µs) |
 //! | [`ServoOutputs`] | [`PwmServos`]: two PCA9685 (0x40, 0x41) on I2C1, [`ServoMap::ROBOVIE`] |
 //! | [`Accelerometer`] | [`ImuAccelerometer`]: an MPU-6050 (0x68) on I2C1, ±4 g, [`Mounting::FLAT_X_FORWARD`] |
-//! | [`TableStorage`] | [`FlashTable`]: [`RecordStorage`] on a RAM image of flash sector 1 ([`TABLE_ADDRESS`]), written back on every change |
+//! | [`TableStorage`] | [`FlashTable`]: [`RecordStorage`] on a RAM image of the newest valid record in flash sector 1 ([`TABLE_ADDRESS`]), appended to the sector's log ([`FlashLog`], 14 entries) on every change |
 //!
 //! I2C1 (PB8 SCL, PB9 SDA, 400 kHz) is shared by the three chips
 //! (`embedded-hal-bus`'s `RefCellDevice`). The clock is the internal 16 MHz
@@ -32,7 +32,9 @@
 
 use core::cell::RefCell;
 
-use board_drivers::flash::FlashRegion;
+use board_drivers::flash::FlashLog;
+/// What the table's flash log held at start (see [`FlashTable::found`]).
+pub use board_drivers::flash::Found;
 use board_drivers::mpu6050::{self, Mounting, Mpu6050, Range};
 use board_drivers::pca9685::{self, Pca9685};
 use board_drivers::servo::{DRIVERS, ServoMap};
@@ -297,32 +299,49 @@ impl Accelerometer for ImuAccelerometer {
     }
 }
 
-/// The motion table: a [`RecordStorage`] on a RAM image of sector 1, read
-/// at start; every [`TableStorage::store`] (a commit, or an erase of a
-/// committed set) erases the sector and programs the image back, then
-/// verifies it.
+/// The motion table: a [`RecordStorage`] on a RAM image of the newest valid
+/// record in sector 1's log, read at start; every [`TableStorage::store`]
+/// (a commit, or an erase of a committed set) appends the image to the log
+/// and verifies it (the sector is erased once per [`FlashLog::entries`]
+/// writes).
 pub struct FlashTable {
     record: RecordStorage<'static>,
-    region: FlashRegion<TableSector>,
+    log: FlashLog<TableSector>,
+    found: Found,
     failures: u32,
 }
 
 impl FlashTable {
-    /// The record read from `sector` and checked ([`RecordStorage::open`]).
+    /// The newest record in `sector` that passes [`onboard_protocol::record::check`]
+    /// (or, if none does, the newest one, for [`RecordStorage::open`] to say
+    /// why it is ignored).
     fn open(sector: TableSector) -> Option<Self> {
         let image: &'static mut [u8; RECORD_LEN] =
             cortex_m::singleton!(: [u8; RECORD_LEN] = [0u8; RECORD_LEN])?;
-        let mut region = FlashRegion::new(sector, 0, TABLE_SECTOR_LEN);
-        if region.read(image).is_err() {
-            // Cannot happen (the record fits the sector); an unread image
-            // is all zeros, "no record".
-            image.fill(0);
-        }
+        let mut log = FlashLog::new(sector, 0, TABLE_SECTOR_LEN, RECORD_LEN);
+        let valid = |bytes: &[u8]| onboard_protocol::record::check(bytes, SLOTS).is_ok();
+        let found = log.read(image, valid).unwrap_or_else(|_| {
+            // Cannot happen (the record fits the sector); erased bytes are
+            // "no record".
+            image.fill(0xff);
+            Found::Empty
+        });
         Some(FlashTable {
             record: RecordStorage::open(image, SLOTS),
-            region,
+            log,
+            found,
             failures: 0,
         })
+    }
+
+    /// Which entry of the sector's log the record came from.
+    pub fn found(&self) -> Found {
+        self.found
+    }
+
+    /// The entries of the sector's log.
+    pub fn entries(&self) -> u32 {
+        self.log.entries()
     }
 
     /// The record (why it was ignored at start, if it was).
@@ -343,7 +362,7 @@ impl TableStorage for FlashTable {
 
     fn store(&mut self, slot: u8, entry: Option<&onboard_protocol::SlotEntry>) {
         self.record.store(slot, entry);
-        if let Err(error) = self.region.write(self.record.bytes()) {
+        if let Err(error) = self.log.write(self.record.bytes()) {
             self.failures = self.failures.wrapping_add(1);
             let (kind, offset) = match error {
                 board_drivers::Error::Verify { offset } => ("did not verify", offset),

@@ -22,8 +22,9 @@
 //! - each commit and erase reached the flash-writing code, which logs that
 //!   QEMU's ROM did not take the write;
 //! - a record the host builds, put into flash sector 1 by QEMU's `loader`
-//!   device before the firmware starts, is restored at boot and reads back:
-//!   the boot path reads the table from flash.
+//!   device before the firmware starts (as the first entry of the sector's
+//!   log, the rest erased), is restored at boot and reads back: the boot
+//!   path reads the table from flash.
 //!
 //! The flash erase and program sequence itself and the I²C drivers are not
 //! emulated; they are tested on the host (`cargo test -p board-drivers`:
@@ -56,6 +57,9 @@ pub const MACHINE: &[&str] = &["-machine", "netduinoplus2"];
 /// Where the motion table's record lives: flash sector 1
 /// (`firmware/src/board/stm32f405.rs`, `memory-stm32f405.x`).
 const TABLE_ADDRESS: u32 = 0x0800_4000;
+
+/// Its size.
+const SECTOR_LEN: usize = 16 * 1024;
 
 /// How long the firmware may take to log its start.
 const BOOT_TIMEOUT: Duration = Duration::from_secs(10);
@@ -173,6 +177,9 @@ fn restored(elf: &Path) -> Result<String> {
     let mut bytes = vec![0u8; record::len(DEFAULT_SLOTS)];
     record::format(&mut bytes, DEFAULT_SLOTS)?;
     record::store(&mut bytes, slot, Some(&entry))?;
+    // The sector as the firmware would leave it: the record in the log's
+    // entry 0, the rest erased (0xff; QEMU's flash starts as zeros).
+    bytes.resize(SECTOR_LEN, 0xff);
     let dir = std::env::temp_dir().join(format!("gaitlab-stm32-record-{}", std::process::id()));
     std::fs::create_dir_all(&dir)?;
     let file = dir.join("record.bin");
@@ -198,6 +205,9 @@ fn restored(elf: &Path) -> Result<String> {
                 bail!("the boot log lacks `{expected}`");
             }
             std::thread::sleep(Duration::from_millis(20));
+        }
+        if robot.log().contains("hold no valid record") {
+            bail!("the firmware skipped entries of a log with one entry");
         }
         same(&client.download(slot)?, slot, behaviour, &values)?;
         let listed = client.list()?;
