@@ -6,7 +6,7 @@
 //!
 //! | capability | here |
 //! |---|---|
-//! | [`SerialLink`] | [`UsartLink`]: USART1 on PA9 (TX) / PA10 (RX), 115200 8N1; QEMU's first `-serial` |
+//! | [`SerialLink`] | [`UsartLink`]: USART1 on PA9 (TX) / PA10 (RX), 115200 8N1, received by interrupt into a ring; QEMU's first `-serial` |
 //! | [`TickTimer`] | [`SysTickTimer`]: the HAL's SysTick counter (µs) |
 //! | [`ServoOutputs`] | [`PwmServos`]: two PCA9685 (0x40, 0x41) on I2C1, [`ServoMap::ROBOVIE`] |
 //! | [`Accelerometer`] | [`ImuAccelerometer`]: an MPU-6050 (0x68) on I2C1, ±4 g, [`Mounting::FLAT_X_FORWARD`] |
@@ -25,8 +25,9 @@
 //! servo outputs then send nothing, the accelerometer reads NaN (which the
 //! fall rule counts as a fall), and `main` refuses every trial.
 //!
-//! `unsafe` here: reading the table's flash sector (memory mapped) and
-//! probing whether the I2C1 controller exists, each with a SAFETY comment.
+//! `unsafe` here: reading the table's flash sector (memory mapped),
+//! probing whether the I2C1 controller exists, and unmasking USART1's
+//! interrupt, each with a SAFETY comment.
 
 #![allow(unsafe_code)]
 
@@ -38,15 +39,17 @@ pub use board_drivers::flash::Found;
 use board_drivers::mpu6050::{self, Mounting, Mpu6050, Range};
 use board_drivers::pca9685::{self, Pca9685};
 use board_drivers::servo::{DRIVERS, ServoMap};
+use cortex_m::interrupt::Mutex;
 use embedded_hal_bus::i2c::RefCellDevice;
 use embedded_storage::nor_flash::{ErrorType, NorFlash, NorFlashErrorKind, ReadNorFlash};
 use fuzzy_nostd::JointTargets;
 use stm32f4xx_hal::flash::FlashExt;
 use stm32f4xx_hal::i2c::{self, I2c};
+use stm32f4xx_hal::interrupt;
 use stm32f4xx_hal::nb;
 use stm32f4xx_hal::pac;
 use stm32f4xx_hal::prelude::*;
-use stm32f4xx_hal::serial::Serial;
+use stm32f4xx_hal::serial::{Rx, Serial, Tx};
 use stm32f4xx_hal::timer::{SysCounterUs, SysTimerExt};
 
 use super::{
@@ -166,7 +169,7 @@ pub fn take() -> Option<(Stm32f405, Presence)> {
     let storage = FlashTable::open(TableSector { flash: dp.FLASH })?;
     Some((
         Board {
-            link: UsartLink { serial, errors: 0 },
+            link: UsartLink::new(serial),
             timer,
             servos,
             accelerometer,
@@ -187,37 +190,120 @@ fn i2c1_present() -> bool {
     u32::from(freq) == SYSCLK_HZ / 1_000_000
 }
 
-/// USART1 as the link to the host.
+/// Bytes the USART1 interrupt can keep until the main loop takes them:
+/// more than the longest frame the host sends, so that one arriving while
+/// the loop writes the servos (about 3 ms of I²C) is not lost.
+pub const RX_BUFFER: usize = 512;
+
+/// What USART1's receive interrupt fills and [`UsartLink::read_byte`]
+/// empties: a ring of bytes, behind a critical section.
+struct RxRing {
+    rx: Rx<pac::USART1>,
+    bytes: [u8; RX_BUFFER],
+    head: usize,
+    len: usize,
+    /// Bytes lost to line errors (overrun, framing, noise, parity) or to a
+    /// full ring.
+    lost: u32,
+}
+
+impl RxRing {
+    /// Takes every byte the USART holds.
+    fn drain_usart(&mut self) {
+        loop {
+            match self.rx.read() {
+                Ok(byte) => {
+                    if self.len == RX_BUFFER {
+                        self.lost = self.lost.wrapping_add(1);
+                    } else {
+                        self.bytes[(self.head + self.len) % RX_BUFFER] = byte;
+                        self.len += 1;
+                    }
+                }
+                Err(nb::Error::WouldBlock) => break,
+                // The HAL cleared the error by reading the data register;
+                // the frame it broke fails its CRC, and the protocol drops
+                // and counts it.
+                Err(nb::Error::Other(_)) => self.lost = self.lost.wrapping_add(1),
+            }
+        }
+    }
+
+    fn pop(&mut self) -> Option<u8> {
+        if self.len == 0 {
+            return None;
+        }
+        let byte = self.bytes[self.head];
+        self.head = (self.head + 1) % RX_BUFFER;
+        self.len -= 1;
+        Some(byte)
+    }
+}
+
+/// USART1's receiver and its ring, shared by the interrupt and the link.
+static RX_RING: Mutex<RefCell<Option<RxRing>>> = Mutex::new(RefCell::new(None));
+
+/// USART1's interrupt (receive register not empty, or a line error): moves
+/// the byte into the ring.
+#[interrupt]
+fn USART1() {
+    cortex_m::interrupt::free(|cs| {
+        if let Some(ring) = RX_RING.borrow(cs).borrow_mut().as_mut() {
+            ring.drain_usart();
+        }
+    });
+}
+
+/// USART1 as the link to the host: bytes are received by interrupt into a
+/// ring of [`RX_BUFFER`] bytes (the USART itself holds one, which the
+/// polled main loop would lose while it writes the servos), and sent by
+/// polling.
 pub struct UsartLink {
-    serial: Serial<pac::USART1>,
-    errors: u32,
+    tx: Tx<pac::USART1>,
 }
 
 impl UsartLink {
-    /// Bytes lost to line errors (overrun, framing, noise, parity) so far.
-    pub fn errors(&self) -> u32 {
-        self.errors
+    /// Starts receiving `serial` by interrupt; its transmitter is the link's.
+    fn new(serial: Serial<pac::USART1>) -> Self {
+        let (tx, mut rx) = serial.split();
+        rx.listen();
+        cortex_m::interrupt::free(|cs| {
+            RX_RING.borrow(cs).replace(Some(RxRing {
+                rx,
+                bytes: [0; RX_BUFFER],
+                head: 0,
+                len: 0,
+                lost: 0,
+            }));
+        });
+        // SAFETY: the handler above only touches `RX_RING`, inside a
+        // critical section, and the ring is in place before the interrupt
+        // can fire; unmasking it breaks no critical section in progress.
+        unsafe { cortex_m::peripheral::NVIC::unmask(pac::Interrupt::USART1) };
+        UsartLink { tx }
+    }
+
+    /// Bytes lost to line errors or to a full ring so far.
+    pub fn lost(&self) -> u32 {
+        cortex_m::interrupt::free(|cs| {
+            RX_RING
+                .borrow(cs)
+                .borrow()
+                .as_ref()
+                .map_or(0, |ring| ring.lost)
+        })
     }
 }
 
 impl SerialLink for UsartLink {
     fn read_byte(&mut self) -> Option<u8> {
-        match self.serial.read() {
-            Ok(byte) => Some(byte),
-            Err(nb::Error::WouldBlock) => None,
-            Err(nb::Error::Other(_)) => {
-                // The HAL cleared the error; the frame it broke fails its
-                // CRC and the protocol drops and counts it.
-                self.errors = self.errors.wrapping_add(1);
-                None
-            }
-        }
+        cortex_m::interrupt::free(|cs| RX_RING.borrow(cs).borrow_mut().as_mut()?.pop())
     }
 
     fn write(&mut self, bytes: &[u8]) {
         for &byte in bytes {
             // Writing a USART byte cannot fail; it can only wait.
-            let _ = nb::block!(self.serial.write(byte));
+            let _ = nb::block!(self.tx.write(byte));
         }
     }
 }
