@@ -14,7 +14,7 @@
 //!
 //! I2C1 (PB8 SCL, PB9 SDA, 400 kHz) is shared by the three chips
 //! (`embedded-hal-bus`'s `RefCellDevice`). The clock is the internal 16 MHz
-//! oscillator, no PLL: the controller's tick (about 4000 instructions) takes
+//! oscillator, no PLL: the controller's tick (about 4600 instructions) takes
 //! a fraction of a millisecond of the 12.5 ms period, no crystal is
 //! assumed, and QEMU (which models no RCC, so the HAL would wait forever
 //! for a PLL to lock) runs the same code.
