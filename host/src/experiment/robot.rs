@@ -59,6 +59,82 @@ pub struct RobotConfig {
     pub first_seed: u64,
     /// Number of seeds.
     pub seeds: u64,
+    /// The ceiling of the same robot (`gaitlab experiment ceiling`), shown
+    /// as a reference row.
+    pub ceiling: Option<CeilingReference>,
+}
+
+/// The ceiling that `gaitlab experiment ceiling` found on the same robot:
+/// what a long optimisation directly on it reaches, re-measured on fresh
+/// trials, the figure every learner is compared with.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CeilingReference {
+    /// The `ceiling.json` it was read from.
+    pub source: String,
+    /// The optimiser that searched (`cmaes`, `ga`).
+    pub optimiser: String,
+    /// The trials its search spent.
+    pub search_trials: usize,
+    /// The chosen gait's fresh trials.
+    pub fresh: Vec<f64>,
+    /// How many of them fell.
+    pub falls: usize,
+}
+
+impl CeilingReference {
+    /// Reads the `ceiling.json` of `gaitlab experiment ceiling`; refuses one
+    /// made on another robot than `real` or for another behaviour.
+    pub fn read(path: &Path, behaviour: Behaviour, real: &str) -> Result<Self, HostError> {
+        #[derive(Deserialize)]
+        struct File {
+            real: String,
+            optimiser: String,
+            search_trials: usize,
+            chosen: Vec<f64>,
+            result: Fresh,
+        }
+        #[derive(Deserialize)]
+        struct Fresh {
+            real: Vec<f64>,
+            falls: usize,
+        }
+        let refuse = |message: String| HostError::ConfigFile {
+            file: path.display().to_string(),
+            line: None,
+            message,
+        };
+        let text = std::fs::read_to_string(path).map_err(|source| HostError::Io {
+            action: "read the ceiling",
+            path: path.to_owned(),
+            source,
+        })?;
+        let file: File = serde_json::from_str(&text).map_err(|e| {
+            refuse(format!(
+                "is not the ceiling.json of `gaitlab experiment ceiling`: {e}"
+            ))
+        })?;
+        if file.real != real {
+            return Err(refuse(format!(
+                "is the ceiling of `{}`, not of this experiment's robot `{real}`",
+                file.real
+            )));
+        }
+        let dims = behaviour.schema().len();
+        if file.chosen.len() != dims || file.result.real.is_empty() {
+            return Err(refuse(format!(
+                "is not a ceiling of {} ({dims} parameters): its gait has {}",
+                behaviour.name(),
+                file.chosen.len()
+            )));
+        }
+        Ok(CeilingReference {
+            source: path.display().to_string(),
+            optimiser: file.optimiser,
+            search_trials: file.search_trials,
+            fresh: file.result.real,
+            falls: file.result.falls,
+        })
+    }
 }
 
 impl RobotConfig {
@@ -71,6 +147,7 @@ impl RobotConfig {
             models: ModelKind::ALL.to_vec(),
             first_seed: 0,
             seeds: 10,
+            ceiling: None,
         }
     }
 
@@ -105,7 +182,12 @@ impl RobotConfig {
         let runs = models + 2;
         Ok((
             (models + 1) * sim_run + runs,
-            (models + 1) * c.real_budget() + 1 + runs * (1 + REPEATS as usize),
+            // Each run's X* once and REPEATS times, its best measured gait
+            // REPEATS times; the default gait REPEATS times.
+            (models + 1) * c.real_budget()
+                + 1
+                + runs * (1 + 2 * REPEATS as usize)
+                + REPEATS as usize,
         ))
     }
 }
@@ -124,12 +206,64 @@ pub struct RobotComparison {
     /// One entry per method: the interleaved models, then real-only, then
     /// sim-only.
     pub methods: Vec<MethodResult>,
+    /// The default gait on [`REPEATS`] fresh real trials per seed (their
+    /// mean, one per seed); empty in a comparison made before it was.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub default_again: Vec<f64>,
+    /// The robot's ceiling, when the experiment was given one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ceiling: Option<CeilingReference>,
 }
 
 impl RobotComparison {
-    /// The paper's table ([`comparison::table`]), fitness in mm per trial.
+    /// The paper's table ([`comparison::table`]), fitness in mm per trial,
+    /// and, when the comparison has them, the references every learner is
+    /// judged against: the default gait and the ceiling, re-measured, and
+    /// the best interleaved model's re-measured `X*` as a share of each.
     pub fn table(&self) -> String {
-        comparison::table(&self.methods, self.unit())
+        let mut table = comparison::table(&self.methods, self.unit());
+        if self.default_again.is_empty() && self.ceiling.is_none() {
+            return table;
+        }
+        let unit = self.unit();
+        let again = |m: &MethodResult| super::mean_sd(&m.returned_again).0;
+        let best = self
+            .methods
+            .iter()
+            .filter(|m| matches!(m.method, Method::Interleaved(_)) && !m.returned_again.is_empty())
+            .max_by(|a, b| again(a).total_cmp(&again(b)));
+        let _ = writeln!(
+            table,
+            "\n| reference | real trials | re-measured [{unit}] | {} re-measured X* / it |\n\
+             |---|---:|---:|---:|",
+            best.map_or("the best interleaved".to_owned(), |m| m.method.name())
+        );
+        let share = |reference: f64| match best {
+            Some(m) if reference > 1e-12 => format!("{:.2}", again(m) / reference),
+            _ => "-".to_owned(),
+        };
+        if !self.default_again.is_empty() {
+            let (mean, sd) = super::mean_sd(&self.default_again);
+            let _ = writeln!(
+                table,
+                "| default gait | {REPEATS} per seed | {mean:.2} ± {sd:.2} (seed means) | {} |",
+                share(mean)
+            );
+        }
+        if let Some(c) = &self.ceiling {
+            let (mean, sd) = super::mean_sd(&c.fresh);
+            let _ = writeln!(
+                table,
+                "| ceiling ({} on the robot, `{}`) | {} + {} fresh | {mean:.2} ± {sd:.2}, {} fell | {} |",
+                c.optimiser,
+                c.source,
+                c.search_trials,
+                c.fresh.len(),
+                c.falls,
+                share(mean)
+            );
+        }
+        table
     }
 
     fn unit(&self) -> &'static str {
@@ -192,8 +326,9 @@ fn measure(
     Ok(got.iter().map(|e| e.fitness).collect())
 }
 
-/// What a finished run's gaits measure: its `X*` once each way, its best
-/// measured gait [`REPEATS`] more times for real.
+/// What a finished run's gaits measure: its `X*` once each way and
+/// [`REPEATS`] more times for real, its best measured gait [`REPEATS`] more
+/// times for real.
 fn afterwards(
     sim: &mut dyn Evaluator,
     real: &mut dyn Evaluator,
@@ -211,10 +346,12 @@ fn afterwards(
         }
         None => f64::NAN,
     };
+    let again = measure(real, Role::Real, run, x, (1 + REPEATS, REPEATS), observer)?;
     Ok(Afterwards {
         returned_real,
         returned_sim,
         best_real_again,
+        returned_again: super::mean_sd(&again).0,
     })
 }
 
@@ -230,7 +367,19 @@ pub fn compare(
     let space = SearchSpace::from_schema(&config.behaviour.schema());
     let methods = Method::all(&config.models);
     let mut results: Vec<MethodResult> = methods.iter().map(|&m| MethodResult::new(m)).collect();
+    let mut default_again = Vec::new();
     for seed in config.first_seed..config.first_seed + config.seeds {
+        // Seed words past those of `afterwards`.
+        let first = 1 + 2 * REPEATS;
+        let default = measure(
+            real,
+            Role::Real,
+            seed,
+            &space.default_unit(),
+            (first, REPEATS),
+            observer,
+        )?;
+        default_again.push(super::mean_sd(&default).0);
         let learner = RunConfig {
             seed,
             ..config.learner.clone()
@@ -248,6 +397,8 @@ pub fn compare(
         real: real.label(),
         learner: config.learner.to_toml(),
         methods: results,
+        default_again,
+        ceiling: config.ceiling.clone(),
     })
 }
 
@@ -296,13 +447,17 @@ impl RobotComparison {
                     || m.method == Method::RealOnly
             })
             .map(|m| {
-                let (mean, _) = super::mean_sd(&m.best_real_again);
-                format!("{} {mean:.1} {unit}", m.method.name())
+                let (best, _) = super::mean_sd(&m.best_real_again);
+                let (returned, _) = super::mean_sd(&m.returned_again);
+                format!(
+                    "{} {returned:.1} {unit} (its best measured gait: {best:.1} {unit})",
+                    m.method.name()
+                )
             })
             .collect();
         format!(
-            "F_S on {}, F_R on {}; {seeds} seeds of {} real and {} simulated trials; the best \
-             gait measured again ({REPEATS} trials): {}",
+            "F_S on {}, F_R on {}; {seeds} seeds of {} real and {} simulated trials; X* \
+             re-measured ({REPEATS} fresh trials): {}",
             self.simulation,
             self.real,
             budget.0,
@@ -423,25 +578,99 @@ pub fn write(
 /// The line of a folder's `README.md` that names the command that made it.
 const MADE_BY: &str = "Made by `";
 
+/// Reads the `comparison.json` of the experiment folder `dir`.
+pub fn read(dir: &Path) -> Result<RobotComparison, HostError> {
+    let path = dir.join("comparison.json");
+    let json = std::fs::read_to_string(&path).map_err(|source| HostError::Io {
+        action: "read experiment file",
+        path: path.clone(),
+        source,
+    })?;
+    serde_json::from_str(&json).map_err(|e| HostError::Plot {
+        path,
+        message: format!("it is not a robot experiment's comparison.json: {e}"),
+    })
+}
+
+/// One comparison from `parts` run on disjoint seeds of the same
+/// experiment (as `--first-seed`/`--seeds` split it over machines): every
+/// per-seed vector joined in seed order, so that the result equals the
+/// comparison of one run over all their seeds. Parts that differ in what
+/// they ran (behaviour, robot, simulation, learner, methods, ceiling) or
+/// share a seed are refused, naming the difference.
+pub fn merge(mut parts: Vec<RobotComparison>) -> Result<RobotComparison, HostError> {
+    let seeds_of = |c: &RobotComparison| c.methods.first().map_or(Vec::new(), |m| m.seeds.clone());
+    parts.sort_by_key(|c| seeds_of(c).first().copied());
+    let mut parts = parts.into_iter();
+    let Some(mut merged) = parts.next() else {
+        return Err(HostError::InvalidConfig {
+            key: "merge",
+            message: "give at least one experiment folder".to_owned(),
+        });
+    };
+    for part in parts {
+        let differs = |key: &'static str, a: String, b: String| {
+            (a != b).then(|| HostError::RunMismatch {
+                key,
+                recorded: a,
+                requested: b,
+                hint: "merge only the parts of one experiment, split by --first-seed/--seeds"
+                    .to_owned(),
+            })
+        };
+        let methods = |c: &RobotComparison| {
+            let names: Vec<String> = c.methods.iter().map(|m| m.method.name()).collect();
+            names.join(", ")
+        };
+        let ceiling = |c: &RobotComparison| format!("{:?}", c.ceiling);
+        let remeasured = |c: &RobotComparison| (!c.default_again.is_empty()).to_string();
+        if let Some(error) = [
+            differs(
+                "behaviour",
+                merged.behaviour.clone(),
+                part.behaviour.clone(),
+            ),
+            differs("real", merged.real.clone(), part.real.clone()),
+            differs(
+                "simulation",
+                merged.simulation.clone(),
+                part.simulation.clone(),
+            ),
+            differs("learner", merged.learner.clone(), part.learner.clone()),
+            differs("methods", methods(&merged), methods(&part)),
+            differs("ceiling", ceiling(&merged), ceiling(&part)),
+            differs("default_again", remeasured(&merged), remeasured(&part)),
+        ]
+        .into_iter()
+        .flatten()
+        .next()
+        {
+            return Err(error);
+        }
+        let (have, new) = (seeds_of(&merged), seeds_of(&part));
+        if let Some(seed) = new.iter().find(|s| have.contains(s)) {
+            return Err(HostError::InvalidConfig {
+                key: "seeds",
+                message: format!(
+                    "seed {seed} is in two of the folders: each part must run seeds of its own"
+                ),
+            });
+        }
+        merged.default_again.extend(part.default_again);
+        for (into, from) in merged.methods.iter_mut().zip(part.methods) {
+            into.append(from);
+        }
+    }
+    Ok(merged)
+}
+
 /// Draws the figures of the experiment folder `dir` again from its
 /// `comparison.json` (no trial is run) and rewrites its `README.md`,
 /// keeping the command that made the results and naming `command`, the
 /// one that drew the figures. Returns the files written.
 pub fn replot(dir: &Path, command: &str) -> Result<Vec<PathBuf>, HostError> {
-    let read = |name: &str| {
-        let path = dir.join(name);
-        std::fs::read_to_string(&path).map_err(|source| HostError::Io {
-            action: "read experiment file",
-            path,
-            source,
-        })
-    };
-    let json = read("comparison.json")?;
-    let comparison: RobotComparison = serde_json::from_str(&json).map_err(|e| HostError::Plot {
-        path: dir.join("comparison.json"),
-        message: format!("it is not a robot experiment's comparison.json: {e}"),
-    })?;
-    let made_by = read("README.md")
+    let comparison = read(dir)?;
+    let made_by = std::fs::read_to_string(dir.join("README.md"))
         .ok()
         .and_then(|readme| {
             let line = readme.lines().find(|l| l.starts_with(MADE_BY))?;
@@ -542,16 +771,30 @@ mod tests {
 
     #[test]
     fn every_method_runs_every_seed_within_the_budget() {
+        /// Counts the trials of each role it is shown.
+        #[derive(Default)]
+        struct Spent(usize, usize);
+        impl Observer for Spent {
+            fn evaluated(&mut self, events: &[EvaluationEvent<'_>]) -> Result<(), HostError> {
+                for e in events {
+                    match e.role {
+                        Role::Simulated => self.0 += 1,
+                        Role::Real => self.1 += 1,
+                    }
+                }
+                Ok(())
+            }
+        }
         let (config, mut sim, mut real) = small();
-        let comparison = compare(&config, &mut sim, &mut real, &mut NoObserver).unwrap();
+        let mut spent = Spent::default();
+        let comparison = compare(&config, &mut sim, &mut real, &mut spent).unwrap();
         assert_eq!(comparison.methods.len(), 3);
         let (sim_trials, real_trials) = config.trials_per_seed().unwrap();
-        let spent: (usize, usize) = comparison
-            .methods
-            .iter()
-            .map(|m| (m.sim_trials + 1, m.real_trials + 1 + REPEATS as usize))
-            .fold((0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
-        assert_eq!(spent, (sim_trials, real_trials));
+        let seeds = config.seeds as usize;
+        assert_eq!(
+            (spent.0, spent.1),
+            (seeds * sim_trials, seeds * real_trials)
+        );
         for m in &comparison.methods {
             assert_eq!(m.seeds, vec![0, 1]);
             assert!(m.best_real.iter().all(|v| v.is_finite()), "{m:?}");
@@ -564,6 +807,13 @@ mod tests {
         let table = comparison.table();
         assert!(table.contains("interleaved (interpolating)"), "{table}");
         assert!(table.contains("[mm]"), "{table}");
+        // The default gait, re-measured, as the reference the share is of.
+        assert_eq!(comparison.default_again.len(), 2);
+        let default = table.lines().find(|l| l.starts_with("| default gait |"));
+        assert!(
+            default.is_some_and(|l| l.contains(" per seed |")),
+            "{table}"
+        );
     }
 
     #[test]
@@ -649,5 +899,82 @@ mod tests {
         let error = replot(&dir, "x").unwrap_err().to_string();
         assert!(error.contains("comparison.json"), "{error}");
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_ceiling_is_read_for_its_own_robot_and_behaviour_only() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../docs/experiments/ceiling-walk-worn-servos/ceiling.json");
+        let ceiling =
+            CeilingReference::read(&path, Behaviour::Walk, "reality:worn-servos").unwrap();
+        assert_eq!(ceiling.fresh.len(), 20);
+        assert_eq!(ceiling.search_trials, 2000);
+        for (behaviour, real, says) in [
+            (
+                Behaviour::Walk,
+                "reality:heavy-battery",
+                "`reality:worn-servos`",
+            ),
+            (
+                Behaviour::Kick,
+                "reality:worn-servos",
+                "not a ceiling of kick",
+            ),
+        ] {
+            let error = CeilingReference::read(&path, behaviour, real)
+                .unwrap_err()
+                .to_string();
+            assert!(error.contains(says), "{error}");
+        }
+        let table = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../docs/experiments/ceiling-walk-worn-servos/table.md");
+        let error = CeilingReference::read(&table, Behaviour::Walk, "reality:worn-servos")
+            .unwrap_err()
+            .to_string();
+        assert!(error.contains("is not the ceiling.json"), "{error}");
+
+        // In a comparison's table: the share of it the best interleaved
+        // model's re-measured X* reaches.
+        let (config, mut sim, mut real) = small();
+        let mut comparison = compare(&config, &mut sim, &mut real, &mut NoObserver).unwrap();
+        comparison.ceiling = Some(ceiling);
+        let table = comparison.table();
+        let row = table
+            .lines()
+            .find(|l| l.starts_with("| ceiling (cmaes on the robot"));
+        assert!(
+            row.is_some_and(|l| l.contains("| 2000 + 20 fresh |")),
+            "{table}"
+        );
+    }
+
+    #[test]
+    fn parts_split_by_seed_merge_into_the_single_run() {
+        let (config, mut sim, mut real) = small();
+        let whole = compare(&config, &mut sim, &mut real, &mut NoObserver).unwrap();
+        let part = |first_seed| {
+            let config = RobotConfig {
+                first_seed,
+                seeds: 1,
+                ..config.clone()
+            };
+            let (_, mut sim, mut real) = small();
+            compare(&config, &mut sim, &mut real, &mut NoObserver).unwrap()
+        };
+        let (first, second) = (part(0), part(1));
+        // In any order.
+        let merged = merge(vec![second.clone(), first.clone()]).unwrap();
+        assert_eq!(merged, whole);
+        assert_eq!(merged.table(), whole.table());
+
+        let error = merge(vec![first.clone(), first.clone()])
+            .unwrap_err()
+            .to_string();
+        assert!(error.contains("seed 0 is in two"), "{error}");
+        let mut other = second;
+        other.learner = other.learner.replace("h = 2", "h = 3");
+        let error = merge(vec![first, other]).unwrap_err().to_string();
+        assert!(error.contains("learner"), "{error}");
+        assert!(merge(Vec::new()).is_err());
     }
 }

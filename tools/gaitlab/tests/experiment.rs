@@ -56,6 +56,42 @@ fn a_committed_experiment_is_replotted_from_its_json() {
     let empty = scratch("replot-empty");
     let error = fails(&["experiment".as_ref(), "plot".as_ref(), empty.as_os_str()]);
     assert!(error.contains("comparison.json"), "{error}");
+
+    // Merged with itself: the same seeds twice, refused before any folder.
+    let merged = dir.join("merged");
+    let error = fails(&[
+        "experiment".as_ref(),
+        "merge".as_ref(),
+        dir.as_os_str(),
+        Path::new(FOLDER).as_os_str(),
+        "--out".as_ref(),
+        merged.as_os_str(),
+    ]);
+    assert!(error.contains("seed 0 is in two"), "{error}");
+    assert!(!merged.exists());
+    // Alone, a part is the experiment it was: the same table and data.
+    ok(&[
+        "experiment".as_ref(),
+        "merge".as_ref(),
+        Path::new(FOLDER).as_os_str(),
+        "--out".as_ref(),
+        merged.as_os_str(),
+    ]);
+    for name in ["comparison.json", "table.md", "fig7.csv", "learning.csv"] {
+        assert!(
+            std::fs::read(merged.join(name)).unwrap()
+                == std::fs::read(Path::new(FOLDER).join(name)).unwrap(),
+            "merged {name} differs"
+        );
+    }
+    let error = fails(&[
+        "experiment".as_ref(),
+        "merge".as_ref(),
+        empty.as_os_str(),
+        "--out".as_ref(),
+        dir.join("merged-empty").as_os_str(),
+    ]);
+    assert!(error.contains("replot-empty"), "{error}");
 }
 
 /// `ceiling` and `fidelity` spend thousands of real trials: a robot over
@@ -91,5 +127,40 @@ fn the_stand_in_experiments_refuse_a_real_robot_before_any_trial() {
             "reality:no-such-robot",
         ]);
         assert!(err.contains("no-such-robot"), "{experiment}: {err}");
+    }
+}
+
+/// `experiment walk --ceiling FILE` takes the ceiling of its own robot and
+/// behaviour only, refused before any trial or folder.
+#[test]
+fn an_experiment_refuses_the_ceiling_of_another_robot_or_behaviour() {
+    let dir = scratch("ceiling-refused");
+    let out = dir.join("out");
+    let docs = concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/experiments");
+    for (ceiling, real, says) in [
+        (
+            "ceiling-walk-worn-servos",
+            "reality:heavy-battery",
+            "reality:worn-servos",
+        ),
+        (
+            "ceiling-kick-heavy-battery",
+            "reality:heavy-battery",
+            "not a ceiling of walk",
+        ),
+    ] {
+        let file = format!("{docs}/{ceiling}/ceiling.json");
+        let err = fails(&[
+            "experiment".as_ref(),
+            "walk".as_ref(),
+            "--real".as_ref(),
+            real.as_ref(),
+            "--ceiling".as_ref(),
+            file.as_ref(),
+            "--out".as_ref(),
+            out.as_os_str(),
+        ]);
+        assert!(err.contains(says), "{ceiling} on {real}: {err}");
+        assert!(!out.exists(), "{ceiling} created the folder");
     }
 }

@@ -18,7 +18,7 @@ use gaitlab_host::evaluator::SimEvaluator;
 use gaitlab_host::experiment::ceiling::{self, CeilingConfig, Optimiser};
 use gaitlab_host::experiment::fidelity::{self, FidelityConfig};
 use gaitlab_host::experiment::one_d::{self, OneDConfig};
-use gaitlab_host::experiment::robot::{self, RobotConfig};
+use gaitlab_host::experiment::robot::{self, CeilingReference, RobotConfig};
 use gaitlab_host::interleave::{EvaluationEvent, Observer};
 use gaitlab_host::run::{RealSpec, RunConfig};
 use gaitlab_sim::{Environment, Simulator};
@@ -57,6 +57,10 @@ pub enum Experiment {
     /// Draw the figures of a robot experiment's folder again from its
     /// comparison.json (no trial is run) and rewrite its README.md.
     Plot(PlotArgs),
+    /// Join the folders of one robot experiment split by seed
+    /// (`--first-seed`/`--seeds`, e.g. one per machine or job) into the
+    /// table and figures of a single run over all their seeds.
+    Merge(MergeArgs),
 }
 
 /// Where the ceiling and fidelity experiments run: the learner's
@@ -118,14 +122,34 @@ pub struct PlotArgs {
     pub dir: PathBuf,
 }
 
+/// Arguments of `gaitlab experiment merge`.
+#[derive(Debug, clap::Args)]
+#[command(
+    after_help = "For example, two machines run `gaitlab experiment walk --first-seed 0 \
+    --seeds 5 --out a` and `... --first-seed 5 --seeds 5 --out b`; `gaitlab experiment \
+    merge a b --out all` then writes what `--seeds 10` would have. Folders of different \
+    experiments (another robot, learner configuration, models or ceiling) or sharing a \
+    seed are refused."
+)]
+pub struct MergeArgs {
+    /// The folders of `gaitlab experiment walk|kick` to join.
+    #[arg(value_name = "DIR", required = true)]
+    pub dirs: Vec<PathBuf>,
+    /// The folder to write into (created; must be new or empty).
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+}
+
 /// Arguments of `gaitlab experiment walk|kick`; the defaults are the
 /// paper's budget (those of `gaitlab learn`).
 #[derive(Debug, clap::Args)]
 #[command(
     after_help = "Each seed runs every interleaved model, the real-only GA and the \
-    sim-only GA: about 1,900 trials (2 minutes on 2 cores) with the defaults. The table \
-    (best real fitness, speed-up over real-only, the F_S - F_R gap at the returned \
-    individual), figures and data go to the output folder."
+    sim-only GA, then re-measures each run's X* and the default gait on 5 fresh real \
+    trials: about 2,530 simulated and 320 real trials per seed with the defaults. The \
+    table (best real fitness, X* re-measured, speed-up over real-only, the F_S - F_R gap \
+    at the returned individual; with --ceiling, the best model's share of the default \
+    gait and of the ceiling), figures and data go to the output folder."
 )]
 pub struct RobotArgs {
     /// The learner's constants: a `gaitlab learn` configuration file (its
@@ -148,6 +172,11 @@ pub struct RobotArgs {
     /// interpolating, calibrated, cautious. [default: all]
     #[arg(long = "model", value_name = "MODEL", value_parser = model())]
     pub models: Vec<ModelKind>,
+    /// The robot's ceiling, the `ceiling.json` of `gaitlab experiment
+    /// ceiling` on the same robot and behaviour: the table then shows the
+    /// learners' re-measured result as a share of it.
+    #[arg(long, value_name = "FILE")]
+    pub ceiling: Option<PathBuf>,
     /// The folder to write into (created; must be new or empty).
     /// [default: runs/experiment-BEHAVIOUR-YYYYMMDD-HHMMSS]
     #[arg(long, value_name = "DIR")]
@@ -215,6 +244,7 @@ pub fn run(args: &Args) -> Result<()> {
         Experiment::Kick(a) => robot_experiment(Behaviour::Kick, a),
         Experiment::Ceiling(a) => ceiling_experiment(a),
         Experiment::Fidelity(a) => fidelity_experiment(a),
+        Experiment::Merge(a) => merge(a),
         Experiment::Plot(a) => {
             let command = format!("gaitlab experiment plot {}", a.dir.display());
             let files = robot::replot(&a.dir, &command)?;
@@ -358,6 +388,10 @@ fn robot_experiment(behaviour: Behaviour, args: &RobotArgs) -> Result<()> {
     }
     // `measure` is for a robot over serial, which an experiment refuses.
     learner.measure_spec()?;
+    let ceiling = match &args.ceiling {
+        Some(path) => Some(CeilingReference::read(path, behaviour, &learner.real)?),
+        None => None,
+    };
     let config = RobotConfig {
         behaviour,
         learner,
@@ -368,6 +402,7 @@ fn robot_experiment(behaviour: Behaviour, args: &RobotArgs) -> Result<()> {
         },
         first_seed: args.first_seed,
         seeds: args.seeds,
+        ceiling,
     };
     // Check everything before creating anything.
     config.validate()?;
@@ -391,6 +426,19 @@ fn robot_experiment(behaviour: Behaviour, args: &RobotArgs) -> Result<()> {
     let command: Vec<String> = std::env::args().collect();
     robot::write(&comparison, &dir, &command.join(" "))?;
     print_table(comparison.table(), &dir)
+}
+
+fn merge(args: &MergeArgs) -> Result<()> {
+    let parts = args
+        .dirs
+        .iter()
+        .map(|dir| robot::read(dir).with_context(|| format!("the part `{}`", dir.display())))
+        .collect::<Result<Vec<_>>>()?;
+    let merged = robot::merge(parts)?;
+    prepare(&args.out)?;
+    let command: Vec<String> = std::env::args().collect();
+    robot::write(&merged, &args.out, &command.join(" "))?;
+    print_table(merged.table(), &args.out)
 }
 
 /// Counts the experiment's trials on a progress bar.
