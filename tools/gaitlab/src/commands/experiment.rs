@@ -282,6 +282,8 @@ fn learner_config(behaviour: Behaviour, args: &StandInArgs) -> Result<RunConfig>
     }
     learner.check_identity(behaviour)?;
     learner.validate()?;
+    // `measure` is for a robot over serial, which an experiment refuses.
+    learner.measure_spec()?;
     Ok(learner)
 }
 
@@ -384,6 +386,8 @@ fn robot_experiment(behaviour: Behaviour, args: &RobotArgs) -> Result<()> {
     if let Some(real) = &args.real {
         learner.real = real.clone();
     }
+    // `measure` is for a robot over serial, which an experiment refuses.
+    learner.measure_spec()?;
     let ceiling = match &args.ceiling {
         Some(path) => Some(CeilingReference::read(path, behaviour, &learner.real)?),
         None => None,
