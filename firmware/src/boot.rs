@@ -1,7 +1,6 @@
 //! The boot log's words for a motion-table record that was ignored or a
 //! slot that was refused, as kinds and numbers (the firmware links no
-//! `core::fmt` formatting): the STM32F405 binary's; `src/main.rs` keeps its
-//! own copy so that the mps2-an386 figures stay pinned.
+//! `core::fmt` formatting), for every board's binary.
 
 #![forbid(unsafe_code)]
 

@@ -23,7 +23,6 @@
 #![deny(unsafe_code)]
 
 pub mod board;
-#[cfg(feature = "board-stm32f405")]
 pub mod boot;
 pub mod golden;
 pub mod robot;

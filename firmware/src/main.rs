@@ -11,10 +11,10 @@
 use cortex_m_rt::entry;
 use cortex_m_semihosting::debug;
 use defmt_semihosting as _;
-use fuzzy_nostd::Behaviour;
 use gaitlab_firmware::board::mps2_an386::{self, SLOTS};
+use gaitlab_firmware::boot;
 use gaitlab_firmware::robot::Robot;
-use onboard_protocol::{Error, HandlerConfig, PROTOCOL_VERSION, record};
+use onboard_protocol::{HandlerConfig, PROTOCOL_VERSION};
 
 /// The control period: 80 Hz, the simulation's control rate
 /// (`gaitlab_sim::Settings::default()`), so that a parameter set runs on the
@@ -42,61 +42,16 @@ fn main() -> ! {
     );
     let storage = &robot.board().storage;
     match storage.ignored() {
-        Some(reason) => log_ignored(reason),
+        Some(reason) => boot::log_ignored(reason),
         None => defmt::info!(
             "table: restored {=usize} committed sets from the retained record",
             robot.handler().table().iter().count()
         ),
     }
     if let Some((reason, slots)) = storage.refused() {
-        let (slot, code) = match *reason {
-            Error::RecordEntry { slot, code } => (slot, code.code()),
-            _ => (u8::MAX, u8::MAX),
-        };
-        defmt::warn!(
-            "table: slot {=u8} refused (error code {=u8}); {=u8} slots start empty",
-            slot,
-            code,
-            slots
-        );
+        boot::log_refused(reason, slots);
     }
     robot.run()
-}
-
-/// Logs why the retained record was ignored, as a kind and two numbers
-/// (what the record has, what this build expects), in the words `cargo
-/// xtask golden` check 4 looks for. (`Error`'s `Display` formats floats for
-/// other variants; the firmware links no `core::fmt` formatting at all.)
-fn log_ignored(reason: &Error) {
-    let (kind, found, expected) = match *reason {
-        Error::RecordMissing { found } => (
-            "no record, magic",
-            u64::from(found),
-            u64::from(u32::from_le_bytes(record::MAGIC)),
-        ),
-        Error::RecordFormat { found, supported } => {
-            ("format version", u64::from(found), u64::from(supported))
-        }
-        Error::RecordCapacity { found, expected } => {
-            ("slots", u64::from(found), u64::from(expected))
-        }
-        Error::RecordCrc { stored, computed } => ("CRC", u64::from(stored), u64::from(computed)),
-        Error::RecordSchema {
-            behaviour: Behaviour::Walk,
-            stored,
-            built,
-        } => ("walk schema", stored.0, built.0),
-        Error::RecordSchema { stored, built, .. } => ("kick schema", stored.0, built.0),
-        Error::RecordTooShort { len, needed } => ("memory", len as u64, needed as u64),
-        _ => ("other", 0, 0),
-    };
-    defmt::info!(
-        "table: ignored ({=str}): {=u64:#x} in the record, {=u64:#x} expected; the table \
-         starts empty",
-        kind,
-        found,
-        expected
-    );
 }
 
 /// A panic: its place in the log (the message would need `core::fmt`), then
