@@ -95,7 +95,7 @@ fn main() {
             println!(
                 "{:<54} {:>10.2} us",
                 format!(
-                    "Table I, {} model, {rounds} rounds x (h={h} + 1)",
+                    "learn's defaults, {} model, {rounds} rounds x (h={h} + 1)",
                     model.name()
                 ),
                 per * 1e6
