@@ -7,7 +7,7 @@ use fuzzy_nostd::Behaviour;
 use gaitlab_host::param_file::ParamFile;
 
 fn gaitlab(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_gaitlab"))
+    Command::new(env!("CARGO_BIN_EXE_gaitlab-under-test"))
         .args(args)
         .output()
         .expect("the gaitlab binary runs")

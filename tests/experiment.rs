@@ -11,7 +11,7 @@ use support::{fails, ok, scratch};
 
 const FOLDER: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
-    "/../../docs/experiments/walk-heavy-battery-table1"
+    "/../docs/experiments/walk-heavy-battery-table1"
 );
 
 #[test]
@@ -136,7 +136,7 @@ fn the_stand_in_experiments_refuse_a_real_robot_before_any_trial() {
 fn an_experiment_refuses_the_ceiling_of_another_robot_or_behaviour() {
     let dir = scratch("ceiling-refused");
     let out = dir.join("out");
-    let docs = concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/experiments");
+    let docs = concat!(env!("CARGO_MANIFEST_DIR"), "/../docs/experiments");
     for (ceiling, real, says) in [
         (
             "ceiling-walk-worn-servos",

@@ -3,7 +3,7 @@
 use std::process::{Command, Output};
 
 fn gaitlab(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_gaitlab"))
+    Command::new(env!("CARGO_BIN_EXE_gaitlab-under-test"))
         .args(args)
         .output()
         .expect("the gaitlab binary runs")

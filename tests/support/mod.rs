@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 
 /// The binary under test.
-pub const GAITLAB: &str = env!("CARGO_BIN_EXE_gaitlab");
+pub const GAITLAB: &str = env!("CARGO_BIN_EXE_gaitlab-under-test");
 
 /// `gaitlab ARGS`, its standard input closed and no `GAITLAB_PORT` from the
 /// environment.

@@ -19,7 +19,7 @@ use support::{GAITLAB, fails, gaitlab, ok, scratch, text};
 
 /// The firmware's golden generator (seeded random parameter sets), from
 /// its one source.
-#[path = "../../../firmware/src/golden.rs"]
+#[path = "../firmware/src/golden.rs"]
 #[allow(dead_code)]
 mod golden;
 
