@@ -68,7 +68,8 @@ const BOOT_TIMEOUT: Duration = Duration::from_secs(10);
 pub fn check(elf: &Path) -> Result<()> {
     println!(
         "==> golden check 5: the STM32F405 board's firmware in QEMU netduinoplus2 (USART1): \
-         handshake, uploads, list, erase, a refused trial, a record restored from flash"
+         handshake, uploads, list, erase, a refused trial, a record restored from flash, a \
+         corrupt one ignored"
     );
     let start = Instant::now();
     let robot = QemuRobot::start_on(elf, MACHINE, "-stm32", &[])?;
@@ -169,6 +170,18 @@ fn protocol(robot: &QemuRobot) -> Result<usize> {
 /// A host-made record with one set, put into flash sector 1 before the
 /// firmware starts, is restored at boot and reads back.
 fn restored(elf: &Path) -> Result<String> {
+    let good = boot_with_record(elf, false)?;
+    boot_with_record(elf, true)?;
+    Ok(format!(
+        "{good}; the same record with one byte flipped ignored at boot with its reason (CRC), \
+         the table empty"
+    ))
+}
+
+/// Boots the firmware with a host-made record in flash sector 1 (one byte
+/// of it flipped when `corrupt`): a good record is restored, a corrupt one
+/// is ignored with its reason logged and the table starts empty.
+fn boot_with_record(elf: &Path, corrupt: bool) -> Result<String> {
     let (behaviour, slot) = (Behaviour::Kick, 5u8);
     let values = set(behaviour, 3);
     let hash = onboard_protocol::params_hash(behaviour, &values);
@@ -177,6 +190,12 @@ fn restored(elf: &Path) -> Result<String> {
     let mut bytes = vec![0u8; record::len(DEFAULT_SLOTS)];
     record::format(&mut bytes, DEFAULT_SLOTS)?;
     record::store(&mut bytes, slot, Some(&entry))?;
+    if corrupt {
+        // A byte near the record's end, past its header (an empty slot's):
+        // only the CRC can tell.
+        let at = bytes.len() - 8;
+        bytes[at] ^= 0x01;
+    }
     // The sector as the firmware would leave it: the record in the log's
     // entry 0, the rest erased (0xff; QEMU's flash starts as zeros).
     bytes.resize(SECTOR_LEN, 0xff);
@@ -199,12 +218,23 @@ fn restored(elf: &Path) -> Result<String> {
         let mut client = Client::new(stream);
         client.info().context("handshake")?;
         let deadline = Instant::now() + BOOT_TIMEOUT;
-        let expected = "table: restored 1 committed sets from flash sector 1";
+        let expected = if corrupt {
+            "table: ignored (CRC)"
+        } else {
+            "table: restored 1 committed sets from flash sector 1"
+        };
         while !robot.log().contains(expected) {
             if Instant::now() > deadline {
                 bail!("the boot log lacks `{expected}`");
             }
             std::thread::sleep(Duration::from_millis(20));
+        }
+        if corrupt {
+            let listed = client.list()?;
+            if !listed.is_empty() {
+                bail!("a corrupt record was used: the table lists {listed:?}");
+            }
+            return Ok(());
         }
         if robot.log().contains("hold no valid record") {
             bail!("the firmware skipped entries of a log with one entry");
