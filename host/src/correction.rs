@@ -60,10 +60,16 @@ pub const DIVERGENCE_FACTOR: f64 = 100.0;
 /// as [`Divergence::IllConditioned`].
 pub const MAX_CONDITION: f64 = 1e12;
 
+/// The Euclidean distance `‖a - b‖` of two points of the unit cube, the
+/// distance of the kernel (and of the learner's distinct real picks).
+pub fn distance(a: &[f64], b: &[f64]) -> f64 {
+    let d2: f64 = a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum();
+    d2.sqrt()
+}
+
 /// The paper's kernel `exp(-‖a - b‖ / σ²)` (plain distance, not squared).
 pub fn kernel(a: &[f64], b: &[f64], sigma: f64) -> f64 {
-    let d2: f64 = a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum();
-    (-d2.sqrt() / (sigma * sigma)).exp()
+    (-distance(a, b) / (sigma * sigma)).exp()
 }
 
 /// A correction function `ΔF` that learns from real evaluations.
@@ -158,9 +164,9 @@ fn check_lengths(points: &[Vec<f64>], real: &[f64], simulated: &[f64]) -> Result
 /// `F_R - F_S`, and every point's repeated measurements.
 ///
 /// `residuals` holds each point's latest measurement (what the paper's
-/// rules and a noise-blind interpolation use); [`Measured::mean_residual`]
-/// the mean of all of them, and [`Measured::noise_sd`] the measurement noise
-/// that the repeats show.
+/// rules and a noise-blind interpolation use); `repeats` the mean of all of
+/// them, and [`Measured::noise_sd`] the measurement noise that the repeats
+/// show.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Measured {
     /// The distinct points, in order of first measurement.
@@ -222,11 +228,6 @@ impl Measured {
             .iter()
             .zip(&self.residuals)
             .map(|(s, r)| s + r)
-    }
-
-    /// The mean of point `i`'s measurements minus its `F_S`.
-    pub fn mean_residual(&self, i: usize) -> f64 {
-        self.repeats[i].mean - self.simulated[i]
     }
 
     /// The measurement noise's standard deviation, pooled over the points

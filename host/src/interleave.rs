@@ -43,7 +43,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::HostError;
-use crate::correction::{CorrectionModel, Divergence, Health, ModelKind, Noise};
+use crate::correction::{CorrectionModel, Divergence, Health, ModelKind, Noise, distance};
 use crate::evaluator::{Candidate, Evaluation, Evaluator};
 use crate::ga::{Ga, GaConfig, Scored, best_index};
 use crate::seed::{Stream, generation_rng, trial_seed};
@@ -594,10 +594,7 @@ fn pick_real(
     } else {
         config.repeats
     };
-    let near = |a: &[f64], b: &[f64]| {
-        let d2: f64 = a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum();
-        d2.sqrt() < config.distinct_radius
-    };
+    let near = |a: &[f64], b: &[f64]| distance(a, b) < config.distinct_radius;
     let mut taken: Vec<usize> = Vec::with_capacity(config.real_count);
     for &k in &order {
         if taken.len() + repeat_slots == config.real_count {
@@ -998,13 +995,6 @@ mod tests {
         )
         .unwrap();
         assert_eq!(out.real_trials, c.real_budget());
-        let distance = |a: &[f64], b: &[f64]| {
-            a.iter()
-                .zip(b)
-                .map(|(x, y)| (x - y).powi(2))
-                .sum::<f64>()
-                .sqrt()
-        };
         // Every gait measured before, with its measurements.
         let mut earlier: Vec<(Vec<f64>, Vec<f64>)> = Vec::new();
         let rounds = out.history.iter().filter(|r| !r.real.is_empty());
