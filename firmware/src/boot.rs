@@ -1,6 +1,6 @@
 //! The boot log's words for a motion-table record that was ignored or a
 //! slot that was refused, as kinds and numbers (the firmware links no
-//! `core::fmt` formatting), for every board's binary.
+//! `core::fmt` formatting), and a panic's place, for every board's binary.
 
 #![forbid(unsafe_code)]
 
@@ -40,6 +40,15 @@ pub fn log_ignored(reason: &Error) {
         found,
         expected
     );
+}
+
+/// Logs where a panic happened (its message would need `core::fmt`): each
+/// binary's panic handler calls it, then stops its own way.
+pub fn log_panic(info: &core::panic::PanicInfo) {
+    match info.location() {
+        Some(at) => defmt::error!("panicked at {=str}:{=u32}", at.file(), at.line()),
+        None => defmt::error!("panicked"),
+    }
 }
 
 /// Logs the first refused slot of a used record and how many were refused.

@@ -58,10 +58,7 @@ fn main() -> ! {
 /// QEMU exits with a failure (on a probe, the debugger sees the exit call).
 #[panic_handler]
 fn panic(info: &core::panic::PanicInfo) -> ! {
-    match info.location() {
-        Some(at) => defmt::error!("panicked at {=str}:{=u32}", at.file(), at.line()),
-        None => defmt::error!("panicked"),
-    }
+    boot::log_panic(info);
     exit_failure()
 }
 

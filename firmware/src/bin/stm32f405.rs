@@ -111,10 +111,7 @@ fn main() -> ! {
 /// A panic: its place in the log, then [`stop`].
 #[panic_handler]
 fn panic(info: &core::panic::PanicInfo) -> ! {
-    match info.location() {
-        Some(at) => defmt::error!("panicked at {=str}:{=u32}", at.file(), at.line()),
-        None => defmt::error!("panicked"),
-    }
+    boot::log_panic(info);
     stop()
 }
 
