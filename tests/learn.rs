@@ -179,6 +179,115 @@ fn a_run_writes_its_folder_and_the_same_seed_gives_the_same_run() {
     std::fs::remove_dir_all(&root).unwrap();
 }
 
+/// Runs `gaitlab ARGS` (a run into `dir`) and kills it (SIGKILL: no
+/// cleanup) as soon as its first real results are on disk, with the second
+/// real evaluation still to come; returns the real lines journaled.
+fn killed_after_the_first_real_trials(args: &[std::ffi::OsString], dir: &Path) -> usize {
+    let mut child = Command::new(GAITLAB)
+        .args(args)
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    while real_lines(dir) == 0 {
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the run ended before it could be killed"
+        );
+        assert!(start.elapsed() < Duration::from_secs(60), "no real trial");
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let journaled = real_lines(dir);
+    assert!((1..6).contains(&journaled), "{journaled} real lines");
+    assert!(!dir.join("summary.md").exists());
+    journaled
+}
+
+/// [`TINY`] with its simulation grounded after the first real evaluation:
+/// a fit of 8 loss evaluations to the 2 real trials' first 2 s.
+const TINY_GROUNDED: &str = "population = 4\nh = 1\nrounds = 2\nreal_count = 2\nremeasure = 2\n\
+     repeat_share = 0.5\nmodel = \"grounded\"\ngrounding_evaluations = 8\n\
+     grounding_trials = 2\ngrounding_seconds = 2.0\n";
+
+#[test]
+fn a_grounded_run_writes_its_fitted_simulation_and_resumes_exactly() {
+    let root = scratch("grounded");
+    let config = write(&root.join("tiny.toml"), TINY_GROUNDED);
+    let (whole, killed) = (root.join("whole"), root.join("killed"));
+    let args = |dir: &Path| -> Vec<std::ffi::OsString> {
+        vec![
+            "learn".into(),
+            "walk".into(),
+            "--config".into(),
+            config.clone().into(),
+            "--out".into(),
+            dir.into(),
+        ]
+    };
+    let printed = ok(&args(&whole));
+    assert!(printed.contains("grounding: 1 fits in"), "{printed}");
+
+    // The fitted simulation is a reality profile of the learning model,
+    // moved off nominal, that a later run can use as its simulation.
+    let fitted = whole.join("grounded.toml");
+    let profile = gaitlab_sim::Environment::named(fitted.to_str().unwrap()).unwrap();
+    assert_eq!(profile.model, gaitlab_sim::ModelDetail::Driven);
+    assert_ne!(
+        (profile.body.clone(), profile.servo.clone()),
+        (
+            gaitlab_sim::Environment::nominal().body,
+            gaitlab_sim::Environment::nominal().servo
+        )
+    );
+    let summary = std::fs::read_to_string(whole.join("summary.md")).unwrap();
+    for needle in [
+        "## Grounding",
+        "`servo.strength`",
+        "`body.mass_scale.torso`",
+    ] {
+        assert!(summary.contains(needle), "{needle} in\n{summary}");
+    }
+    let lines = journal(&whole);
+    for real in lines.iter().filter(|l| l["role"] == "real") {
+        let telemetry = &real["record"]["telemetry"];
+        // A reading per control tick of the 20-s trial (or until the fall).
+        let readings = telemetry["accelerometer"].as_array().unwrap().len();
+        let stood = real["record"]["duration_s"].as_f64().unwrap();
+        assert_eq!(readings as f64, (stood * 80.0).round(), "{telemetry}");
+    }
+    // 12 trials of the generations, then the population (4) and the 2
+    // measured gaits again on the grounded simulation.
+    let simulated = lines.iter().filter(|l| l["role"] == "simulated").count();
+    assert_eq!(simulated, 12 + 4 + 2);
+
+    let journaled = killed_after_the_first_real_trials(&args(&killed), &killed);
+    let out = ok(&["learn".as_ref(), "--resume".as_ref(), killed.as_os_str()]);
+    assert!(
+        out.contains(&format!("{journaled} real from the journal")),
+        "{out}"
+    );
+    assert_eq!(
+        journal(&killed),
+        lines,
+        "the same evaluations, in the same order"
+    );
+    assert_eq!(
+        std::fs::read_to_string(whole.join("best.toml")).unwrap(),
+        std::fs::read_to_string(killed.join("best.toml")).unwrap(),
+    );
+    // The same fit (its comment names its own folder).
+    let resumed = killed.join("grounded.toml");
+    assert_eq!(
+        gaitlab_sim::Environment::named(resumed.to_str().unwrap()).unwrap(),
+        profile
+    );
+    std::fs::remove_dir_all(&root).unwrap();
+}
+
 #[test]
 fn a_killed_run_resumes_to_the_uninterrupted_result() {
     let root = scratch("resume");
@@ -196,29 +305,7 @@ fn a_killed_run_resumes_to_the_uninterrupted_result() {
     };
     ok(&args(&whole));
 
-    // Killed (SIGKILL: no cleanup) as soon as the first real results are
-    // on disk, with the second real evaluation still to come.
-    let mut child = Command::new(GAITLAB)
-        .args(args(&killed))
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let start = Instant::now();
-    while real_lines(&killed) == 0 {
-        assert!(
-            child.try_wait().unwrap().is_none(),
-            "the run ended before it could be killed"
-        );
-        assert!(start.elapsed() < Duration::from_secs(60), "no real trial");
-        std::thread::sleep(Duration::from_millis(2));
-    }
-    child.kill().unwrap();
-    child.wait().unwrap();
-    let journaled = real_lines(&killed);
-    assert!((1..6).contains(&journaled), "{journaled} real lines");
-    assert!(!killed.join("summary.md").exists());
+    let journaled = killed_after_the_first_real_trials(&args(&killed), &killed);
 
     // Resuming with another seed or configuration is refused, naming it.
     let error = fails(&[
@@ -440,13 +527,12 @@ impl Emulator {
     }
 }
 
-/// Learning on a robot over the serial protocol: `gaitlab robot emulate`
-/// (the simulated body, trials run fast) behind a pseudo-terminal.
+/// `gaitlab learn walk` with the configuration `config` on `gaitlab robot
+/// emulate` over a pseudo-terminal in `root`: the run folder, the real
+/// evaluator's label and what the run printed.
 #[cfg(unix)]
-#[test]
-fn learning_on_a_robot_over_serial() {
-    let root = scratch("serial");
-    let config = write(&root.join("tiny.toml"), TINY);
+fn learned_over_serial(root: &Path, config: &str) -> (PathBuf, String, String) {
+    let config = write(&root.join("tiny.toml"), config);
     let link = root.join("robot");
     let emulator = Emulator::start(&link);
     let out = root.join("run");
@@ -462,6 +548,16 @@ fn learning_on_a_robot_over_serial() {
         out.as_os_str(),
     ]);
     drop(emulator);
+    (out, real, printed)
+}
+
+/// Learning on a robot over the serial protocol: `gaitlab robot emulate`
+/// (the simulated body, trials run fast) behind a pseudo-terminal.
+#[cfg(unix)]
+#[test]
+fn learning_on_a_robot_over_serial() {
+    let root = scratch("serial");
+    let (out, real, printed) = learned_over_serial(&root, TINY);
     assert!(printed.contains("best real fitness F_R"), "{printed}");
     let reals: Vec<serde_json::Value> = journal(&out)
         .into_iter()
@@ -478,6 +574,36 @@ fn learning_on_a_robot_over_serial() {
         assert_eq!(line["fell"], *end == "fell", "{line}");
     }
     ParamFile::read_as(Behaviour::Walk, &out.join("best.toml")).unwrap();
+    std::fs::remove_dir_all(&root).unwrap();
+}
+
+/// A robot over serial grounds the simulation with the accelerometer it
+/// streams (every 2 ticks of its 12.5-ms period), not with anything the
+/// host simulates itself.
+#[cfg(unix)]
+#[test]
+fn grounding_from_a_robot_over_serial_fits_its_telemetry() {
+    let root = scratch("serial-grounded");
+    let (out, _, printed) = learned_over_serial(&root, TINY_GROUNDED);
+    assert!(printed.contains("grounding: 1 fits in"), "{printed}");
+    for line in journal(&out).iter().filter(|l| l["role"] == "real") {
+        let telemetry = &line["record"]["telemetry"];
+        assert_eq!(telemetry["period_s"].as_f64(), Some(0.025), "{line}");
+        let ticks = line["record"]["robot"]["ticks"].as_u64().unwrap();
+        let readings = telemetry["accelerometer"].as_array().unwrap();
+        assert_eq!(readings.len() as u64, ticks / 2, "{line}");
+        let finite = |v: &serde_json::Value| v.as_f64().is_some_and(f64::is_finite);
+        assert!(
+            readings
+                .iter()
+                .all(|r| r.as_array().unwrap().iter().all(finite))
+        );
+    }
+    let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
+    assert!(
+        summary.contains("0 real trial(s) were left out"),
+        "{summary}"
+    );
     std::fs::remove_dir_all(&root).unwrap();
 }
 

@@ -59,7 +59,9 @@ fn main() {
     // The whole loop, per iteration (simulated generation or real step).
     let defaults = RunConfig::default();
     for (rounds, h) in [(4, 5), (25, 10)] {
-        for model in ModelKind::ALL {
+        // `grounded` fits a simulation's physics (its cost is simulation,
+        // which a learn summary reports); these runs have functions.
+        for model in ModelKind::ALL.into_iter().filter(|m| !m.grounds()) {
             let config = InterleaveConfig {
                 ga: GaConfig::paper(space.step_unit()),
                 h,
@@ -74,6 +76,7 @@ fn main() {
                 distinct_radius: defaults.distinct_radius,
                 repeats: defaults.repeats(),
                 noise: defaults.noise.noise().expect("the default noise is valid"),
+                grounding: Default::default(),
             };
             let runs = if rounds > 10 { 3 } else { 30 };
             let start = Instant::now();

@@ -667,16 +667,20 @@ pub enum ModelKind {
     /// [`Interpolating::cautious`] with [`Interpolating::DEFAULT_RIDGE`] and
     /// [`Interpolating::DEFAULT_CAUTION`].
     Cautious,
+    /// [`ModelKind::Interpolating`] on a simulation grounded in the real
+    /// trials after each real evaluation ([`crate::grounding`]).
+    Grounded,
 }
 
 impl ModelKind {
     /// Every model, the paper's first.
-    pub const ALL: [ModelKind; 5] = [
+    pub const ALL: [ModelKind; 6] = [
         ModelKind::Paper,
         ModelKind::Sequential,
         ModelKind::Interpolating,
         ModelKind::Calibrated,
         ModelKind::Cautious,
+        ModelKind::Grounded,
     ];
 
     /// The model's name, as in configuration files.
@@ -687,7 +691,14 @@ impl ModelKind {
             ModelKind::Interpolating => "interpolating",
             ModelKind::Calibrated => "calibrated",
             ModelKind::Cautious => "cautious",
+            ModelKind::Grounded => "grounded",
         }
+    }
+
+    /// Whether the learner grounds its simulation in the real trials with
+    /// this model (it then needs a simulation whose physics it can change).
+    pub const fn grounds(self) -> bool {
+        matches!(self, ModelKind::Grounded)
     }
 
     /// The model called `name`.
@@ -703,7 +714,7 @@ impl ModelKind {
         match self {
             ModelKind::Paper => Box::new(KernelSum::paper(sigma)),
             ModelKind::Sequential => Box::new(KernelSum::sequential(sigma)),
-            ModelKind::Interpolating => {
+            ModelKind::Interpolating | ModelKind::Grounded => {
                 Box::new(Interpolating::new(sigma, ridge).with_noise(noise))
             }
             ModelKind::Calibrated => {

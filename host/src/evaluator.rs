@@ -28,7 +28,7 @@ pub struct Candidate<'a> {
 }
 
 /// What one trial measured, for the journal and the plots.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct TrialRecord {
     /// Forward distance, in mm, when the trial measured one.
     pub x_mm: Option<f64>,
@@ -49,6 +49,22 @@ pub struct TrialRecord {
     /// journals without it read and write as before.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub robot: Option<RobotReport>,
+    /// What the robot's own sensors said during a real trial, for
+    /// [grounding](crate::grounding) the simulation in it. Left out of the
+    /// journal when `None` (simulated trials, and robots that send none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub telemetry: Option<Telemetry>,
+}
+
+/// The accelerometer of one trial, one reading per control tick: what a
+/// robot streams over its link (the protocol's `Telemetry` frames) and what
+/// a reality profile's torso accelerometer reads.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Telemetry {
+    /// Time between readings (the control period), in s.
+    pub period_s: f32,
+    /// The readings (x forward, y left), in m/s^2, from the first tick on.
+    pub accelerometer: Vec<[f32; 2]>,
 }
 
 /// How a trial over the serial link ended, as the robot reported it (a
@@ -113,12 +129,13 @@ impl From<&TrialResult> for TrialRecord {
             duration_s: Some(r.duration_s),
             state_digest: Some(r.state_digest),
             robot: None,
+            telemetry: None,
         }
     }
 }
 
 /// The score of one candidate.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Evaluation {
     /// The fitness (0 after a fall, as in the paper).
     pub fitness: f64,
@@ -147,6 +164,13 @@ pub trait Evaluator {
     fn batch_limit(&self) -> Option<usize> {
         None
     }
+
+    /// The simulation behind the evaluator, for a learner that grounds its
+    /// physics in real trials ([`crate::grounding`]); `None` for what has
+    /// no physics to change (a robot, a function).
+    fn simulation(&mut self) -> Option<&mut SimEvaluator> {
+        None
+    }
 }
 
 impl<E: Evaluator + ?Sized> Evaluator for &mut E {
@@ -160,6 +184,10 @@ impl<E: Evaluator + ?Sized> Evaluator for &mut E {
 
     fn batch_limit(&self) -> Option<usize> {
         (**self).batch_limit()
+    }
+
+    fn simulation(&mut self) -> Option<&mut SimEvaluator> {
+        (**self).simulation()
     }
 }
 
@@ -207,6 +235,7 @@ pub struct SimEvaluator {
     behaviour: Behaviour,
     space: SearchSpace,
     batch_limit: Option<usize>,
+    telemetry: bool,
 }
 
 impl SimEvaluator {
@@ -219,7 +248,38 @@ impl SimEvaluator {
             behaviour,
             space: SearchSpace::from_schema(&behaviour.schema()),
             batch_limit: None,
+            telemetry: false,
         }
+    }
+
+    /// The same evaluator, recording each trial's accelerometer into its
+    /// record's [`Telemetry`], as a robot streams it: a reality profile
+    /// standing in for the robot does, so that the learner can ground its
+    /// simulation in the real trials.
+    pub fn with_telemetry(mut self, on: bool) -> Self {
+        self.telemetry = on;
+        self
+    }
+
+    /// The trials' world.
+    pub fn environment(&self) -> &Environment {
+        &self.environment
+    }
+
+    /// Runs the next trials in `environment` instead (a grounded
+    /// simulation); the label keeps naming the evaluator's role.
+    pub fn set_environment(&mut self, environment: Environment) {
+        self.environment = environment;
+    }
+
+    /// The simulator that runs the trials.
+    pub fn simulator(&self) -> &Simulator {
+        &self.simulator
+    }
+
+    /// The behaviour tried.
+    pub fn behaviour(&self) -> Behaviour {
+        self.behaviour
     }
 
     /// The same evaluator, handing out at most `limit` trials per call
@@ -233,14 +293,29 @@ impl SimEvaluator {
 
     /// The parameter values (schema order, `f32`) of a unit point.
     pub fn values(&self, x: &[f64]) -> Vec<f32> {
-        // Rounding to f32 can step a hair past a bound: clip again.
-        self.space
-            .to_values(x)
-            .iter()
-            .zip(self.space.dims())
-            .map(|(&v, d)| (v as f32).clamp(d.min as f32, d.max as f32))
-            .collect()
+        values_at(&self.space, x)
     }
+}
+
+/// The parameter values (schema order, `f32`) of a unit point of `space`.
+fn values_at(space: &SearchSpace, x: &[f64]) -> Vec<f32> {
+    // Rounding to f32 can step a hair past a bound: clip again.
+    space
+        .to_values(x)
+        .iter()
+        .zip(space.dims())
+        .map(|(&v, d)| (v as f32).clamp(d.min as f32, d.max as f32))
+        .collect()
+}
+
+/// The gait of `behaviour` at a unit point of its search space `space`.
+pub(crate) fn gait_at(
+    behaviour: Behaviour,
+    space: &SearchSpace,
+    x: &[f64],
+) -> Result<Gait, HostError> {
+    Gait::from_values(behaviour, &values_at(space, x))
+        .map_err(|source| HostError::Simulation { source })
 }
 
 impl Evaluator for SimEvaluator {
@@ -257,12 +332,15 @@ impl Evaluator for SimEvaluator {
         self.batch_limit
     }
 
+    fn simulation(&mut self) -> Option<&mut SimEvaluator> {
+        Some(self)
+    }
+
     fn evaluate(&mut self, batch: &[Candidate<'_>]) -> Result<Vec<Evaluation>, HostError> {
         let jobs = batch
             .iter()
             .map(|c| {
-                let gait = Gait::from_values(self.behaviour, &self.values(c.x))
-                    .map_err(|source| HostError::Simulation { source })?;
+                let gait = gait_at(self.behaviour, &self.space, c.x)?;
                 Ok(Job {
                     gait,
                     environment: &self.environment,
@@ -270,14 +348,33 @@ impl Evaluator for SimEvaluator {
                 })
             })
             .collect::<Result<Vec<_>, HostError>>()?;
+        let evaluation = |r: &TrialResult, telemetry: Option<Telemetry>| Evaluation {
+            fitness: r.fitness,
+            fell: r.fell(),
+            record: TrialRecord {
+                telemetry,
+                ..TrialRecord::from(r)
+            },
+        };
+        if !self.telemetry {
+            return Ok(self
+                .simulator
+                .run_batch(&jobs)
+                .iter()
+                .map(|r| evaluation(r, None))
+                .collect());
+        }
+        let period_s = self.simulator.settings().control_period_s();
         Ok(self
             .simulator
-            .run_batch(&jobs)
+            .run_batch_traced(&jobs)
             .iter()
-            .map(|r| Evaluation {
-                fitness: r.fitness,
-                fell: r.fell(),
-                record: TrialRecord::from(r),
+            .map(|(r, trace)| {
+                let telemetry = Telemetry {
+                    period_s,
+                    accelerometer: trace.rows.iter().map(|row| row.accelerometer).collect(),
+                };
+                evaluation(r, Some(telemetry))
             })
             .collect())
     }

@@ -43,9 +43,12 @@
 use serde::{Deserialize, Serialize};
 
 use crate::HostError;
-use crate::correction::{CorrectionModel, Divergence, Health, ModelKind, Noise, distance};
+use crate::correction::{
+    CorrectionModel, Divergence, Health, Measured, ModelKind, Noise, distance,
+};
 use crate::evaluator::{Candidate, Evaluation, Evaluator};
 use crate::ga::{Ga, GaConfig, Scored, best_index};
+use crate::grounding::{Fit, Grounder, GroundingConfig, RealTrial};
 use crate::seed::{Stream, generation_rng, trial_seed};
 
 /// The interleaving algorithm's constants.
@@ -86,6 +89,9 @@ pub struct InterleaveConfig {
     /// What the correction knows of the real trials' noise (the
     /// interpolating models smooth with it; the kernel sums ignore it).
     pub noise: Noise,
+    /// What a fit of the simulation's physics may spend (the `grounded`
+    /// model only).
+    pub grounding: GroundingConfig,
 }
 
 impl InterleaveConfig {
@@ -136,6 +142,9 @@ impl InterleaveConfig {
                     self.repeats
                 ),
             );
+        }
+        if self.model.grounds() {
+            self.grounding.validate()?;
         }
         if let Noise::Known(sd) = self.noise
             && (!sd.is_finite() || sd < 0.0)
@@ -275,6 +284,11 @@ pub struct Outcome {
     pub divergence: Option<(usize, Divergence)>,
     /// The final correction (`ΔF = 0` for the baselines).
     pub correction: Box<dyn CorrectionModel>,
+    /// The fits of the simulation's physics, one per real evaluation but
+    /// the last (the `grounded` model; empty otherwise).
+    pub grounding: Vec<Fit>,
+    /// The simulation the last generations ran on, when it was grounded.
+    pub grounded: Option<gaitlab_sim::Environment>,
 }
 
 impl std::fmt::Debug for Outcome {
@@ -287,6 +301,7 @@ impl std::fmt::Debug for Outcome {
             .field("real_trials", &self.real_trials)
             .field("divergence", &self.divergence)
             .field("correction", &self.correction.name())
+            .field("grounding", &self.grounding.len())
             .finish()
     }
 }
@@ -410,7 +425,26 @@ fn improve(best: &mut Option<Best>, x: &[f64], fitness: f64) {
 /// Table I: learns with `sim` (`F_S`) and a few evaluations of `real`
 /// (`F_R`); `start` is the GA's starting point (the defaults) in the unit
 /// cube.
+///
+/// With the `grounded` model the simulation's physics change during the
+/// run ([`crate::grounding`]); `sim` runs in its own environment again when
+/// the run returns, so that the next run on it starts from the same world.
 pub fn interleaved(
+    config: &InterleaveConfig,
+    start: Vec<f64>,
+    sim: &mut dyn Evaluator,
+    real: &mut dyn Evaluator,
+    observer: &mut dyn Observer,
+) -> Result<Outcome, HostError> {
+    let original = sim.simulation().map(|s| s.environment().clone());
+    let outcome = interleaved_in(config, start, sim, real, observer);
+    if let (Some(simulation), Some(original)) = (sim.simulation(), original) {
+        simulation.set_environment(original);
+    }
+    outcome
+}
+
+fn interleaved_in(
     config: &InterleaveConfig,
     start: Vec<f64>,
     sim: &mut dyn Evaluator,
@@ -421,6 +455,31 @@ pub fn interleaved(
     let ga = Ga::new(config.ga.clone(), start)?;
     let mut model = config.model.build(config.sigma, config.noise);
     let seed = config.seed;
+    let mut grounder = if config.model.grounds() {
+        let Some(simulation) = sim.simulation() else {
+            return Err(HostError::InvalidConfig {
+                key: "model",
+                message: format!(
+                    "`grounded` fits the physics of a simulation, and `{}` has none to fit",
+                    sim.label()
+                ),
+            });
+        };
+        Some(Grounder::new(
+            simulation.simulator(),
+            simulation.environment(),
+            simulation.behaviour(),
+            config.grounding,
+            seed,
+        )?)
+    } else {
+        None
+    };
+    // Every real trial so far, and each round's absorbed measurements, for
+    // the grounding fits and the correction rebuilt on a grounded F_S.
+    let mut real_log: Vec<(Vec<f64>, Evaluation)> = Vec::new();
+    let mut absorbed: Vec<(Vec<Vec<f64>>, Vec<f64>)> = Vec::new();
+    let mut fits = Vec::new();
     let mut population = ga.initial(&mut generation_rng(seed, 0));
     let mut generation = 0usize;
     let mut iteration = 0usize;
@@ -430,11 +489,12 @@ pub fn interleaved(
     let mut divergence = None;
     let (mut sim_trials, mut real_trials) = (0, 0);
 
-    let mut simulate = |population: &[Vec<f64>],
-                        generation: usize,
-                        iteration: usize,
-                        sim_trials: &mut usize,
-                        observer: &mut dyn Observer| {
+    let simulate = |sim: &mut dyn Evaluator,
+                    population: &[Vec<f64>],
+                    generation: usize,
+                    iteration: usize,
+                    sim_trials: &mut usize,
+                    observer: &mut dyn Observer| {
         *sim_trials += population.len();
         let at = Batch {
             role: Role::Simulated,
@@ -456,6 +516,7 @@ pub fn interleaved(
             let fs = match cached.take() {
                 Some(fs) => fs,
                 None => simulate(
+                    sim,
                     &population,
                     generation,
                     iteration,
@@ -478,6 +539,7 @@ pub fn interleaved(
 
         // The real evaluation of the new population's best by F_C.
         let fs = simulate(
+            sim,
             &population,
             generation,
             iteration,
@@ -506,6 +568,8 @@ pub fn interleaved(
         let corrected_values: Vec<f64> = picks.iter().map(|p| p.corrected).collect();
         let points: Vec<Vec<f64>> = picks.into_iter().map(|p| p.x).collect();
         model.absorb(&points, &real_values, &simulated_values)?;
+        real_log.extend(points.iter().cloned().zip(fr.iter().cloned()));
+        absorbed.push((points.clone(), real_values.clone()));
         let health = model.health();
         if divergence.is_none() {
             divergence = health.divergence.map(|d| (round, d));
@@ -527,6 +591,35 @@ pub fn interleaved(
                 .collect(),
             health: Some(health),
         });
+        let fs = match grounder.as_mut() {
+            // After the last real evaluation no generation runs any more.
+            Some(grounder) if round + 1 < config.rounds => {
+                let trials: Vec<RealTrial<'_>> = real_log
+                    .iter()
+                    .map(|(x, e)| RealTrial {
+                        x,
+                        fell_at_s: e.record.fell_at_s,
+                        telemetry: e.record.telemetry.as_ref(),
+                    })
+                    .collect();
+                fits.push(grounder.fit(&trials)?);
+                if let Some(simulation) = sim.simulation() {
+                    simulation.set_environment(grounder.environment());
+                }
+                let (population_fs, rebuilt) = resimulate(
+                    config,
+                    &population,
+                    &absorbed,
+                    model.measured(),
+                    (sim, observer),
+                    (iteration, generation, round),
+                    &mut sim_trials,
+                )?;
+                model = rebuilt;
+                population_fs
+            }
+            _ => fs,
+        };
         iteration += 1;
         cached = Some(fs);
     }
@@ -559,7 +652,57 @@ pub fn interleaved(
         real_trials,
         divergence,
         correction: model,
+        grounded: grounder.map(|g| g.environment()),
+        grounding: fits,
     })
+}
+
+/// The seed index ([`Batch::seed_index`]) of the trials re-simulated after
+/// round `r`'s grounding fit is `GROUNDED_SEEDS - r`: far from every
+/// generation's, so that no two journaled simulated trials share a seed.
+const GROUNDED_SEEDS: u64 = u64::MAX - 1;
+
+/// After a grounding fit: the population and every measured gait simulated
+/// again on the grounded simulation, and the correction rebuilt from the
+/// same real measurements (`absorbed`, round by round) with the new `F_S`.
+/// Returns the population's new scores and the rebuilt correction.
+fn resimulate(
+    config: &InterleaveConfig,
+    population: &[Vec<f64>],
+    absorbed: &[(Vec<Vec<f64>>, Vec<f64>)],
+    measured: &Measured,
+    (sim, observer): (&mut dyn Evaluator, &mut dyn Observer),
+    (iteration, generation, round): (usize, usize, usize),
+    sim_trials: &mut usize,
+) -> Result<(Vec<Evaluation>, Box<dyn CorrectionModel>), HostError> {
+    let mut points: Vec<&[f64]> = refs(population);
+    points.extend(measured.points.iter().map(Vec::as_slice));
+    let at = Batch {
+        role: Role::Simulated,
+        run_seed: config.seed,
+        iteration,
+        generation,
+        seed_index: GROUNDED_SEEDS - round as u64,
+    };
+    let mut again = evaluate_population(sim, observer, at, &points)?;
+    *sim_trials += points.len();
+    let measured_fs = again.split_off(population.len());
+    let mut model = config.model.build(config.sigma, config.noise);
+    for (round_points, real) in absorbed {
+        let simulated: Vec<f64> = round_points
+            .iter()
+            .map(|x| {
+                let i = measured
+                    .points
+                    .iter()
+                    .position(|p| p == x)
+                    .expect("every absorbed point is a measured point");
+                measured_fs[i].fitness
+            })
+            .collect();
+        model.absorb(round_points, real, &simulated)?;
+    }
+    Ok((again, model))
 }
 
 /// A gait chosen for a real trial, with the `F_S` and `F_C` it is scored
@@ -734,6 +877,8 @@ pub fn real_only(
         sim_trials: 0,
         divergence: None,
         correction: config.model.build(config.sigma, Noise::Ignored),
+        grounding: Vec::new(),
+        grounded: None,
     })
 }
 
@@ -779,6 +924,8 @@ pub fn sim_only(
         history,
         divergence: None,
         correction: config.model.build(config.sigma, Noise::Ignored),
+        grounding: Vec::new(),
+        grounded: None,
     })
 }
 
@@ -809,6 +956,7 @@ mod tests {
             distinct_radius: 0.0,
             repeats: 0,
             noise: Noise::Ignored,
+            grounding: Default::default(),
         }
     }
 
@@ -837,6 +985,93 @@ mod tests {
             }
             Ok(())
         }
+    }
+
+    #[test]
+    fn grounding_needs_a_simulation_and_gives_it_back_as_it_was() {
+        let c = config(ModelKind::Grounded);
+        let mut sim = FnEvaluator::new("F_S", space(), f_s);
+        let mut real = FnEvaluator::new("F_R", space(), f_r);
+        let start = space().default_unit();
+        match interleaved(&c, start, &mut sim, &mut real, &mut NoObserver) {
+            Err(HostError::InvalidConfig {
+                key: "model",
+                message,
+            }) => {
+                assert!(message.contains("`F_S` has none"), "{message}");
+            }
+            other => panic!("{other:?}"),
+        }
+
+        // On the walking robot with 1-s trials: 2 rounds of 2 real trials on
+        // a stand-in, one fit between them.
+        use fuzzy_nostd::Behaviour;
+        use gaitlab_sim::{Environment, Settings, Simulator};
+        let settings = Settings {
+            walk_seconds: 1.0,
+            ..Settings::default()
+        };
+        let simulator = Simulator::robovie_m()
+            .unwrap()
+            .with_settings(settings)
+            .unwrap();
+        let walk = SearchSpace::from_schema(&Behaviour::Walk.schema());
+        let nominal = Environment::nominal();
+        let mut sim = crate::evaluator::SimEvaluator::new(
+            simulator.clone(),
+            nominal.clone(),
+            Behaviour::Walk,
+        );
+        let mut real = crate::evaluator::SimEvaluator::new(
+            simulator,
+            Environment::named("heavy-battery").unwrap(),
+            Behaviour::Walk,
+        )
+        .with_telemetry(true);
+        let mut c = InterleaveConfig {
+            ga: GaConfig::paper(walk.step_unit()),
+            h: 1,
+            rounds: 2,
+            real_count: 2,
+            grounding: GroundingConfig {
+                evaluations: 8,
+                seconds: 1.0,
+                trials: 2,
+            },
+            ..c
+        };
+        c.ga.population = 4;
+        let out = interleaved(
+            &c,
+            walk.default_unit(),
+            &mut sim,
+            &mut real,
+            &mut NoObserver,
+        )
+        .unwrap();
+        assert_eq!(
+            out.grounding.len(),
+            1,
+            "a fit after each round but the last"
+        );
+        let fit = &out.grounding[0];
+        assert_eq!(fit.trials, 2);
+        assert!(
+            fit.simulated >= (1 + 8) * 2 && fit.loss <= fit.start_loss,
+            "{fit:?}"
+        );
+        let grounded = out.grounded.expect("the run grounded its simulation");
+        assert_eq!(
+            (grounded.name.as_str(), grounded.model),
+            ("grounded", nominal.model)
+        );
+        // The population and the 2 measured gaits were simulated again.
+        assert_eq!(out.sim_trials, (c.rounds * c.h + 1) * 4 + 4 + 2);
+        assert_eq!(
+            sim.environment(),
+            &nominal,
+            "the simulation is given back unchanged"
+        );
     }
 
     #[test]

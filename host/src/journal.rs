@@ -76,7 +76,7 @@ impl Entry {
         Evaluation {
             fitness: self.fitness,
             fell: self.fell,
-            record: self.record,
+            record: self.record.clone(),
         }
     }
 }
@@ -263,6 +263,10 @@ impl<E: Evaluator> Evaluator for Replay<E> {
         self.inner.batch_limit()
     }
 
+    fn simulation(&mut self) -> Option<&mut crate::evaluator::SimEvaluator> {
+        self.inner.simulation()
+    }
+
     fn evaluate(&mut self, batch: &[Candidate<'_>]) -> Result<Vec<Evaluation>, HostError> {
         let mut out: Vec<Option<Evaluation>> = Vec::with_capacity(batch.len());
         let mut missing = Vec::new();
@@ -282,7 +286,7 @@ impl<E: Evaluator> Evaluator for Replay<E> {
                             ),
                         });
                     }
-                    out.push(Some(*evaluation));
+                    out.push(Some(evaluation.clone()));
                 }
                 None => {
                     out.push(None);
@@ -340,6 +344,7 @@ mod tests {
             distinct_radius: 0.05,
             repeats: 1,
             noise: Noise::Estimated,
+            grounding: Default::default(),
         }
     }
 

@@ -18,6 +18,8 @@
 //!   (a lower confidence bound), with divergence detection;
 //! - [`evaluator`]: what scores candidates (simulation or reality profile,
 //!   a plain function), behind one trait;
+//! - [`grounding`]: the learning simulation's physics fitted to the real
+//!   trials' telemetry (the `grounded` model);
 //! - [`interleave`]: Table I (interleaved simulated and real learning) and
 //!   its baselines, real-only and sim-only;
 //! - [`seed`]: how every trial's seed derives from the run seed;
@@ -57,6 +59,7 @@ mod error;
 pub mod evaluator;
 pub mod experiment;
 pub mod ga;
+pub mod grounding;
 pub mod interleave;
 pub mod journal;
 pub mod measure;

@@ -38,6 +38,7 @@ use crate::evaluator::{Evaluation, Evaluator};
 use crate::experiment::mean_sd;
 use crate::experiment::plot::{self, Figure, Line, Marker, Panel, Series, Style};
 use crate::ga::{GaConfig, Initialisation};
+use crate::grounding::GroundingConfig;
 use crate::interleave::{
     Batch, EvaluationEvent, InterleaveConfig, Observer, Outcome, Role, evaluate_population,
     interleaved,
@@ -68,6 +69,9 @@ pub mod files {
     pub const CURVE_CSV: &str = "curve.csv";
     /// Every real measurement.
     pub const REAL_CSV: &str = "real.csv";
+    /// The learning simulation as grounded in the real trials (a reality
+    /// profile; `model = "grounded"` only).
+    pub const GROUNDED: &str = "grounded.toml";
     /// The summary, written last.
     pub const SUMMARY: &str = "summary.md";
 }
@@ -152,7 +156,7 @@ pub struct RunConfig {
     /// Kernel width of the correction, in the unit cube.
     pub sigma: f64,
     /// The correction model: `paper`, `sequential`, `interpolating`,
-    /// `calibrated` or `cautious`.
+    /// `calibrated`, `cautious` or `grounded`.
     pub model: String,
     /// The simulation's environment (`nominal`, or a profile).
     pub simulation: String,
@@ -185,6 +189,12 @@ pub struct RunConfig {
     /// The real trials' noise as the correction knows it: `"estimated"`
     /// (from the repeats), `"ignored"` or a standard deviation.
     pub noise: NoiseKey,
+    /// Loss evaluations per grounding fit (`model = "grounded"`).
+    pub grounding_evaluations: usize,
+    /// The span of each real trial a grounding fit reproduces, in s.
+    pub grounding_seconds: f32,
+    /// Real trials a grounding fit reproduces, the most recent first.
+    pub grounding_trials: usize,
 }
 
 /// The `noise` key's value: a name, or a known standard deviation in the
@@ -241,6 +251,9 @@ impl Default for RunConfig {
             distinct_radius: 0.08,
             repeat_share: 0.2,
             noise: NoiseKey::Name("estimated".to_owned()),
+            grounding_evaluations: GroundingConfig::default().evaluations,
+            grounding_seconds: GroundingConfig::default().seconds,
+            grounding_trials: GroundingConfig::default().trials,
         }
     }
 }
@@ -465,6 +478,11 @@ impl RunConfig {
                 key: "noise",
                 message: "expected \"estimated\", \"ignored\" or a number".to_owned(),
             })?,
+            grounding: GroundingConfig {
+                evaluations: self.grounding_evaluations,
+                seconds: self.grounding_seconds,
+                trials: self.grounding_trials,
+            },
         })
     }
 
@@ -580,7 +598,9 @@ impl RunConfig {
                       at every measured point), \"calibrated\" (the same, on top of a fit \
                       F_R = rho F_S + b that carries the measured gap to gaits not measured), \
                       \"cautious\" (interpolating, lowered by one posterior standard deviation \
-                      where nothing was measured), \
+                      where nothing was measured), \"grounded\" (interpolating, on a \
+                      simulation whose physics are fitted to the real trials' telemetry after \
+                      each real evaluation: see grounding_evaluations), \
                       \"sequential\" (the paper's kernels added one at a time) or \"paper\" \
                       (Table I literally; diverges on a converged population, which the \
                       summary reports).",
@@ -678,6 +698,32 @@ impl RunConfig {
                       best.toml by their smoothed mean), \"ignored\" (every trial exact, \
                       as Table I) or a known standard deviation in the fitness's unit. The \
                       kernel sums (paper, sequential) always ignore it.",
+            },
+            Key {
+                name: "grounding_evaluations",
+                value: self.grounding_evaluations.to_string(),
+                doc: "With model = \"grounded\": loss evaluations of each fit of the \
+                      simulation's physics (sole friction, servo strength, latency, backlash, \
+                      deadband, torso and pelvis mass) to the real trials' telemetry, after \
+                      every real evaluation but the last; CMA-ES, 8 per generation, \
+                      warm-started from the last fit. Each evaluation simulates \
+                      grounding_trials trials of grounding_seconds. At least 8.",
+            },
+            Key {
+                name: "grounding_seconds",
+                value: float(f64::from(self.grounding_seconds)),
+                doc: "With model = \"grounded\": the span of each real trial, from its \
+                      start, that the fitted simulation must reproduce (when the robot fell, \
+                      its accelerometer's spread and its mean in each eighth of the gait \
+                      cycle), in s. The default 5 of 20 \
+                      keeps a fit to a few seconds. At least 1.",
+            },
+            Key {
+                name: "grounding_trials",
+                value: self.grounding_trials.to_string(),
+                doc: "With model = \"grounded\": the real trials each fit reproduces, the \
+                      most recent first (trials without telemetry, or with missing or \
+                      non-finite samples, are left out and counted). At least 1.",
             },
             Key {
                 name: "remeasure",
@@ -1239,10 +1285,123 @@ pub fn write_results(
     for extra in &context.figures {
         folder.write_new(&extra.file, &extra.bytes)?;
     }
+    if let Some(grounded) = &outcome.grounded {
+        let header = grounded_header(outcome, folder);
+        folder.write_new(files::GROUNDED, grounded.to_toml(&header).as_bytes())?;
+    }
 
     let summary = summary(folder, learned, context, &headline, unit);
     folder.write_new(files::SUMMARY, summary.as_bytes())?;
     Ok(headline)
+}
+
+/// The comment atop `grounded.toml`: what it is and how to reuse it.
+fn grounded_header(outcome: &Outcome, folder: &RunFolder) -> String {
+    let last = outcome.grounding.last();
+    let unidentified = last
+        .map(|f| f.unidentified().join(", "))
+        .unwrap_or_default();
+    format!(
+        "The learning simulation grounded in this run's real trials: {} fit(s), the last\n\
+         to {} trial(s). Knobs the data could not identify (near their prior): {}.\n\
+         Reuse it as the learning simulation: simulation = \"{}\"",
+        outcome.grounding.len(),
+        last.map_or(0, |f| f.trials),
+        if unidentified.is_empty() {
+            "none"
+        } else {
+            &unidentified
+        },
+        folder.path(files::GROUNDED).display()
+    )
+}
+
+/// The summary's grounding section: each knob's fits, the last one's
+/// spread, what the data identify, and what the fits cost.
+fn grounding_section(outcome: &Outcome, truth: Option<&gaitlab_sim::Environment>) -> String {
+    let fits = &outcome.grounding;
+    let mut s = String::from("\n## Grounding\n\n");
+    let Some(last) = fits.last() else {
+        return s + "No fit ran (a single real evaluation leaves no generation to ground).\n";
+    };
+    if fits.iter().all(|f| f.trials == 0) {
+        let _ = writeln!(
+            s,
+            "No fit had a real trial to reproduce: none of the {} sent telemetry (an operator or \
+             a tracker measures only where the robot ended, which the fitted span does not \
+             reach), so the simulation stayed as it was and only `ΔF` corrected it.",
+            last.dropped
+        );
+        return s;
+    }
+    let _ = writeln!(
+        s,
+        "After each real evaluation but the last, the simulation's physics were fitted to the \
+         real trials' telemetry (when the robot fell; its accelerometer's spread and its mean in \
+         each eighth of the gait cycle: `gaitlab_host::grounding`), and the next generations ran on the fit. The fitted \
+         simulation is `{}`.\n",
+        files::GROUNDED
+    );
+    let mut header = String::from("| knob | prior |");
+    let mut rule = String::from("|---|---|");
+    for k in 1..=fits.len() {
+        let _ = write!(header, " fit {k} |");
+        rule.push_str("---:|");
+    }
+    let _ = write!(s, "{header} last fit's sd | identified |");
+    if let Some(truth) = truth {
+        let model = match truth.model {
+            gaitlab_sim::ModelDetail::Driven => "driven joints",
+            gaitlab_sim::ModelDetail::Full => "all 22 joints",
+        };
+        let _ = write!(s, " the stand-in `{}` ({model}) |", truth.name);
+    }
+    let _ = writeln!(
+        s,
+        "\n{rule}---:|---|{}",
+        if truth.is_some() { "---:|" } else { "" }
+    );
+    for (i, estimate) in last.estimates.iter().enumerate() {
+        let p = estimate.prior;
+        let _ = write!(
+            s,
+            "| `{}` | {} ± {} in [{}, {}] |",
+            estimate.knob.key(),
+            p.centre,
+            p.sd,
+            p.min,
+            p.max
+        );
+        for fit in fits {
+            let _ = write!(s, " {:.4} |", fit.estimates[i].value);
+        }
+        let _ = write!(
+            s,
+            " {:.4} | {} |",
+            estimate.posterior_sd,
+            if estimate.identified { "yes" } else { "no" }
+        );
+        match truth {
+            Some(truth) => {
+                let _ = writeln!(s, " {:.4} |", estimate.knob.get(truth));
+            }
+            None => s.push('\n'),
+        }
+    }
+    let seconds: f64 = fits.iter().map(|f| f.seconds).sum();
+    let simulated: usize = fits.iter().map(|f| f.simulated).sum();
+    let dropped: usize = fits.iter().map(|f| f.dropped).sum();
+    let _ = writeln!(
+        s,
+        "\nLoss per fit (start → fitted): {}. The fits simulated {simulated} short trials in \
+         {seconds:.1} s of wall time; {dropped} real trial(s) were left out of a fit for \
+         missing or non-finite telemetry.",
+        fits.iter()
+            .map(|f| format!("{:.2} → {:.2} ({} trials)", f.start_loss, f.loss, f.trials))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    s
 }
 
 fn summary(
@@ -1361,6 +1520,15 @@ fn summary(
         None => {
             let _ = writeln!(s, "\nThe correction stayed bounded (no divergence).");
         }
+    }
+    if context.config.model_kind().grounds() {
+        // A stand-in's knobs, for the reader to diff the fit against (the
+        // learner never saw them).
+        let truth = match c.real_spec() {
+            Ok(RealSpec::Reality(name)) => gaitlab_sim::Environment::named(&name).ok(),
+            _ => None,
+        };
+        s.push_str(&grounding_section(outcome, truth.as_ref()));
     }
     let _ = writeln!(
         s,

@@ -89,6 +89,7 @@ fn interleaving_runs_on_the_simulation() {
         distinct_radius: 0.0,
         repeats: 0,
         noise: Noise::Ignored,
+        grounding: Default::default(),
     };
     let mut sim = SimEvaluator::new(simulator(), Environment::nominal(), Behaviour::Walk);
     let mut real = SimEvaluator::new(simulator(), Environment::nominal(), Behaviour::Walk);

@@ -5,6 +5,7 @@
 use rayon::prelude::*;
 
 use crate::profile::Environment;
+use crate::trace::Trace;
 use crate::trial::{Gait, Simulator, TrialResult};
 
 /// One trial to run.
@@ -23,6 +24,19 @@ impl Simulator {
     pub fn run_batch(&self, jobs: &[Job<'_>]) -> Vec<TrialResult> {
         jobs.par_iter()
             .map(|job| self.run(&job.gait, job.environment, job.seed))
+            .collect()
+    }
+
+    /// Runs every job in parallel with its trace (every control tick);
+    /// results come back in job order.
+    pub fn run_batch_traced(&self, jobs: &[Job<'_>]) -> Vec<(TrialResult, Trace)> {
+        jobs.par_iter()
+            .map(|job| {
+                let mut trace = Trace::default();
+                let result =
+                    self.run_traced(&job.gait, job.environment, job.seed, Some(&mut trace));
+                (result, trace)
+            })
             .collect()
     }
 }

@@ -11,7 +11,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use fuzzy_nostd::Joint;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use crate::SimError;
 use crate::servo::{ServoOverride, ServoSpec};
@@ -64,7 +64,7 @@ impl ServoProfile {
 }
 
 /// Which joints a world simulates.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum ModelDetail {
     /// Only the joints the controller drives; the others are frozen and
@@ -76,7 +76,7 @@ pub enum ModelDetail {
 
 /// Everything about a trial's world that is not the robot description: the
 /// nominal simulation, or a reality profile.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Environment {
     /// The profile's name (`nominal` for the learning simulation).
@@ -102,7 +102,7 @@ pub struct Environment {
 }
 
 /// Physical changes to the robot and its contact with the floor.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct BodyChanges {
     /// Friction coefficient of the soles on the floor.
@@ -121,7 +121,7 @@ impl Default for BodyChanges {
 }
 
 /// Changes to every servo of the servo profile.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ServoChanges {
     /// Multiplies stiffness and torque limit (a weak battery, worn motors).
@@ -146,7 +146,7 @@ impl Default for ServoChanges {
 }
 
 /// Measurement noise.
-#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SensorNoise {
     /// Standard deviation of each accelerometer reading, in m/s^2.
@@ -157,7 +157,7 @@ pub struct SensorNoise {
 }
 
 /// Standard deviations of the per-trial changes.
-#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct TrialNoise {
     /// Added to the foot friction.
@@ -272,6 +272,19 @@ impl Environment {
             }
         }
         Ok(environment)
+    }
+}
+
+impl Environment {
+    /// The profile as a reality-profile file (what [`Environment::named`]
+    /// reads back to an equal profile), after a `# ` comment made of
+    /// `header`'s lines: how a fitted profile reaches the user.
+    pub fn to_toml(&self, header: &str) -> String {
+        let mut text: String = header.lines().map(|l| format!("# {l}\n")).collect();
+        // Every field is a number, a string or a table of numbers, which
+        // TOML always represents.
+        text.push_str(&toml::to_string(self).expect("a profile is representable in TOML"));
+        text
     }
 }
 

@@ -280,6 +280,20 @@ fn built_in_profiles_load_and_bad_ones_are_refused_clearly() {
 }
 
 #[test]
+fn a_profile_written_as_toml_reads_back_equal() {
+    for name in ["worn-servos", "slippery-floor", "heavy-battery"] {
+        let profile = Environment::named(name).unwrap();
+        let text = profile.to_toml("fitted by a test\nsecond line");
+        assert!(
+            text.starts_with("# fitted by a test\n# second line\n"),
+            "{text}"
+        );
+        let back = Environment::from_toml_str(&text, Path::new("back.toml")).unwrap();
+        assert_eq!(back, profile, "{text}");
+    }
+}
+
+#[test]
 fn a_session_driven_from_outside_is_the_same_trial_as_run() {
     // The emulated robot and the firmware in the loop drive a Session with
     // targets computed elsewhere; with the same controller the trial must be

@@ -426,6 +426,8 @@ mod tests {
             real_trials: real.iter().map(|r| r.len()).sum(),
             divergence: None,
             correction: ModelKind::Paper.build(0.5, crate::correction::Noise::Ignored),
+            grounding: Vec::new(),
+            grounded: None,
         }
     }
 

@@ -109,10 +109,19 @@ impl OneDConfig {
             real_count: 10,
             start: None,
             real_first: false,
-            models: ModelKind::ALL.to_vec(),
+            models: Self::all_models(),
             first_seed: 0,
             seeds: 20,
         }
+    }
+
+    /// Every model that runs on functions: all but `grounded`, which fits a
+    /// simulation's physics, and a fitness function has none.
+    pub fn all_models() -> Vec<ModelKind> {
+        ModelKind::ALL
+            .into_iter()
+            .filter(|m| !m.grounds())
+            .collect()
     }
 
     /// Checks every value (seeds, models, and the learner's constants),
@@ -134,6 +143,21 @@ impl OneDConfig {
             return Err(HostError::InvalidConfig {
                 key: "models",
                 message: "name at least one correction model".to_owned(),
+            });
+        }
+        if let Some(model) = self.models.iter().find(|m| m.grounds()) {
+            return Err(HostError::InvalidConfig {
+                key: "models",
+                message: format!(
+                    "`{}` fits a simulation's physics to the real trials, and the 1-D example's \
+                     F_S is a function with none; choose from {}",
+                    model.name(),
+                    Self::all_models()
+                        .iter()
+                        .map(|m| m.name())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
             });
         }
         self.interleave(self.models[0], self.first_seed).map(|_| ())
@@ -167,6 +191,7 @@ impl OneDConfig {
             distinct_radius: 0.0,
             repeats: 0,
             noise: Noise::Ignored,
+            grounding: Default::default(),
         };
         config.validate()?;
         Ok(config)

@@ -180,8 +180,14 @@ impl RobotConfig {
         let sim_run = (c.simulated_generations() + 1) * c.ga.population;
         let models = self.models.len();
         let runs = models + 2;
+        // A grounded run simulates its population and measured gaits again
+        // after each fit (at most every real trial's gait: the bound).
+        let regrounded: usize = (1..c.rounds)
+            .map(|round| c.ga.population + round * c.real_count)
+            .sum();
+        let grounded = self.models.iter().filter(|m| m.grounds()).count();
         Ok((
-            (models + 1) * sim_run + runs,
+            (models + 1) * sim_run + runs + grounded * regrounded,
             // Each run's X* once and REPEATS times, its best measured gait
             // REPEATS times; the default gait REPEATS times.
             (models + 1) * c.real_budget()
@@ -415,6 +421,8 @@ pub fn style(method: Method) -> Style {
         Method::Interleaved(ModelKind::Paper) => (plot::PURPLE, Line::Dotted, Marker::Diamond),
         Method::Interleaved(ModelKind::Calibrated) => (plot::BLACK, Line::Dashed, Marker::Cross),
         Method::Interleaved(ModelKind::Cautious) => (plot::SKY_BLUE, Line::Dotted, Marker::Square),
+        // Interpolating's colour: the same correction, on a grounded simulation.
+        Method::Interleaved(ModelKind::Grounded) => (plot::VERMILION, Line::Dashed, Marker::Square),
         Method::RealOnly => (plot::BLUE, Line::Solid, Marker::None),
         Method::SimOnly => (plot::GREEN, Line::Dashed, Marker::None),
     };

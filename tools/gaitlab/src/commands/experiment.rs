@@ -146,7 +146,8 @@ pub struct MergeArgs {
 #[command(
     after_help = "Each seed runs every interleaved model, the real-only GA and the \
     sim-only GA, then re-measures each run's X* and the default gait on 5 fresh real \
-    trials: about 2,530 simulated and 320 real trials per seed with the defaults. The \
+    trials: about 3,070 simulated and 370 real trials per seed with the defaults (and the \
+    grounding fits' short ones). The \
     table (best real fitness, X* re-measured, speed-up over real-only, the F_S - F_R gap \
     at the returned individual; with --ceiling, the best model's share of the default \
     gait and of the ceiling), figures and data go to the output folder."
@@ -169,7 +170,8 @@ pub struct RobotArgs {
     #[arg(long, default_value_t = 0)]
     pub first_seed: u64,
     /// Correction models to compare (repeatable): paper, sequential,
-    /// interpolating, calibrated, cautious. [default: all]
+    /// interpolating, calibrated, cautious, grounded (interpolating on a
+    /// simulation fitted to the real trials' telemetry). [default: all]
     #[arg(long = "model", value_name = "MODEL", value_parser = model())]
     pub models: Vec<ModelKind>,
     /// The robot's ceiling, the `ceiling.json` of `gaitlab experiment
@@ -193,8 +195,9 @@ pub struct OneDArgs {
     #[arg(long, default_value_t = 0)]
     pub first_seed: u64,
     /// Correction models to compare (repeatable): paper, sequential,
-    /// interpolating, calibrated, cautious. [default: all; the figures use interpolating when it
-    /// is compared, else the first]
+    /// interpolating, calibrated, cautious (`grounded` fits a simulation's
+    /// physics, which the 1-D example has not). [default: all of these; the
+    /// figures use interpolating when it is compared, else the first]
     #[arg(long = "model", value_name = "MODEL", value_parser = model())]
     pub models: Vec<ModelKind>,
     /// Kernel width σ in x units.
@@ -415,7 +418,8 @@ fn robot_experiment(behaviour: Behaviour, args: &RobotArgs) -> Result<()> {
     let total = (sim_trials + real_trials) as u64 * config.seeds;
     let bar = progress(total, format!("experiment {}", behaviour.name()));
     let mut sim = SimEvaluator::new(simulator.clone(), environment, behaviour);
-    let mut real = SimEvaluator::new(simulator, profile, behaviour);
+    let grounds = config.models.iter().any(|m| m.grounds());
+    let mut real = SimEvaluator::new(simulator, profile, behaviour).with_telemetry(grounds);
     let comparison = robot::compare(
         &config,
         &mut sim,
@@ -464,7 +468,7 @@ fn one_d(args: &OneDArgs) -> Result<()> {
         start: args.start,
         real_first: args.real_first,
         models: if args.models.is_empty() {
-            ModelKind::ALL.to_vec()
+            OneDConfig::all_models()
         } else {
             args.models.clone()
         },

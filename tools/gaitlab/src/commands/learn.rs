@@ -22,7 +22,7 @@ use anyhow::{Context, Result, bail};
 use fuzzy_nostd::Behaviour;
 use gaitlab_host::HostError;
 use gaitlab_host::evaluator::{Candidate, Evaluation, Evaluator, SimEvaluator, TrialRecord};
-use gaitlab_host::evaluator::{RobotEnd, RobotReport};
+use gaitlab_host::evaluator::{RobotEnd, RobotReport, Telemetry};
 use gaitlab_host::interleave::{EvaluationEvent, Observer, Role};
 use gaitlab_host::journal::{Entry, Journal};
 use gaitlab_host::measure::{self, MeasureSpec};
@@ -322,9 +322,12 @@ impl Evaluators {
                 simulator.check(&profile)?;
                 // A few trials at a time (one per core), each few journaled
                 // as they finish, as a robot's would be one by one.
+                // Its accelerometer is journaled for a grounded simulation,
+                // as a robot's telemetry would be.
                 Box::new(
                     SimEvaluator::new(simulator.clone(), profile, behaviour)
-                        .with_batch_limit(Some(cores)),
+                        .with_batch_limit(Some(cores))
+                        .with_telemetry(config.model_kind().grounds()),
                 )
             }
             RealSpec::Serial(port) => {
@@ -356,6 +359,10 @@ impl Evaluators {
                     bar.clone(),
                     measurer,
                     trials,
+                    config
+                        .model_kind()
+                        .grounds()
+                        .then_some(GROUNDING_TELEMETRY_EVERY),
                 )?)
             }
             RealSpec::Operator => {
@@ -453,6 +460,26 @@ fn learn(
         text += &format!(
             "warning: the correction diverged after real evaluation {} (see summary.md)\n",
             round + 1
+        );
+    }
+    if !outcome.grounding.is_empty() {
+        let seconds: f64 = outcome.grounding.iter().map(|f| f.seconds).sum();
+        let unidentified = outcome
+            .grounding
+            .last()
+            .map(|f| f.unidentified().join(", "))
+            .unwrap_or_default();
+        text += &format!(
+            "grounding: {} fits in {seconds:.1} s of the learning's {:.1} s; the simulation as \
+             fitted: {dir}/{}; not identified by the data: {}\n",
+            outcome.grounding.len(),
+            figure_start.duration_since(start).as_secs_f64(),
+            files::GROUNDED,
+            if unidentified.is_empty() {
+                "none".to_owned()
+            } else {
+                unidentified
+            },
         );
     }
     text += &format!(
@@ -655,6 +682,10 @@ impl<E: Evaluator> Evaluator for Suspended<E> {
     fn batch_limit(&self) -> Option<usize> {
         self.inner.batch_limit()
     }
+
+    fn simulation(&mut self) -> Option<&mut gaitlab_host::evaluator::SimEvaluator> {
+        self.inner.simulation()
+    }
 }
 
 /// How [`SerialRobot`] measures its trials (the `measure` key).
@@ -698,6 +729,48 @@ pub struct SerialRobot {
     bar: ProgressBar,
     measurer: Measurer,
     trials: Trials,
+    /// Ticks between the accelerometer readings the robot pushes, when the
+    /// learner grounds its simulation in them (`None`: the protocol's
+    /// default rate, not journaled).
+    telemetry_every: Option<u16>,
+}
+
+/// The robot pushes its accelerometer every this many ticks for a grounded
+/// simulation: the most the 115 200-baud line carries at 100 Hz
+/// (docs/protocol.md).
+const GROUNDING_TELEMETRY_EVERY: u16 = 2;
+
+/// The accelerometer readings of one trial as its telemetry frames arrive,
+/// each in the place of its tick; a frame that never arrived (a corrupt
+/// one is dropped by the link) leaves a NaN, which the grounding fit
+/// counts and leaves out, never fits to.
+struct Readings {
+    every: u16,
+    accelerometer: Vec<[f32; 2]>,
+}
+
+impl Readings {
+    fn push(&mut self, tick: u32, accel: [f32; 2]) {
+        let every = u32::from(self.every.max(1));
+        if tick == 0 || !tick.is_multiple_of(every) {
+            return;
+        }
+        let index = (tick / every - 1) as usize;
+        if index >= self.accelerometer.len() {
+            self.accelerometer.resize(index + 1, [f32::NAN; 2]);
+        }
+        self.accelerometer[index] = accel;
+    }
+
+    /// The telemetry of a trial of `ticks` ticks of `period_us`.
+    fn finish(mut self, ticks: u32, period_us: u32) -> Telemetry {
+        let expected = (ticks / u32::from(self.every.max(1))) as usize;
+        self.accelerometer.resize(expected, [f32::NAN; 2]);
+        Telemetry {
+            period_s: (f64::from(self.every) * f64::from(period_us) * 1e-6) as f32,
+            accelerometer: self.accelerometer,
+        }
+    }
 }
 
 impl SerialRobot {
@@ -710,9 +783,13 @@ impl SerialRobot {
         bar: ProgressBar,
         measurer: Measurer,
         trials: Trials,
+        telemetry_every: Option<u16>,
     ) -> Result<Self> {
         let mut client = onboard_protocol::host::open(port, 115_200)
             .with_context(|| format!("the real evaluator `serial:{port}`"))?;
+        if let Some(every) = telemetry_every {
+            client = client.with_telemetry_every(every);
+        }
         let info = client
             .info()
             .with_context(|| format!("the robot on {port} refused the handshake"))?;
@@ -738,6 +815,7 @@ impl SerialRobot {
             bar,
             measurer,
             trials,
+            telemetry_every,
         })
     }
 
@@ -782,10 +860,17 @@ impl SerialRobot {
             })?;
         }
         let bar = self.bar.clone();
+        let mut readings = self.telemetry_every.map(|every| Readings {
+            every,
+            accelerometer: Vec::new(),
+        });
         let report: TrialReport = self
             .client
             .run(self.slot, self.wire_seconds, |t| {
                 bar.set_message(format!("robot: tick {}", t.tick));
+                if let Some(readings) = readings.as_mut() {
+                    readings.push(t.tick, t.accel);
+                }
             })
             .map_err(|e| self.failed(format!("trial from slot {}: {e}", self.slot)))?;
         let end = match report.end {
@@ -812,7 +897,7 @@ impl SerialRobot {
         };
         let trial_seconds = Settings::default().trial_seconds(self.behaviour);
         let behaviour = self.behaviour;
-        let evaluation = match &mut self.measurer {
+        let mut evaluation = match &mut self.measurer {
             Measurer::Robot => {
                 let fell = robot.fell();
                 let Some(fitness) = robot_fitness(behaviour, fell, report.end_position) else {
@@ -882,6 +967,7 @@ impl SerialRobot {
                 measure::combine(behaviour, answer, robot, trial_seconds)
             }
         };
+        evaluation.record.telemetry = readings.map(|r| r.finish(report.ticks, self.period_us()));
         self.trials.done = number;
         Ok(evaluation)
     }

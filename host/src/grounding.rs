@@ -1,0 +1,983 @@
+//! Grounding: the learning simulation's physics fitted to what the real
+//! trials did.
+//!
+//! The correction `ΔF` patches fitness values near the gaits already tried;
+//! it cannot tell the simulator why it was wrong, so every new region of the
+//! parameter space starts uncorrected. Grounded simulation learning (Farchy
+//! et al. 2013) and SimOpt (Chebotar et al. 2019) adjust the simulation
+//! itself. Here, after a real evaluation, the physical knobs a reality
+//! profile has ([`Knob`]: sole friction, servo strength, latency, backlash,
+//! deadband, torso and pelvis mass) are fitted so that simulated trials of
+//! the measured gaits reproduce their real telemetry; the next simulated
+//! generations run on the fitted simulation, with `ΔF` on top of it.
+//!
+//! # The loss
+//!
+//! For knob values `θ`, each fitted real trial `j` is simulated (its gait,
+//! the first [`GroundingConfig::seconds`] of it) in the learning simulation
+//! with `θ` applied, and compared with the real trial over the same span:
+//!
+//! ```text
+//! L(θ) = ½ Σ_j [ ((t_s − t_r) / S_FALL)²
+//!               + Σ_axis (d_s − d_r)² / S_ACCEL²
+//!               + (1/8) Σ_phase Σ_axis (c_s − c_r)² / S_ACCEL² ]
+//!      + ½ Σ_i ((θ_i − c_i) / s_i)²
+//! ```
+//!
+//! - `t`: how long the robot stood within the span (a fall ends it), in s;
+//! - `d`: the standard deviation of one accelerometer axis while it stood;
+//! - `c`: the axis's mean reading in each eighth of the gait's cycle
+//!   (readings folded by the oscillator's period: the limit cycle, which
+//!   repeats from trial to trial where the trajectory itself is chaotic;
+//!   see [`PHASE_BINS`]), when both stood a whole cycle;
+//! - `c_i`, `s_i`: knob `i`'s prior ([`Knob::prior`]), its nominal value
+//!   and the spread plausible for hardware of this class.
+//!
+//! It is the negative log posterior of the knobs under Gaussian errors;
+//! CMA-ES ([`crate::cma`]) minimises it, warm-started from the previous
+//! fit. The end position is not a term: a span shorter than the trial
+//! (5 s of 20, to keep the fit cheap) does not reach it, and `ΔF` corrects
+//! what remains of the fitness gap.
+//!
+//! # What the data identify
+//!
+//! After a fit, the loss's curvature along each knob (a central difference
+//! of one prior standard deviation) gives the knob's posterior standard
+//! deviation. A knob the data pin to at most half its prior spread is
+//! *identified*; the others stay near their prior because the trials could
+//! not tell, and the run's summary names them.
+
+use std::time::Instant;
+
+use fuzzy_nostd::Behaviour;
+use gaitlab_sim::{Environment, Gait, Job, Settings, Simulator};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+
+use crate::HostError;
+use crate::cma::{CmaEs, fold_into_unit};
+use crate::evaluator::Telemetry;
+use crate::seed::mix;
+use crate::space::SearchSpace;
+
+/// The scale of a standing-time difference, in s: a fall a second earlier
+/// or later costs as much as the whole cycle a full `S_ACCEL` off.
+const S_FALL: f64 = 1.0;
+
+/// The scale of an accelerometer statistic's difference, in m/s^2: the
+/// trial-to-trial spread of a phase's mean reading on a repeated gait
+/// (placement, battery charge), several times the sensor noise averaged
+/// over a phase (0.2–0.3 m/s² per reading, a few dozen readings).
+const S_ACCEL: f64 = 0.3;
+
+/// The shortest span a fit may compare, in s: a cycle of a slow gait.
+const MIN_SPAN_S: f32 = 1.0;
+
+/// CMA-ES samples per generation of a fit.
+const LAMBDA: usize = 8;
+
+/// A physical constant of the simulation that grounding fits: the knobs a
+/// reality profile has.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Knob {
+    /// The soles' friction coefficient on the floor.
+    FootFriction,
+    /// The multiplier of every servo's stiffness and torque limit.
+    ServoStrength,
+    /// Command latency added to every servo, in s.
+    ServoLatency,
+    /// Gear backlash added to every servo, in rad.
+    ServoBacklash,
+    /// Deadband added to every servo, in rad.
+    ServoDeadband,
+    /// The torso's mass multiplier (battery, cables).
+    TorsoMass,
+    /// The pelvis's mass multiplier (brackets, the waist servo).
+    PelvisMass,
+}
+
+/// What is believed of a knob before any real trial: a Gaussian around
+/// `centre` with standard deviation `sd`, cut to `[min, max]`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Prior {
+    /// The nominal value (the learning simulation's).
+    pub centre: f64,
+    /// The spread plausible for hardware of this class.
+    pub sd: f64,
+    /// The smallest value physically possible here.
+    pub min: f64,
+    /// The largest.
+    pub max: f64,
+}
+
+impl Knob {
+    /// Every knob, in the order of fits and reports.
+    pub const ALL: [Knob; 7] = [
+        Knob::FootFriction,
+        Knob::ServoStrength,
+        Knob::ServoLatency,
+        Knob::ServoBacklash,
+        Knob::ServoDeadband,
+        Knob::TorsoMass,
+        Knob::PelvisMass,
+    ];
+
+    /// The knob's key in a reality-profile file.
+    pub const fn key(self) -> &'static str {
+        match self {
+            Knob::FootFriction => "body.foot_friction",
+            Knob::ServoStrength => "servo.strength",
+            Knob::ServoLatency => "servo.extra_latency",
+            Knob::ServoBacklash => "servo.extra_backlash",
+            Knob::ServoDeadband => "servo.extra_deadband",
+            Knob::TorsoMass => "body.mass_scale.torso",
+            Knob::PelvisMass => "body.mass_scale.pelvis",
+        }
+    }
+
+    /// The knob's prior, from what hardware of the Robovie-M class does:
+    ///
+    /// - sole friction 0.9 ± 0.3 in [0.2, 1.5]: rubber soles on carpet grip
+    ///   (about 1), on a polished or dusty floor slip (0.3–0.5);
+    /// - servo strength 1 ± 0.25 in [0.3, 1.5]: a hobby servo's torque
+    ///   follows its supply voltage, which sags by a quarter on a tired
+    ///   battery, and worn gears lose more;
+    /// - added latency 0 + 10 ms in [0, 50 ms]: a few control periods of a
+    ///   slow bus or a busy servo;
+    /// - added backlash 0 + 0.015 rad in [0, 0.06]: worn spur gears reach
+    ///   1–3°;
+    /// - added deadband 0 + 0.005 rad in [0, 0.02]: a servo's deadband is
+    ///   a few microseconds of pulse width, a fraction of a degree;
+    /// - torso and pelvis mass 1 ± 0.2 in [0.5, 2]: batteries, cables and
+    ///   brackets a URDF leaves out.
+    pub const fn prior(self) -> Prior {
+        let (centre, sd, min, max) = match self {
+            Knob::FootFriction => (0.9, 0.3, 0.2, 1.5),
+            Knob::ServoStrength => (1.0, 0.25, 0.3, 1.5),
+            Knob::ServoLatency => (0.0, 0.01, 0.0, 0.05),
+            Knob::ServoBacklash => (0.0, 0.015, 0.0, 0.06),
+            Knob::ServoDeadband => (0.0, 0.005, 0.0, 0.02),
+            Knob::TorsoMass | Knob::PelvisMass => (1.0, 0.2, 0.5, 2.0),
+        };
+        Prior {
+            centre,
+            sd,
+            min,
+            max,
+        }
+    }
+
+    /// The knob's value in `environment`.
+    pub fn get(self, environment: &Environment) -> f64 {
+        let mass = |link: &str| {
+            environment
+                .body
+                .mass_scale
+                .get(link)
+                .map_or(1.0, |&s| f64::from(s))
+        };
+        match self {
+            Knob::FootFriction => f64::from(environment.body.foot_friction),
+            Knob::ServoStrength => f64::from(environment.servo.strength),
+            Knob::ServoLatency => f64::from(environment.servo.extra_latency),
+            Knob::ServoBacklash => f64::from(environment.servo.extra_backlash),
+            Knob::ServoDeadband => f64::from(environment.servo.extra_deadband),
+            Knob::TorsoMass => mass("torso"),
+            Knob::PelvisMass => mass("pelvis"),
+        }
+    }
+
+    /// Sets the knob in `environment` to `value`.
+    pub fn set(self, environment: &mut Environment, value: f64) {
+        let v = value as f32;
+        match self {
+            Knob::FootFriction => environment.body.foot_friction = v,
+            Knob::ServoStrength => environment.servo.strength = v,
+            Knob::ServoLatency => environment.servo.extra_latency = v,
+            Knob::ServoBacklash => environment.servo.extra_backlash = v,
+            Knob::ServoDeadband => environment.servo.extra_deadband = v,
+            Knob::TorsoMass => {
+                environment.body.mass_scale.insert("torso".into(), v);
+            }
+            Knob::PelvisMass => {
+                environment.body.mass_scale.insert("pelvis".into(), v);
+            }
+        }
+    }
+}
+
+/// How much a fit may spend.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GroundingConfig {
+    /// Loss evaluations per fit (each simulates every fitted trial).
+    pub evaluations: usize,
+    /// The span of each trial that is fitted, in s (the first seconds).
+    pub seconds: f32,
+    /// Real trials fitted, the most recent first.
+    pub trials: usize,
+}
+
+impl Default for GroundingConfig {
+    fn default() -> Self {
+        GroundingConfig {
+            evaluations: 48,
+            seconds: 5.0,
+            trials: 8,
+        }
+    }
+}
+
+impl GroundingConfig {
+    /// Checks every constant, naming its configuration key.
+    pub fn validate(&self) -> Result<(), HostError> {
+        let bad =
+            |key: &'static str, message: String| Err(HostError::InvalidConfig { key, message });
+        if self.evaluations < LAMBDA {
+            return bad(
+                "grounding_evaluations",
+                format!(
+                    "must be at least {LAMBDA} (one CMA-ES generation), found {}",
+                    self.evaluations
+                ),
+            );
+        }
+        if !(self.seconds.is_finite() && self.seconds >= MIN_SPAN_S) {
+            return bad(
+                "grounding_seconds",
+                format!(
+                    "must be a span of at least {MIN_SPAN_S} s (a slow gait's cycle), found {}",
+                    self.seconds
+                ),
+            );
+        }
+        if self.trials == 0 {
+            return bad(
+                "grounding_trials",
+                "must be at least 1 real trial".to_owned(),
+            );
+        }
+        Ok(())
+    }
+}
+
+/// A real trial as the fit sees it: the gait and what the robot's sensors
+/// recorded.
+#[derive(Debug, Clone, Copy)]
+pub struct RealTrial<'a> {
+    /// The gait, in the unit cube.
+    pub x: &'a [f64],
+    /// When the robot fell, in s.
+    pub fell_at_s: Option<f32>,
+    /// The robot's telemetry, if it sent any.
+    pub telemetry: Option<&'a Telemetry>,
+}
+
+/// A fitted knob.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct KnobEstimate {
+    /// Which knob.
+    pub knob: Knob,
+    /// The fitted value.
+    pub value: f64,
+    /// Its prior.
+    pub prior: Prior,
+    /// The posterior standard deviation from the loss's curvature.
+    pub posterior_sd: f64,
+    /// Whether the data pin it to at most half its prior spread.
+    pub identified: bool,
+}
+
+/// What one fit did.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Fit {
+    /// Every knob's estimate, in [`Knob::ALL`] order.
+    pub estimates: Vec<KnobEstimate>,
+    /// The loss at the fit's start (the previous fit, or the nominal world).
+    pub start_loss: f64,
+    /// The loss at the fitted knobs.
+    pub loss: f64,
+    /// Real trials fitted.
+    pub trials: usize,
+    /// Real trials left out: no telemetry, or missing or non-finite samples.
+    pub dropped: usize,
+    /// Trials simulated by the fit (each [`GroundingConfig::seconds`] long).
+    pub simulated: usize,
+    /// Wall time of the fit, in s.
+    pub seconds: f64,
+}
+
+impl Fit {
+    /// The knobs the data could not identify, by key.
+    pub fn unidentified(&self) -> Vec<&'static str> {
+        self.estimates
+            .iter()
+            .filter(|e| !e.identified)
+            .map(|e| e.knob.key())
+            .collect()
+    }
+}
+
+/// Phase bins of a gait cycle in a [`Features`] signature.
+pub const PHASE_BINS: usize = 8;
+
+/// A trial's features: how long it stood within the span, and its
+/// accelerometer's signature while it stood: the mean reading in each
+/// eighth of the gait's cycle (the oscillator's period), and the spread
+/// of the readings.
+///
+/// A stand-in robot is chaotic: a hair's change of mass or strength moves
+/// a trial's trajectory by a step within seconds, so readings compared
+/// instant by instant (or window by window) differ as much between two
+/// trials of one gait as between two robots. Averaged over the cycles of
+/// the gait, the readings are the gait's limit cycle: how far the torso
+/// sways and leans in each phase of the step, which is what mass,
+/// strength and lag change, and which repeats from trial to trial.
+#[derive(Debug, Clone, PartialEq)]
+struct Features {
+    stood_s: f64,
+    /// Mean reading (x, y) per phase bin, in m/s^2; `None` when the robot
+    /// fell before a whole cycle.
+    cycle: Option<[[f64; 2]; PHASE_BINS]>,
+    /// The standard deviation of each axis over the span, in m/s^2.
+    spread: [f64; 2],
+}
+
+impl Features {
+    /// The features of `accelerometer` (one reading per `period_s`, the
+    /// first at `period_s`) over the first `span_s` of a gait cycling at
+    /// `frequency` Hz, or `None` if a reading in it is not finite or the
+    /// readings stop before the span ends without a fall.
+    fn of(
+        accelerometer: &[[f32; 2]],
+        period_s: f32,
+        fell_at_s: Option<f32>,
+        span_s: f32,
+        frequency: f32,
+    ) -> Option<Features> {
+        if !(period_s.is_finite() && period_s > 0.0 && frequency.is_finite() && frequency > 0.0) {
+            return None;
+        }
+        let stood_s = fell_at_s.map_or(span_s, |t| t.min(span_s));
+        let readings = ((stood_s / period_s).round() as usize).min(accelerometer.len());
+        if (readings as f32 + 1.0) * period_s < stood_s {
+            return None;
+        }
+        let used = &accelerometer[..readings];
+        if used.iter().flatten().any(|v| !v.is_finite()) {
+            return None;
+        }
+        let mut sums = [[0.0f64; 2]; PHASE_BINS];
+        let mut counts = [0usize; PHASE_BINS];
+        let mut total = [0.0f64; 2];
+        for (k, r) in used.iter().enumerate() {
+            let t = f64::from(period_s) * (k + 1) as f64;
+            let phase = (t * f64::from(frequency)).fract();
+            let bin = ((phase * PHASE_BINS as f64) as usize).min(PHASE_BINS - 1);
+            counts[bin] += 1;
+            for a in 0..2 {
+                sums[bin][a] += f64::from(r[a]);
+                total[a] += f64::from(r[a]);
+            }
+        }
+        let n = used.len().max(1) as f64;
+        let mean = [total[0] / n, total[1] / n];
+        let spread = [0, 1].map(|a| {
+            (used
+                .iter()
+                .map(|r| (f64::from(r[a]) - mean[a]).powi(2))
+                .sum::<f64>()
+                / n)
+                .sqrt()
+        });
+        let whole_cycle = f64::from(stood_s) * f64::from(frequency) >= 1.0;
+        let cycle = (whole_cycle && counts.iter().all(|&c| c > 0)).then(|| {
+            let mut cycle = [[0.0; 2]; PHASE_BINS];
+            for (bin, c) in cycle.iter_mut().enumerate() {
+                for a in 0..2 {
+                    c[a] = sums[bin][a] / counts[bin] as f64;
+                }
+            }
+            cycle
+        });
+        Some(Features {
+            stood_s: f64::from(stood_s),
+            cycle,
+            spread,
+        })
+    }
+
+    /// This trial's loss term against the `real` one.
+    fn misfit(&self, real: &Features) -> f64 {
+        let squared =
+            |a: &[f64], b: &[f64]| -> f64 { a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum() };
+        let fall = ((self.stood_s - real.stood_s) / S_FALL).powi(2);
+        let spread = squared(&self.spread, &real.spread) / (S_ACCEL * S_ACCEL);
+        let cycle = match (&self.cycle, &real.cycle) {
+            (Some(s), Some(r)) => {
+                s.iter().zip(r).map(|(a, b)| squared(a, b)).sum::<f64>()
+                    / (PHASE_BINS as f64 * S_ACCEL * S_ACCEL)
+            }
+            _ => 0.0,
+        };
+        fall + spread + cycle
+    }
+}
+
+/// The oscillator frequency of a gait, in Hz: its cycle.
+fn frequency(gait: &Gait) -> f32 {
+    match gait {
+        Gait::Walk(p) => p.frequency,
+        Gait::Kick(p) => p.frequency,
+    }
+}
+
+/// Fits the learning simulation's knobs to real trials, one fit per real
+/// evaluation, each warm-started from the last.
+pub struct Grounder {
+    simulator: Simulator,
+    base: Environment,
+    behaviour: Behaviour,
+    space: SearchSpace,
+    config: GroundingConfig,
+    /// The current fit, each knob in its unit interval `[min, max] → [0, 1]`.
+    unit: Vec<f64>,
+    seed: u64,
+    fits: usize,
+}
+
+impl Grounder {
+    /// A grounder of `base` (the learning simulation), whose trials
+    /// `simulator` runs; `seed` seeds the fits' CMA-ES.
+    pub fn new(
+        simulator: &Simulator,
+        base: &Environment,
+        behaviour: Behaviour,
+        config: GroundingConfig,
+        seed: u64,
+    ) -> Result<Self, HostError> {
+        config.validate()?;
+        let mut settings: Settings = simulator.settings();
+        let span = config.seconds.min(settings.trial_seconds(behaviour));
+        settings.walk_seconds = span;
+        settings.kick_seconds = span;
+        let simulator = simulator
+            .clone()
+            .with_settings(settings)
+            .map_err(|source| HostError::Simulation { source })?;
+        let unit = Knob::ALL
+            .iter()
+            .map(|k| {
+                let p = k.prior();
+                ((k.get(base).clamp(p.min, p.max) - p.min) / (p.max - p.min)).clamp(0.0, 1.0)
+            })
+            .collect();
+        Ok(Grounder {
+            simulator,
+            base: base.clone(),
+            behaviour,
+            space: SearchSpace::from_schema(&behaviour.schema()),
+            config,
+            unit,
+            seed,
+            fits: 0,
+        })
+    }
+
+    /// The learning simulation with the current fit applied, named
+    /// `grounded`.
+    pub fn environment(&self) -> Environment {
+        let mut environment = self.at(&self.unit);
+        environment.name = "grounded".into();
+        environment.description = format!(
+            "the learning simulation `{}` grounded in {} fit(s) to real trials",
+            self.base.name, self.fits
+        );
+        environment
+    }
+
+    /// Knob values of a unit point.
+    fn values(unit: &[f64]) -> Vec<f64> {
+        Knob::ALL
+            .iter()
+            .zip(unit)
+            .map(|(k, &u)| {
+                let p = k.prior();
+                p.min + u.clamp(0.0, 1.0) * (p.max - p.min)
+            })
+            .collect()
+    }
+
+    fn at(&self, unit: &[f64]) -> Environment {
+        let mut environment = self.base.clone();
+        for (knob, value) in Knob::ALL.iter().zip(Self::values(unit)) {
+            knob.set(&mut environment, value);
+        }
+        environment
+    }
+
+    fn prior_term(unit: &[f64]) -> f64 {
+        Knob::ALL
+            .iter()
+            .zip(Self::values(unit))
+            .map(|(k, v)| {
+                let p = k.prior();
+                ((v - p.centre) / p.sd).powi(2)
+            })
+            .sum()
+    }
+
+    /// The loss of every unit point in `points` over `trials`, simulated in
+    /// one parallel batch.
+    fn losses(&self, points: &[Vec<f64>], trials: &[(Gait, Features)]) -> Vec<f64> {
+        let environments: Vec<Environment> = points.iter().map(|u| self.at(u)).collect();
+        let jobs: Vec<Job<'_>> = environments
+            .iter()
+            .flat_map(|environment| {
+                trials.iter().enumerate().map(move |(k, (gait, _))| Job {
+                    gait: *gait,
+                    environment,
+                    seed: k as u64,
+                })
+            })
+            .collect();
+        let runs = self.simulator.run_batch_traced(&jobs);
+        let period_s = self.simulator.settings().control_period_s();
+        let span_s = self.simulator.settings().trial_seconds(self.behaviour);
+        points
+            .iter()
+            .zip(runs.chunks(trials.len()))
+            .map(|(unit, runs)| {
+                let data: f64 = runs
+                    .iter()
+                    .zip(trials)
+                    .map(|((result, trace), (gait, real))| {
+                        let accelerometer: Vec<[f32; 2]> =
+                            trace.rows.iter().map(|r| r.accelerometer).collect();
+                        let simulated = Features::of(
+                            &accelerometer,
+                            period_s,
+                            result.fell_at_s,
+                            span_s,
+                            frequency(gait),
+                        );
+                        match simulated {
+                            Some(simulated) => simulated.misfit(real),
+                            None => f64::INFINITY,
+                        }
+                    })
+                    .sum();
+                0.5 * (data + Self::prior_term(unit))
+            })
+            .collect()
+    }
+
+    /// Fits the knobs to the most recent [`GroundingConfig::trials`] usable
+    /// trials of `real` (given oldest first) and keeps the fit. With no
+    /// usable trial the fit stays where it was.
+    pub fn fit(&mut self, real: &[RealTrial<'_>]) -> Result<Fit, HostError> {
+        let started = Instant::now();
+        let span_s = self.simulator.settings().trial_seconds(self.behaviour);
+        let mut dropped = 0;
+        let mut trials: Vec<(Gait, Features)> = Vec::new();
+        for trial in real.iter().rev() {
+            let gait = self.gait(trial.x)?;
+            let features = trial.telemetry.and_then(|t| {
+                Features::of(
+                    &t.accelerometer,
+                    t.period_s,
+                    trial.fell_at_s,
+                    span_s,
+                    frequency(&gait),
+                )
+            });
+            match features {
+                Some(features) if trials.len() < self.config.trials => {
+                    trials.push((gait, features));
+                }
+                Some(_) => {}
+                None => dropped += 1,
+            }
+        }
+        self.fits += 1;
+        let start = self.unit.clone();
+        let mut fit = Fit {
+            estimates: Vec::new(),
+            start_loss: 0.0,
+            loss: 0.0,
+            trials: trials.len(),
+            dropped,
+            simulated: 0,
+            seconds: 0.0,
+        };
+        if trials.is_empty() {
+            fit.estimates = Self::priors_at(&start);
+            return Ok(fit);
+        }
+        fit.start_loss = self.losses(std::slice::from_ref(&start), &trials)[0];
+        fit.simulated += trials.len();
+        let (mut best, mut best_loss) = (start.clone(), fit.start_loss);
+        // The first fit searches the prior's breadth (its spreads are about
+        // a fifth of each knob's range); later ones refine the last.
+        let sigma = if self.fits == 1 { 0.2 } else { 0.1 };
+        let mut cma = CmaEs::new(start, sigma, LAMBDA)?;
+        let mut rng = ChaCha8Rng::seed_from_u64(mix(&[self.seed, self.fits as u64]));
+        for _ in 0..self.config.evaluations / LAMBDA {
+            let samples = cma.ask(&mut rng);
+            let points: Vec<Vec<f64>> = samples.iter().map(|s| fold_into_unit(s)).collect();
+            let losses = self.losses(&points, &trials);
+            fit.simulated += points.len() * trials.len();
+            let mut order: Vec<usize> = (0..points.len()).collect();
+            order.sort_by(|&a, &b| losses[a].total_cmp(&losses[b]));
+            if losses[order[0]] < best_loss {
+                best_loss = losses[order[0]];
+                best = points[order[0]].clone();
+            }
+            cma.tell(&order)?;
+        }
+        let (estimates, probes) = self.estimates(&best, best_loss, &trials);
+        self.unit = best;
+        fit.estimates = estimates;
+        fit.loss = best_loss;
+        fit.simulated += probes;
+        fit.seconds = started.elapsed().as_secs_f64();
+        Ok(fit)
+    }
+
+    /// The estimates of a fit that had no data: the values at `unit`, each
+    /// as uncertain as its prior.
+    fn priors_at(unit: &[f64]) -> Vec<KnobEstimate> {
+        Knob::ALL
+            .iter()
+            .zip(Self::values(unit))
+            .map(|(&knob, value)| KnobEstimate {
+                knob,
+                value,
+                prior: knob.prior(),
+                posterior_sd: knob.prior().sd,
+                identified: false,
+            })
+            .collect()
+    }
+
+    /// Each knob's posterior spread from the loss's curvature at `unit`.
+    fn estimates(
+        &self,
+        unit: &[f64],
+        loss: f64,
+        trials: &[(Gait, Features)],
+    ) -> (Vec<KnobEstimate>, usize) {
+        let values = Self::values(unit);
+        let mut probes = Vec::with_capacity(2 * Knob::ALL.len());
+        let mut steps = Vec::with_capacity(Knob::ALL.len());
+        for (i, knob) in Knob::ALL.iter().enumerate() {
+            let p = knob.prior();
+            let width = p.max - p.min;
+            // A prior sd each way, shifted inside the bounds: a chaotic
+            // robot's loss is rough at small scales, and a narrower probe
+            // reads the roughness as certainty.
+            let h = p.sd / width;
+            let centre = unit[i].clamp(h, 1.0 - h);
+            for side in [-1.0, 1.0] {
+                let mut probe = unit.to_vec();
+                probe[i] = centre + side * h;
+                probes.push(probe);
+            }
+            steps.push((centre, h * width));
+        }
+        let mut at_centre = Vec::new();
+        for (i, &(centre, _)) in steps.iter().enumerate() {
+            if centre != unit[i] {
+                let mut probe = unit.to_vec();
+                probe[i] = centre;
+                at_centre.push(probe);
+            }
+        }
+        let probe_losses = self.losses(&probes, trials);
+        let centre_losses = if at_centre.is_empty() {
+            Vec::new()
+        } else {
+            self.losses(&at_centre, trials)
+        };
+        let mut shifted = centre_losses.into_iter();
+        let estimates = Knob::ALL
+            .iter()
+            .enumerate()
+            .map(|(i, &knob)| {
+                let (centre, h) = steps[i];
+                let middle = if centre != unit[i] {
+                    shifted.next().unwrap_or(loss)
+                } else {
+                    loss
+                };
+                let curvature =
+                    (probe_losses[2 * i] + probe_losses[2 * i + 1] - 2.0 * middle) / (h * h);
+                let prior = knob.prior();
+                let posterior_sd = if curvature.is_finite() && curvature > 0.0 {
+                    (1.0 / curvature).sqrt().min(prior.sd)
+                } else {
+                    prior.sd
+                };
+                KnobEstimate {
+                    knob,
+                    value: values[i],
+                    prior,
+                    posterior_sd,
+                    identified: posterior_sd <= 0.5 * prior.sd,
+                }
+            })
+            .collect();
+        (estimates, (probes.len() + at_centre.len()) * trials.len())
+    }
+
+    fn gait(&self, x: &[f64]) -> Result<Gait, HostError> {
+        crate::evaluator::gait_at(self.behaviour, &self.space, x)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use gaitlab_sim::ModelDetail;
+
+    use super::*;
+    use crate::evaluator::{Candidate, Evaluator, SimEvaluator};
+
+    const PERIOD: f32 = 1.0 / 80.0;
+
+    #[test]
+    fn features_are_the_mean_reading_per_phase_of_the_cycle() {
+        // A 1-Hz gait at 80 Hz: x is the bin number of the reading's
+        // phase, y is a constant -0.5 but for one spike.
+        let bin = |k: usize| (((k + 1) as f64 / 80.0).fract() * 8.0) as usize;
+        let mut readings: Vec<[f32; 2]> = (0..400).map(|k| [bin(k) as f32, -0.5]).collect();
+        let f = Features::of(&readings, PERIOD, None, 5.0, 1.0).unwrap();
+        assert_eq!(f.stood_s, 5.0);
+        let cycle = f.cycle.unwrap();
+        for (b, c) in cycle.iter().enumerate() {
+            assert!(
+                (c[0] - b as f64).abs() < 1e-9 && (c[1] + 0.5).abs() < 1e-9,
+                "{cycle:?}"
+            );
+        }
+        assert!(f.spread[1] < 1e-9, "{:?}", f.spread);
+        readings[100][1] = 40.0 - 0.5;
+        let spiked = Features::of(&readings, PERIOD, None, 5.0, 1.0).unwrap();
+        assert!((spiked.spread[1] - (400.0f64 - 1.0).sqrt() * 40.0 / 400.0).abs() < 1e-3);
+        // A fall at 1.3 s ends the comparison there; one at 0.6 s comes
+        // before a whole cycle, which leaves the spread alone to compare.
+        let fell = Features::of(&readings, PERIOD, Some(1.3), 5.0, 1.0).unwrap();
+        assert_eq!(fell.stood_s, f64::from(1.3f32));
+        assert!(fell.cycle.is_some());
+        let early = Features::of(&readings, PERIOD, Some(0.6), 5.0, 1.0).unwrap();
+        assert!(early.cycle.is_none());
+    }
+
+    #[test]
+    fn telemetry_with_gaps_or_non_finite_readings_is_not_fitted() {
+        let mut readings = vec![[0.1f32, 0.2]; 400];
+        let of = |r: &[[f32; 2]], fell| Features::of(r, PERIOD, fell, 5.0, 0.93);
+        assert!(of(&readings, None).is_some());
+        // The readings stop at 2.5 s of a 5-s span, with no fall.
+        assert!(of(&readings[..200], None).is_none());
+        // ... which is fine when the robot fell at 2.5 s.
+        assert!(of(&readings[..200], Some(2.5)).is_some());
+        readings[123][1] = f32::NAN;
+        assert!(of(&readings, None).is_none());
+        readings[123][1] = f32::INFINITY;
+        assert!(of(&readings, None).is_none());
+        assert!(Features::of(&readings, 0.0, None, 5.0, 0.93).is_none());
+    }
+
+    #[test]
+    fn the_misfit_is_zero_on_the_same_trial_and_grows_with_the_difference() {
+        let readings: Vec<[f32; 2]> = (0..400).map(|k| [(k as f32 * 0.1).sin(), 0.0]).collect();
+        let of = |r: &[[f32; 2]], fell| Features::of(r, PERIOD, fell, 5.0, 1.0).unwrap();
+        let real = of(&readings, None);
+        assert_eq!(real.misfit(&real), 0.0);
+        // Every phase's mean S_ACCEL off, the spread unchanged: one unit.
+        let shifted: Vec<[f32; 2]> = readings.iter().map(|r| [r[0] + 0.3, r[1]]).collect();
+        let off = of(&shifted, None);
+        assert!(
+            (off.misfit(&real) - 1.0).abs() < 1e-6,
+            "{}",
+            off.misfit(&real)
+        );
+        // Falling 2 s early costs (2 / S_FALL)^2 more than the readings.
+        let early = of(&readings, Some(3.0));
+        let readings_only = Features {
+            stood_s: real.stood_s,
+            ..early.clone()
+        }
+        .misfit(&real);
+        assert!((early.misfit(&real) - readings_only - 4.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn bad_grounding_constants_are_refused_naming_their_key() {
+        let bad = [
+            (
+                GroundingConfig {
+                    evaluations: 3,
+                    ..Default::default()
+                },
+                "grounding_evaluations",
+            ),
+            (
+                GroundingConfig {
+                    seconds: 0.2,
+                    ..Default::default()
+                },
+                "grounding_seconds",
+            ),
+            (
+                GroundingConfig {
+                    seconds: f32::NAN,
+                    ..Default::default()
+                },
+                "grounding_seconds",
+            ),
+            (
+                GroundingConfig {
+                    trials: 0,
+                    ..Default::default()
+                },
+                "grounding_trials",
+            ),
+        ];
+        for (config, key) in bad {
+            match config.validate() {
+                Err(HostError::InvalidConfig { key: k, .. }) => assert_eq!(k, key),
+                other => panic!("{config:?}: {other:?}"),
+            }
+        }
+        GroundingConfig::default().validate().unwrap();
+    }
+
+    #[test]
+    fn knobs_read_and_write_the_profile_keys_they_name() {
+        let mut environment = Environment::nominal();
+        for (k, knob) in Knob::ALL.iter().enumerate() {
+            let p = knob.prior();
+            assert!(
+                p.min <= p.centre && p.centre <= p.max && p.sd > 0.0,
+                "{knob:?}"
+            );
+            assert!(
+                (knob.get(&environment) - p.centre).abs() < 1e-6,
+                "{knob:?} is nominal"
+            );
+            let value = p.min + (p.max - p.min) * (k as f64 + 1.0) / 9.0;
+            knob.set(&mut environment, value);
+            assert!((knob.get(&environment) - value).abs() < 1e-6, "{knob:?}");
+        }
+        let text = environment.to_toml("");
+        for knob in Knob::ALL {
+            let leaf = knob.key().rsplit('.').next().unwrap();
+            assert!(
+                text.contains(&format!("{leaf} = ")),
+                "{} in\n{text}",
+                knob.key()
+            );
+        }
+    }
+
+    /// Real trials of `count` gaits around the defaults on `truth`, with
+    /// telemetry.
+    fn trials_on(
+        simulator: &Simulator,
+        truth: &Environment,
+        count: usize,
+    ) -> (Vec<Vec<f64>>, Vec<crate::evaluator::Evaluation>) {
+        let space = SearchSpace::from_schema(&Behaviour::Walk.schema());
+        let start = space.default_unit();
+        let xs: Vec<Vec<f64>> = (0..count)
+            .map(|k| {
+                start
+                    .iter()
+                    .enumerate()
+                    .map(|(i, &s)| (s + 0.04 * ((i * 7 + k * 3) % 5) as f64 - 0.08).clamp(0.0, 1.0))
+                    .collect()
+            })
+            .collect();
+        let mut real = SimEvaluator::new(simulator.clone(), truth.clone(), Behaviour::Walk)
+            .with_telemetry(true);
+        let batch: Vec<Candidate<'_>> = xs
+            .iter()
+            .enumerate()
+            .map(|(k, x)| Candidate { x, seed: k as u64 })
+            .collect();
+        let evaluations = real.evaluate(&batch).unwrap();
+        (xs, evaluations)
+    }
+
+    #[test]
+    fn a_fit_moves_the_simulation_toward_a_robot_whose_knobs_are_known() {
+        // The truth is the learning model itself with weaker servos and a
+        // heavier torso, so that a perfect fit exists; trials of 3 s.
+        let settings = Settings {
+            walk_seconds: 3.0,
+            ..Settings::default()
+        };
+        let simulator = Simulator::robovie_m()
+            .unwrap()
+            .with_settings(settings)
+            .unwrap();
+        let mut truth = Environment::nominal();
+        truth.model = ModelDetail::Driven;
+        Knob::ServoStrength.set(&mut truth, 0.7);
+        Knob::TorsoMass.set(&mut truth, 1.35);
+        let (xs, evaluations) = trials_on(&simulator, &truth, 4);
+        let mut trials: Vec<RealTrial<'_>> = xs
+            .iter()
+            .zip(&evaluations)
+            .map(|(x, e)| RealTrial {
+                x,
+                fell_at_s: e.record.fell_at_s,
+                telemetry: e.record.telemetry.as_ref(),
+            })
+            .collect();
+        // A fifth trial whose telemetry is corrupt is left out and counted.
+        let mut corrupt = evaluations[0].record.telemetry.clone().unwrap();
+        corrupt.accelerometer[10][0] = f32::NAN;
+        trials.insert(
+            0,
+            RealTrial {
+                telemetry: Some(&corrupt),
+                ..trials[0]
+            },
+        );
+
+        let config = GroundingConfig {
+            evaluations: 48,
+            seconds: 3.0,
+            trials: 8,
+        };
+        let nominal = Environment::nominal();
+        let mut grounder = Grounder::new(&simulator, &nominal, Behaviour::Walk, config, 1).unwrap();
+        let first = grounder.fit(&trials).unwrap();
+        let second = grounder.fit(&trials).unwrap();
+        assert_eq!((first.trials, first.dropped), (4, 1));
+        assert!(
+            second.loss <= first.loss && first.loss < 0.7 * first.start_loss,
+            "{first:?}"
+        );
+        assert_eq!(
+            second.start_loss, first.loss,
+            "the second fit starts from the first"
+        );
+        let fitted = grounder.environment();
+        assert_eq!(
+            (fitted.name.as_str(), fitted.model),
+            ("grounded", ModelDetail::Driven)
+        );
+        for knob in [Knob::ServoStrength, Knob::TorsoMass] {
+            let (got, want) = (knob.get(&fitted), knob.get(&truth));
+            assert!(
+                (got - want).abs() < 0.2 * want,
+                "{}: fitted {got}, truth {want}\n{second:#?}",
+                knob.key()
+            );
+        }
+    }
+}
