@@ -41,11 +41,14 @@
 //!
 //! # What the data identify
 //!
-//! After a fit, the loss's curvature along each knob (a central difference
-//! of one prior standard deviation) gives the knob's posterior standard
-//! deviation. A knob the data pin to at most half its prior spread is
-//! *identified*; the others stay near their prior because the trials could
-//! not tell, and the run's summary names them.
+//! After a fit, each knob alone is moved by one prior standard deviation
+//! each way (inside its bounds). A knob is *identified* when the data term
+//! of the loss rises by more than the 95 % likelihood-ratio bound (1.92)
+//! on every side: the trials reject the move. The others the trials could
+//! not tell from a prior sd away, and the run's summary names them. The
+//! rise also gives the knob's posterior spread (its curvature, with the
+//! prior's). A chaotic robot's loss is rough at small scales; a probe
+//! narrower than the prior's spread would read the roughness as certainty.
 
 use std::time::Instant;
 
@@ -73,6 +76,11 @@ const S_ACCEL: f64 = 0.3;
 
 /// The shortest span a fit may compare, in s: a cycle of a slow gait.
 const MIN_SPAN_S: f32 = 1.0;
+
+/// How much the data term of the loss must rise for a knob moved off its
+/// fit for the data to reject the move: half the 95 % point of χ² with one
+/// degree of freedom (the loss is half a sum of squares).
+const LIKELIHOOD_RATIO_95: f64 = 0.5 * 3.841;
 
 /// CMA-ES samples per generation of a fit.
 const LAMBDA: usize = 8;
@@ -270,6 +278,8 @@ pub struct RealTrial<'a> {
     pub x: &'a [f64],
     /// When the robot fell, in s.
     pub fell_at_s: Option<f32>,
+    /// How long the trial ran, in s (a kick ends at its goal), when known.
+    pub duration_s: Option<f32>,
     /// The robot's telemetry, if it sent any.
     pub telemetry: Option<&'a Telemetry>,
 }
@@ -283,9 +293,10 @@ pub struct KnobEstimate {
     pub value: f64,
     /// Its prior.
     pub prior: Prior,
-    /// The posterior standard deviation from the loss's curvature.
+    /// The posterior standard deviation from the loss's rise a prior sd
+    /// away (and the prior's own).
     pub posterior_sd: f64,
-    /// Whether the data pin it to at most half its prior spread.
+    /// Whether the trials reject the knob a prior sd away on every side.
     pub identified: bool,
 }
 
@@ -347,8 +358,9 @@ struct Features {
 impl Features {
     /// The features of `accelerometer` (one reading per `period_s`, the
     /// first at `period_s`) over the first `span_s` of a gait cycling at
-    /// `frequency` Hz, or `None` if a reading in it is not finite or the
-    /// readings stop before the span ends without a fall.
+    /// `frequency` Hz (a span cut short where the trial ended, as a kick
+    /// ends at its goal), or `None` if a reading in it is not finite or
+    /// the readings stop before the span ends without a fall.
     fn of(
         accelerometer: &[[f32; 2]],
         period_s: f32,
@@ -559,7 +571,7 @@ impl Grounder {
                             &accelerometer,
                             period_s,
                             result.fell_at_s,
-                            span_s,
+                            span_s.min(result.duration_s),
                             frequency(gait),
                         );
                         match simulated {
@@ -588,7 +600,7 @@ impl Grounder {
                     &t.accelerometer,
                     t.period_s,
                     trial.fell_at_s,
-                    span_s,
+                    trial.duration_s.map_or(span_s, |d| span_s.min(d)),
                     frequency(&gait),
                 )
             });
@@ -661,7 +673,9 @@ impl Grounder {
             .collect()
     }
 
-    /// Each knob's posterior spread from the loss's curvature at `unit`.
+    /// Each knob's identification at the fit `unit` (whose loss is
+    /// `loss`): the knob alone moved by one prior sd each way, inside its
+    /// bounds, and what the data term of the loss says of it.
     fn estimates(
         &self,
         unit: &[f64],
@@ -669,66 +683,57 @@ impl Grounder {
         trials: &[(Gait, Features)],
     ) -> (Vec<KnobEstimate>, usize) {
         let values = Self::values(unit);
-        let mut probes = Vec::with_capacity(2 * Knob::ALL.len());
-        let mut steps = Vec::with_capacity(Knob::ALL.len());
+        let data = |u: &[f64], loss: f64| loss - 0.5 * Self::prior_term(u);
+        let fitted = data(unit, loss);
+        // (knob, step in knob units, probe) for each side inside the bounds.
+        let mut probes: Vec<(usize, f64, Vec<f64>)> = Vec::new();
         for (i, knob) in Knob::ALL.iter().enumerate() {
             let p = knob.prior();
-            let width = p.max - p.min;
-            // A prior sd each way, shifted inside the bounds: a chaotic
-            // robot's loss is rough at small scales, and a narrower probe
-            // reads the roughness as certainty.
-            let h = p.sd / width;
-            let centre = unit[i].clamp(h, 1.0 - h);
-            for side in [-1.0, 1.0] {
+            let h = p.sd / (p.max - p.min);
+            for side in [-h, h] {
                 let mut probe = unit.to_vec();
-                probe[i] = centre + side * h;
-                probes.push(probe);
-            }
-            steps.push((centre, h * width));
-        }
-        let mut at_centre = Vec::new();
-        for (i, &(centre, _)) in steps.iter().enumerate() {
-            if centre != unit[i] {
-                let mut probe = unit.to_vec();
-                probe[i] = centre;
-                at_centre.push(probe);
+                probe[i] = (unit[i] + side).clamp(0.0, 1.0);
+                let step = (probe[i] - unit[i]).abs() * (p.max - p.min);
+                if step > 0.0 {
+                    probes.push((i, step, probe));
+                }
             }
         }
-        let probe_losses = self.losses(&probes, trials);
-        let centre_losses = if at_centre.is_empty() {
-            Vec::new()
-        } else {
-            self.losses(&at_centre, trials)
-        };
-        let mut shifted = centre_losses.into_iter();
+        let points: Vec<Vec<f64>> = probes.iter().map(|(_, _, u)| u.clone()).collect();
+        let losses = self.losses(&points, trials);
         let estimates = Knob::ALL
             .iter()
             .enumerate()
             .map(|(i, &knob)| {
-                let (centre, h) = steps[i];
-                let middle = if centre != unit[i] {
-                    shifted.next().unwrap_or(loss)
-                } else {
-                    loss
-                };
-                let curvature =
-                    (probe_losses[2 * i] + probe_losses[2 * i + 1] - 2.0 * middle) / (h * h);
                 let prior = knob.prior();
-                let posterior_sd = if curvature.is_finite() && curvature > 0.0 {
-                    (1.0 / curvature).sqrt().min(prior.sd)
-                } else {
-                    prior.sd
-                };
+                // The data's rise over each side, and its curvature there
+                // (a rise of ½ c h² for a quadratic).
+                let sides: Vec<(f64, f64)> = probes
+                    .iter()
+                    .zip(&losses)
+                    .filter(|((k, _, _), _)| *k == i)
+                    .map(|((_, h, u), &l)| {
+                        let rise = data(u, l) - fitted;
+                        (rise, 2.0 * rise.max(0.0) / (h * h))
+                    })
+                    .collect();
+                let curvature = sides.iter().map(|s| s.1).sum::<f64>() / sides.len().max(1) as f64;
+                let precision = curvature + 1.0 / (prior.sd * prior.sd);
                 KnobEstimate {
                     knob,
                     value: values[i],
                     prior,
-                    posterior_sd,
-                    identified: posterior_sd <= 0.5 * prior.sd,
+                    posterior_sd: if precision.is_finite() {
+                        precision.sqrt().recip()
+                    } else {
+                        0.0
+                    },
+                    identified: !sides.is_empty()
+                        && sides.iter().all(|&(rise, _)| rise > LIKELIHOOD_RATIO_95),
                 }
             })
             .collect();
-        (estimates, (probes.len() + at_centre.len()) * trials.len())
+        (estimates, points.len() * trials.len())
     }
 
     fn gait(&self, x: &[f64]) -> Result<Gait, HostError> {
@@ -934,6 +939,7 @@ mod tests {
             .map(|(x, e)| RealTrial {
                 x,
                 fell_at_s: e.record.fell_at_s,
+                duration_s: e.record.duration_s,
                 telemetry: e.record.telemetry.as_ref(),
             })
             .collect();

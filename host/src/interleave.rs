@@ -599,6 +599,7 @@ fn interleaved_in(
                     .map(|(x, e)| RealTrial {
                         x,
                         fell_at_s: e.record.fell_at_s,
+                        duration_s: e.record.duration_s,
                         telemetry: e.record.telemetry.as_ref(),
                     })
                     .collect();

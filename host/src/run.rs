@@ -1327,9 +1327,9 @@ fn grounding_section(outcome: &Outcome, truth: Option<&gaitlab_sim::Environment>
     if fits.iter().all(|f| f.trials == 0) {
         let _ = writeln!(
             s,
-            "No fit had a real trial to reproduce: none of the {} sent telemetry (an operator or \
-             a tracker measures only where the robot ended, which the fitted span does not \
-             reach), so the simulation stayed as it was and only `ΔF` corrected it.",
+            "No fit had a real trial to reproduce: none of the {} had complete telemetry (an \
+             operator or a tracker measures only where the robot ended, which the fitted span \
+             does not reach), so the simulation stayed as it was and only `ΔF` corrected it.",
             last.dropped
         );
         return s;
