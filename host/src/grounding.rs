@@ -14,17 +14,21 @@
 //! # The loss
 //!
 //! For knob values `θ`, each fitted real trial `j` is simulated (its gait,
-//! the first [`GroundingConfig::seconds`] of it) in the learning simulation
-//! with `θ` applied, and compared with the real trial over the same span:
+//! the first [`GroundingConfig::seconds`] of it, by default the whole
+//! trial) in the learning simulation with `θ` applied, and compared with
+//! the real trial over the same span:
 //!
 //! ```text
 //! L(θ) = ½ Σ_j [ ((t_s − t_r) / S_FALL)²
+//!               + |p_s − p_r|² / S_POSITION²
 //!               + Σ_axis (d_s − d_r)² / S_ACCEL²
 //!               + (1/8) Σ_phase Σ_axis (c_s − c_r)² / S_ACCEL² ]
 //!      + ½ Σ_i ((θ_i − c_i) / s_i)²
 //! ```
 //!
 //! - `t`: how long the robot stood within the span (a fall ends it), in s;
+//! - `p`: where the trial ended (forward and sideways, in mm), when the
+//!   span reaches the real trial's end: the fitness itself;
 //! - `d`: the standard deviation of one accelerometer axis while it stood;
 //! - `c`: the axis's mean reading in each eighth of the gait's cycle
 //!   (readings folded by the oscillator's period: the limit cycle, which
@@ -35,9 +39,14 @@
 //!
 //! It is the negative log posterior of the knobs under Gaussian errors;
 //! CMA-ES ([`crate::cma`]) minimises it, warm-started from the previous
-//! fit. The end position is not a term: a span shorter than the trial
-//! (5 s of 20, to keep the fit cheap) does not reach it, and `ΔF` corrects
-//! what remains of the fitness gap.
+//! fit. A shorter span is cheaper but does not reach the end position:
+//! fitted to 8 trials' first 5 s only (falls and accelerometer), the
+//! grounded learner's `X*` walked 857 mm where the interpolating one's
+//! walked 1009 (`gaitlab experiment walk`, 3 seeds on heavy-battery), its
+//! simulation sure of the sway and wrong about the progress; fitted to 4
+//! whole trials with their end positions, `best.toml` walks 998 mm against
+//! the interpolating learner's 1020 (`gaitlab learn walk --seed 0..2`, each
+//! re-measured on 5 trials).
 //!
 //! # What the data identify
 //!
@@ -76,6 +85,12 @@ const S_ACCEL: f64 = 0.3;
 
 /// The shortest span a fit may compare, in s: a cycle of a slow gait.
 const MIN_SPAN_S: f32 = 1.0;
+
+/// The scale of an end-position difference, in mm: the spread of a
+/// repeated gait's end position on a robot of this class (placement,
+/// battery; 15–50 mm over 20 s on the stand-ins, a tape measure's 5 mm
+/// besides).
+const S_POSITION: f64 = 50.0;
 
 /// How much the data term of the loss must rise for a knob moved off its
 /// fit for the data to reject the move: half the 95 % point of χ² with one
@@ -228,11 +243,15 @@ pub struct GroundingConfig {
 }
 
 impl Default for GroundingConfig {
+    /// Whole trials (the end position is the fitness), so only the 4 most
+    /// recent, and 32 evaluations: a fit simulates about 190 trials' worth
+    /// (with the identification's probes), against the 420 trials of a
+    /// run's generations.
     fn default() -> Self {
         GroundingConfig {
-            evaluations: 48,
-            seconds: 5.0,
-            trials: 8,
+            evaluations: 32,
+            seconds: 20.0,
+            trials: 4,
         }
     }
 }
@@ -280,6 +299,9 @@ pub struct RealTrial<'a> {
     pub fell_at_s: Option<f32>,
     /// How long the trial ran, in s (a kick ends at its goal), when known.
     pub duration_s: Option<f32>,
+    /// Where it ended (forward, left), in mm, when measured: compared when
+    /// the fitted span reaches the trial's end.
+    pub end_mm: Option<[f64; 2]>,
     /// The robot's telemetry, if it sent any.
     pub telemetry: Option<&'a Telemetry>,
 }
@@ -353,6 +375,9 @@ struct Features {
     cycle: Option<[[f64; 2]; PHASE_BINS]>,
     /// The standard deviation of each axis over the span, in m/s^2.
     spread: [f64; 2],
+    /// Where the trial ended (forward, left), in mm, when the span reached
+    /// its end.
+    end_mm: Option<[f64; 2]>,
 }
 
 impl Features {
@@ -417,6 +442,7 @@ impl Features {
             stood_s: f64::from(stood_s),
             cycle,
             spread,
+            end_mm: None,
         })
     }
 
@@ -433,7 +459,16 @@ impl Features {
             }
             _ => 0.0,
         };
-        fall + spread + cycle
+        let end = match (self.end_mm, real.end_mm) {
+            (Some(s), Some(r)) => squared(&s, &r) / (S_POSITION * S_POSITION),
+            _ => 0.0,
+        };
+        fall + spread + cycle + end
+    }
+
+    /// The same features, with the trial's end position.
+    fn ending_at(self, end_mm: Option<[f64; 2]>) -> Features {
+        Features { end_mm, ..self }
     }
 }
 
@@ -574,6 +609,8 @@ impl Grounder {
                             span_s.min(result.duration_s),
                             frequency(gait),
                         );
+                        let simulated =
+                            simulated.map(|f| f.ending_at(Some([result.x_mm, result.y_mm])));
                         match simulated {
                             Some(simulated) => simulated.misfit(real),
                             None => f64::INFINITY,
@@ -595,6 +632,8 @@ impl Grounder {
         let mut trials: Vec<(Gait, Features)> = Vec::new();
         for trial in real.iter().rev() {
             let gait = self.gait(trial.x)?;
+            // The end position counts when the span reaches the trial's end.
+            let reached = trial.duration_s.is_some_and(|d| d <= span_s);
             let features = trial.telemetry.and_then(|t| {
                 Features::of(
                     &t.accelerometer,
@@ -603,6 +642,7 @@ impl Grounder {
                     trial.duration_s.map_or(span_s, |d| span_s.min(d)),
                     frequency(&gait),
                 )
+                .map(|f| f.ending_at(trial.end_mm.filter(|_| reached)))
             });
             match features {
                 Some(features) if trials.len() < self.config.trials => {
@@ -816,6 +856,10 @@ mod tests {
         }
         .misfit(&real);
         assert!((early.misfit(&real) - readings_only - 4.0).abs() < 1e-6);
+        // Ending S_POSITION off costs one more, when both ends are known.
+        let ended = |x: f64| real.clone().ending_at(Some([x, 0.0]));
+        assert!((ended(350.0).misfit(&ended(300.0)) - 1.0).abs() < 1e-9);
+        assert_eq!(ended(350.0).misfit(&real), 0.0, "no real end, no term");
     }
 
     #[test]
@@ -940,6 +984,7 @@ mod tests {
                 x,
                 fell_at_s: e.record.fell_at_s,
                 duration_s: e.record.duration_s,
+                end_mm: e.record.x_mm.zip(e.record.y_mm).map(|(x, y)| [x, y]),
                 telemetry: e.record.telemetry.as_ref(),
             })
             .collect();

@@ -600,6 +600,7 @@ fn interleaved_in(
                         x,
                         fell_at_s: e.record.fell_at_s,
                         duration_s: e.record.duration_s,
+                        end_mm: e.record.x_mm.zip(e.record.y_mm).map(|(x, y)| [x, y]),
                         telemetry: e.record.telemetry.as_ref(),
                     })
                     .collect();

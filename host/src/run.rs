@@ -715,8 +715,10 @@ impl RunConfig {
                 doc: "With model = \"grounded\": the span of each real trial, from its \
                       start, that the fitted simulation must reproduce (when the robot fell, \
                       its accelerometer's spread and its mean in each eighth of the gait \
-                      cycle), in s. The default 5 of 20 \
-                      keeps a fit to a few seconds. At least 1.",
+                      cycle, and where it ended when the span reaches the trial's end), in s. \
+                      The default, the whole 20-s walk, fits the end position, the fitness \
+                      itself; 5 s fits four times faster and learned worse (857 against \
+                      1009 mm on heavy-battery). At least 1.",
             },
             Key {
                 name: "grounding_trials",
