@@ -1320,7 +1320,11 @@ fn grounded_header(outcome: &Outcome, folder: &RunFolder) -> String {
 
 /// The summary's grounding section: each knob's fits, the last one's
 /// spread, what the data identify, and what the fits cost.
-fn grounding_section(outcome: &Outcome, truth: Option<&gaitlab_sim::Environment>) -> String {
+fn grounding_section(
+    outcome: &Outcome,
+    span_s: f32,
+    truth: Option<&gaitlab_sim::Environment>,
+) -> String {
     let fits = &outcome.grounding;
     let mut s = String::from("\n## Grounding\n\n");
     let Some(last) = fits.last() else {
@@ -1395,7 +1399,8 @@ fn grounding_section(outcome: &Outcome, truth: Option<&gaitlab_sim::Environment>
     let dropped: usize = fits.iter().map(|f| f.dropped).sum();
     let _ = writeln!(
         s,
-        "\nLoss per fit (start → fitted): {}. The fits simulated {simulated} short trials in \
+        "\nLoss per fit (start → fitted): {}. The fits simulated {simulated} trials of at most \
+         {span_s} s in \
          {seconds:.1} s of wall time; {dropped} real trial(s) were left out of a fit for \
          missing or non-finite telemetry.",
         fits.iter()
@@ -1530,7 +1535,11 @@ fn summary(
             Ok(RealSpec::Reality(name)) => gaitlab_sim::Environment::named(&name).ok(),
             _ => None,
         };
-        s.push_str(&grounding_section(outcome, truth.as_ref()));
+        s.push_str(&grounding_section(
+            outcome,
+            c.grounding_seconds,
+            truth.as_ref(),
+        ));
     }
     let _ = writeln!(
         s,
