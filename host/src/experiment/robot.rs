@@ -344,7 +344,20 @@ fn afterwards(
 ) -> Result<Afterwards, HostError> {
     let x = &outcome.returned.x;
     let returned_real = measure(real, Role::Real, run, x, (0, 1), observer)?[0];
-    let returned_sim = measure(sim, Role::Simulated, run, x, (0, 1), observer)?[0];
+    // F_S in the simulation the run ended on: a grounded run's own fit.
+    let nominal = match (&outcome.grounded, sim.simulation()) {
+        (Some(grounded), Some(simulation)) => {
+            let nominal = simulation.environment().clone();
+            simulation.set_environment(grounded.clone());
+            Some(nominal)
+        }
+        _ => None,
+    };
+    let returned_sim = measure(sim, Role::Simulated, run, x, (0, 1), observer);
+    if let (Some(nominal), Some(simulation)) = (nominal, sim.simulation()) {
+        simulation.set_environment(nominal);
+    }
+    let returned_sim = returned_sim?[0];
     let best_real_again = match &outcome.best_real {
         Some(best) => {
             let again = measure(real, Role::Real, run, &best.x, (1, REPEATS), observer)?;
@@ -709,7 +722,8 @@ fn write_folder(
          {MADE_BY}{command}`.{drawn_by}\n\n\
          Simulation `{sim}`, real trials on `{real}`, {seeds} seeds; fitness in {unit} per trial \
          (walking: forward minus sideways distance in a 20 s trial; 0 after a fall). \
-         F_R(X*) and F_S(X*) measure each run's returned individual once more after the run; \
+         F_R(X*) and F_S(X*) measure each run's returned individual once more after the run \
+         (F_S in the simulation the run ended on: a grounded run's fit); \
          \"best again\" is the mean of {repeats} fresh real trials of the best gait measured \
          within the budget (the one `gaitlab learn` writes as best-real.toml): a best of many noisy \
          trials flatters, this is what the gait gives.\n\n\
