@@ -179,6 +179,18 @@ fn a_run_writes_its_folder_and_the_same_seed_gives_the_same_run() {
     std::fs::remove_dir_all(&root).unwrap();
 }
 
+/// `learn walk --config CONFIG --out DIR`.
+fn learn_walk(config: &Path, dir: &Path) -> Vec<std::ffi::OsString> {
+    vec![
+        "learn".into(),
+        "walk".into(),
+        "--config".into(),
+        config.into(),
+        "--out".into(),
+        dir.into(),
+    ]
+}
+
 /// Runs `gaitlab ARGS` (a run into `dir`) and kills it (SIGKILL: no
 /// cleanup) as soon as its first real results are on disk, with the second
 /// real evaluation still to come; returns the real lines journaled.
@@ -218,16 +230,7 @@ fn a_grounded_run_writes_its_fitted_simulation_and_resumes_exactly() {
     let root = scratch("grounded");
     let config = write(&root.join("tiny.toml"), TINY_GROUNDED);
     let (whole, killed) = (root.join("whole"), root.join("killed"));
-    let args = |dir: &Path| -> Vec<std::ffi::OsString> {
-        vec![
-            "learn".into(),
-            "walk".into(),
-            "--config".into(),
-            config.clone().into(),
-            "--out".into(),
-            dir.into(),
-        ]
-    };
+    let args = |dir: &Path| learn_walk(&config, dir);
     let printed = ok(&args(&whole));
     assert!(printed.contains("grounding: 1 fits in"), "{printed}");
 
@@ -293,16 +296,7 @@ fn a_killed_run_resumes_to_the_uninterrupted_result() {
     let root = scratch("resume");
     let config = write(&root.join("tiny.toml"), TINY);
     let (whole, killed) = (root.join("whole"), root.join("killed"));
-    let args = |dir: &Path| -> Vec<std::ffi::OsString> {
-        vec![
-            "learn".into(),
-            "walk".into(),
-            "--config".into(),
-            config.clone().into(),
-            "--out".into(),
-            dir.into(),
-        ]
-    };
+    let args = |dir: &Path| learn_walk(&config, dir);
     ok(&args(&whole));
 
     let journaled = killed_after_the_first_real_trials(&args(&killed), &killed);

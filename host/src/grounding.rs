@@ -69,7 +69,7 @@ use serde::Serialize;
 
 use crate::HostError;
 use crate::cma::{CmaEs, fold_into_unit};
-use crate::evaluator::Telemetry;
+use crate::evaluator::{Evaluation, Telemetry};
 use crate::seed::mix;
 use crate::space::SearchSpace;
 
@@ -304,6 +304,20 @@ pub struct RealTrial<'a> {
     pub end_mm: Option<[f64; 2]>,
     /// The robot's telemetry, if it sent any.
     pub telemetry: Option<&'a Telemetry>,
+}
+
+impl<'a> RealTrial<'a> {
+    /// The real trial of gait `x` that `evaluation` records.
+    pub fn of(x: &'a [f64], evaluation: &'a Evaluation) -> Self {
+        let record = &evaluation.record;
+        RealTrial {
+            x,
+            fell_at_s: record.fell_at_s,
+            duration_s: record.duration_s,
+            end_mm: record.x_mm.zip(record.y_mm).map(|(x, y)| [x, y]),
+            telemetry: record.telemetry.as_ref(),
+        }
+    }
 }
 
 /// A fitted knob.
@@ -782,7 +796,7 @@ impl Grounder {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use gaitlab_sim::ModelDetail;
 
     use super::*;
@@ -931,6 +945,18 @@ mod tests {
         }
     }
 
+    /// The Robovie-M with walking trials of `seconds`.
+    pub(crate) fn walking_simulator(seconds: f32) -> Simulator {
+        let settings = Settings {
+            walk_seconds: seconds,
+            ..Settings::default()
+        };
+        Simulator::robovie_m()
+            .unwrap()
+            .with_settings(settings)
+            .unwrap()
+    }
+
     /// Real trials of `count` gaits around the defaults on `truth`, with
     /// telemetry.
     fn trials_on(
@@ -964,14 +990,7 @@ mod tests {
     fn a_fit_moves_the_simulation_toward_a_robot_whose_knobs_are_known() {
         // The truth is the learning model itself with weaker servos and a
         // heavier torso, so that a perfect fit exists; trials of 3 s.
-        let settings = Settings {
-            walk_seconds: 3.0,
-            ..Settings::default()
-        };
-        let simulator = Simulator::robovie_m()
-            .unwrap()
-            .with_settings(settings)
-            .unwrap();
+        let simulator = walking_simulator(3.0);
         let mut truth = Environment::nominal();
         truth.model = ModelDetail::Driven;
         Knob::ServoStrength.set(&mut truth, 0.7);
@@ -980,13 +999,7 @@ mod tests {
         let mut trials: Vec<RealTrial<'_>> = xs
             .iter()
             .zip(&evaluations)
-            .map(|(x, e)| RealTrial {
-                x,
-                fell_at_s: e.record.fell_at_s,
-                duration_s: e.record.duration_s,
-                end_mm: e.record.x_mm.zip(e.record.y_mm).map(|(x, y)| [x, y]),
-                telemetry: e.record.telemetry.as_ref(),
-            })
+            .map(|(x, e)| RealTrial::of(x, e))
             .collect();
         // A fifth trial whose telemetry is corrupt is left out and counted.
         let mut corrupt = evaluations[0].record.telemetry.clone().unwrap();

@@ -594,16 +594,8 @@ fn interleaved_in(
         let fs = match grounder.as_mut() {
             // After the last real evaluation no generation runs any more.
             Some(grounder) if round + 1 < config.rounds => {
-                let trials: Vec<RealTrial<'_>> = real_log
-                    .iter()
-                    .map(|(x, e)| RealTrial {
-                        x,
-                        fell_at_s: e.record.fell_at_s,
-                        duration_s: e.record.duration_s,
-                        end_mm: e.record.x_mm.zip(e.record.y_mm).map(|(x, y)| [x, y]),
-                        telemetry: e.record.telemetry.as_ref(),
-                    })
-                    .collect();
+                let trials: Vec<RealTrial<'_>> =
+                    real_log.iter().map(|(x, e)| RealTrial::of(x, e)).collect();
                 fits.push(grounder.fit(&trials)?);
                 if let Some(simulation) = sim.simulation() {
                     simulation.set_environment(grounder.environment());
@@ -1008,15 +1000,8 @@ mod tests {
         // On the walking robot with 1-s trials: 2 rounds of 2 real trials on
         // a stand-in, one fit between them.
         use fuzzy_nostd::Behaviour;
-        use gaitlab_sim::{Environment, Settings, Simulator};
-        let settings = Settings {
-            walk_seconds: 1.0,
-            ..Settings::default()
-        };
-        let simulator = Simulator::robovie_m()
-            .unwrap()
-            .with_settings(settings)
-            .unwrap();
+        use gaitlab_sim::Environment;
+        let simulator = crate::grounding::tests::walking_simulator(1.0);
         let walk = SearchSpace::from_schema(&Behaviour::Walk.schema());
         let nominal = Environment::nominal();
         let mut sim = crate::evaluator::SimEvaluator::new(
