@@ -20,6 +20,12 @@
 //! told [`Noise::Estimated`] smooths with
 //! ([`crate::correction::Measured::noise_sd`]).
 //!
+//! With [`ModelKind::Grounded`], step 2 ends (in every round but the last)
+//! with a fit of the simulation's physics to the real trials so far
+//! ([`crate::grounding`]): the next generations run on the fit, the
+//! population and every measured gait are simulated on it again, and the
+//! correction is rebuilt from the same measurements on the new `F_S`.
+//!
 //! Step 2's simulated scores are reused by the next round's first step (the
 //! population has not changed, only `ΔF` has), so a run of `R` rounds costs
 //! `(R h + 1) · population` simulated trials and `R · real_count` real ones;
