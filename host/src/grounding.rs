@@ -366,7 +366,7 @@ impl Fit {
     }
 }
 
-/// Phase bins of a gait cycle in a [`Features`] signature.
+/// Phase bins of a gait cycle in the accelerometer signature a fit compares.
 pub const PHASE_BINS: usize = 8;
 
 /// A trial's features: how long it stood within the span, and its
