@@ -347,7 +347,8 @@ pub struct Fit {
     pub loss: f64,
     /// Real trials fitted.
     pub trials: usize,
-    /// Real trials left out: no telemetry, or missing or non-finite samples.
+    /// Real trials so far left out: no telemetry, or missing or non-finite
+    /// samples.
     pub dropped: usize,
     /// Trials simulated by the fit (each [`GroundingConfig::seconds`] long).
     pub simulated: usize,

@@ -1396,12 +1396,13 @@ fn grounding_section(
     }
     let seconds: f64 = fits.iter().map(|f| f.seconds).sum();
     let simulated: usize = fits.iter().map(|f| f.simulated).sum();
-    let dropped: usize = fits.iter().map(|f| f.dropped).sum();
+    // Each fit looks at every real trial so far: the last one's count is
+    // the run's.
+    let dropped = last.dropped;
     let _ = writeln!(
         s,
         "\nLoss per fit (start → fitted): {}. The fits simulated {simulated} trials of at most \
-         {span_s} s in \
-         {seconds:.1} s of wall time; {dropped} real trial(s) were left out of a fit for \
+         {span_s} s in {seconds:.1} s of wall time; {dropped} real trial(s) were left out for \
          missing or non-finite telemetry.",
         fits.iter()
             .map(|f| format!("{:.2} → {:.2} ({} trials)", f.start_loss, f.loss, f.trials))
