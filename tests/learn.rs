@@ -374,6 +374,16 @@ fn bad_configurations_are_refused_naming_the_key() {
             "real_count",
         ),
         ("model", "model = \"gp\"\n", "model"),
+        (
+            "grounding",
+            "grounding_evaluations = 3\n",
+            "grounding_evaluations",
+        ),
+        (
+            "grounding-span",
+            "model = \"grounded\"\ngrounding_seconds = 0.5\n",
+            "grounding_seconds",
+        ),
     ] {
         let file = write(&root.join(format!("{name}.toml")), text);
         let out = root.join(format!("run-{name}"));

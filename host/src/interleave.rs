@@ -149,9 +149,9 @@ impl InterleaveConfig {
                 ),
             );
         }
-        if self.model.grounds() {
-            self.grounding.validate()?;
-        }
+        // Checked whatever the model: a key out of its range is refused
+        // even where it would go unused.
+        self.grounding.validate()?;
         if let Noise::Known(sd) = self.noise
             && (!sd.is_finite() || sd < 0.0)
         {
