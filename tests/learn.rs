@@ -42,11 +42,14 @@ fn journal(dir: &Path) -> Vec<serde_json::Value> {
         .collect()
 }
 
+/// The real trials journaled in `dir`: whole lines only (a real line with
+/// its telemetry is tens of kilobytes, written in several pieces; a kill
+/// between them leaves a half line, which a resume cuts and runs again).
 fn real_lines(dir: &Path) -> usize {
     std::fs::read_to_string(dir.join("journal.jsonl"))
         .unwrap_or_default()
-        .lines()
-        .filter(|l| l.starts_with("{\"role\":\"real\""))
+        .split_inclusive('\n')
+        .filter(|l| l.ends_with('\n') && l.starts_with("{\"role\":\"real\""))
         .count()
 }
 
