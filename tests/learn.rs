@@ -194,6 +194,13 @@ fn learn_walk(config: &Path, dir: &Path) -> Vec<std::ffi::OsString> {
     ]
 }
 
+/// `learn walk --config CONFIG --real REAL --out DIR`.
+fn learn_walk_on(config: &Path, real: &std::ffi::OsStr, dir: &Path) -> Vec<std::ffi::OsString> {
+    let mut args = learn_walk(config, dir);
+    args.extend(["--real".into(), real.to_owned()]);
+    args
+}
+
 /// Runs `gaitlab ARGS` (a run into `dir`) and kills it (SIGKILL: no
 /// cleanup) as soon as its first real results are on disk, with the second
 /// real evaluation still to come; returns the real lines journaled.
@@ -544,16 +551,7 @@ fn learned_over_serial(root: &Path, config: &str) -> (PathBuf, String, String) {
     let emulator = Emulator::start(&link);
     let out = root.join("run");
     let real = format!("serial:{}", link.display());
-    let printed = ok(&[
-        "learn".as_ref(),
-        "walk".as_ref(),
-        "--config".as_ref(),
-        config.as_os_str(),
-        "--real".as_ref(),
-        real.as_ref(),
-        "--out".as_ref(),
-        out.as_os_str(),
-    ]);
+    let printed = ok(&learn_walk_on(&config, real.as_ref(), &out));
     drop(emulator);
     (out, real, printed)
 }
@@ -862,16 +860,7 @@ fn learning_with_an_external_tracker() {
     let config = write(&root.join("tiny.toml"), TINY);
     let out = root.join("run");
     let real = "tracker:test -f \"$GAITLAB_PARAMS\" && echo \"$((GAITLAB_TRIAL * 10)) -5\"";
-    let printed = ok(&[
-        "learn".as_ref(),
-        "walk".as_ref(),
-        "--config".as_ref(),
-        config.as_os_str(),
-        "--real".as_ref(),
-        real.as_ref(),
-        "--out".as_ref(),
-        out.as_os_str(),
-    ]);
+    let printed = ok(&learn_walk_on(&config, real.as_ref(), &out));
     assert!(
         printed.contains("best real fitness F_R 35.0 mm"),
         "{printed}"
