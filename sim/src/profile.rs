@@ -168,6 +168,26 @@ pub struct TrialNoise {
     pub start_yaw: f32,
     /// Position error of the robot's placement, in m.
     pub start_xy: f32,
+    /// Added to the servos' command latency, in s (kept at least 0).
+    pub extra_latency: f32,
+    /// Added to the servos' gear backlash, in rad (kept at least 0).
+    pub extra_backlash: f32,
+    /// Added to the servos' deadband, in rad (kept at least 0).
+    pub extra_deadband: f32,
+    /// Added to a link's mass multiplier, by link name (kept at least 0.1).
+    pub mass_scale: BTreeMap<String, f32>,
+}
+
+impl TrialNoise {
+    /// Whether any of the physics changes a trial draws beyond the lab's
+    /// own (friction, strength, placement) is on: the learning simulation
+    /// randomised over a robot class, rather than one robot's trials.
+    pub fn randomises_the_robot(&self) -> bool {
+        self.extra_latency > 0.0
+            || self.extra_backlash > 0.0
+            || self.extra_deadband > 0.0
+            || self.mass_scale.values().any(|&sd| sd > 0.0)
+    }
 }
 
 /// The reality profiles that ship with gaitlab, by name.
@@ -185,6 +205,13 @@ pub const BUILT_IN_PROFILES: [(&str, &str); 3] = [
         include_str!("../../robots/reality/heavy-battery.toml"),
     ),
 ];
+
+/// The learning simulations that ship with gaitlab besides `nominal`, by
+/// name.
+pub const BUILT_IN_SIMULATIONS: [(&str, &str); 1] = [(
+    "randomised",
+    include_str!("../../robots/simulation/randomised.toml"),
+)];
 
 impl Environment {
     /// The learning simulation: the driven joints only, nothing changed, no noise.
@@ -209,6 +236,10 @@ impl Environment {
             let source = PathBuf::from(format!("robots/reality/{name}.toml"));
             return Self::from_toml_str(text, &source);
         }
+        if let Some((_, text)) = BUILT_IN_SIMULATIONS.iter().find(|(n, _)| *n == name) {
+            let source = PathBuf::from(format!("robots/simulation/{name}.toml"));
+            return Self::from_toml_str(text, &source);
+        }
         let path = Path::new(name);
         if path.extension().is_some_and(|e| e == "toml") {
             let text = std::fs::read_to_string(path).map_err(|source| SimError::Io {
@@ -220,6 +251,7 @@ impl Environment {
         Err(SimError::UnknownProfile {
             name: name.to_owned(),
             known: std::iter::once("nominal")
+                .chain(BUILT_IN_SIMULATIONS.iter().map(|(n, _)| *n))
                 .chain(BUILT_IN_PROFILES.iter().map(|(n, _)| *n))
                 .collect::<Vec<_>>()
                 .join(", "),
@@ -256,6 +288,21 @@ impl Environment {
             ("trial_noise.strength", e.trial_noise.strength, 0.0),
             ("trial_noise.start_yaw", e.trial_noise.start_yaw, 0.0),
             ("trial_noise.start_xy", e.trial_noise.start_xy, 0.0),
+            (
+                "trial_noise.extra_latency",
+                e.trial_noise.extra_latency,
+                0.0,
+            ),
+            (
+                "trial_noise.extra_backlash",
+                e.trial_noise.extra_backlash,
+                0.0,
+            ),
+            (
+                "trial_noise.extra_deadband",
+                e.trial_noise.extra_deadband,
+                0.0,
+            ),
         ];
         for (field, value, minimum) in checks {
             if !(value.is_finite() && value >= minimum) {
@@ -268,6 +315,13 @@ impl Environment {
             if !(scale.is_finite() && *scale > 0.0) {
                 return Err(invalid(format!(
                     "`body.mass_scale.{link}` = {scale}: expected a positive number"
+                )));
+            }
+        }
+        for (link, sd) in &e.trial_noise.mass_scale {
+            if !(sd.is_finite() && *sd >= 0.0) {
+                return Err(invalid(format!(
+                    "`trial_noise.mass_scale.{link}` = {sd}: expected a finite number of at least 0"
                 )));
             }
         }

@@ -259,21 +259,22 @@ impl Simulator {
     /// scales exists. Call it once before running trials in an environment
     /// read from a file.
     pub fn check(&self, environment: &Environment) -> Result<(), SimError> {
-        match environment
-            .body
-            .mass_scale
-            .keys()
-            .find(|link| !self.model.has_link(link))
-        {
-            Some(link) => Err(SimError::Profile {
-                path: format!("reality profile `{}`", environment.name).into(),
-                message: format!(
-                    "`body.mass_scale.{link}`: the robot `{}` has no link `{link}`",
-                    self.model.name()
-                ),
-            }),
-            None => Ok(()),
+        let scaled = [
+            ("body", &environment.body.mass_scale),
+            ("trial_noise", &environment.trial_noise.mass_scale),
+        ];
+        for (table, scales) in scaled {
+            if let Some(link) = scales.keys().find(|link| !self.model.has_link(link)) {
+                return Err(SimError::Profile {
+                    path: format!("reality profile `{}`", environment.name).into(),
+                    message: format!(
+                        "`{table}.mass_scale.{link}`: the robot `{}` has no link `{link}`",
+                        self.model.name()
+                    ),
+                });
+            }
         }
+        Ok(())
     }
 
     /// The robot description.
@@ -375,6 +376,24 @@ impl Simulator {
             normal(noise.start_xy).sample(rng),
             0.0,
         );
+        // A robot randomised over its class draws after the lab's noise, and
+        // only what it randomises: a profile without it keeps its trials'
+        // random stream, and so its results, as they were.
+        let mut draw = |sd: f32| {
+            if sd > 0.0 {
+                normal(sd).sample(rng)
+            } else {
+                0.0
+            }
+        };
+        let latency = (environment.servo.extra_latency + draw(noise.extra_latency)).max(0.0);
+        let backlash = (environment.servo.extra_backlash + draw(noise.extra_backlash)).max(0.0);
+        let deadband = (environment.servo.extra_deadband + draw(noise.extra_deadband)).max(0.0);
+        let mut mass_scales = environment.body.mass_scale.clone();
+        for (link, &sd) in &noise.mass_scale {
+            let scale = mass_scales.entry(link.clone()).or_insert(1.0);
+            *scale = (*scale + draw(sd)).max(0.1);
+        }
 
         let mut world = PhysicsWorld::new();
         world.gravity = Vector::new(0.0, 0.0, -9.81);
@@ -403,12 +422,7 @@ impl Simulator {
 
         let options = BuildOptions {
             foot_friction: friction,
-            mass_scales: environment
-                .body
-                .mass_scale
-                .iter()
-                .map(|(link, scale)| (link.clone(), *scale))
-                .collect(),
+            mass_scales: mass_scales.into_iter().collect(),
         };
         let root_pose = Pose::from_parts(
             offset + Vector::Z * (self.model.standing_root_height() + 0.0005),
@@ -426,9 +440,9 @@ impl Simulator {
             let mut spec = self.servos.spec(joint);
             spec.stiffness *= strength;
             spec.torque_limit *= strength;
-            spec.latency += environment.servo.extra_latency;
-            spec.backlash += environment.servo.extra_backlash;
-            spec.deadband += environment.servo.extra_deadband;
+            spec.latency += latency;
+            spec.backlash += backlash;
+            spec.deadband += deadband;
             if let Some((multibody, link)) = world.multibody_joints.get_mut(handle)
                 && let Some(dof) = multibody.link(link).map(|l| l.assembly_id())
             {

@@ -368,3 +368,51 @@ fn the_patched_rapier_with_its_own_defaults_is_bit_identical_to_the_published_on
         "walk worn-servos seed 3"
     );
 }
+
+#[test]
+fn a_profile_randomised_over_the_robot_class_draws_its_servos_and_masses_per_trial() {
+    let sim = simulator();
+    let source = Path::new("class.toml");
+    let class = "model = \"driven\"\n[trial_noise]\nextra_latency = 0.01\n\
+                 extra_backlash = 0.015\n[trial_noise.mass_scale]\ntorso = 0.2\n";
+    let class = Environment::from_toml_str(class, source).unwrap();
+    assert!(class.trial_noise.randomises_the_robot());
+    assert!(
+        !Environment::named("worn-servos")
+            .unwrap()
+            .trial_noise
+            .randomises_the_robot()
+    );
+    sim.check(&class).unwrap();
+
+    let gait = Gait::Walk(WalkParams::DEFAULT);
+    let digests: Vec<u64> = (0..3)
+        .map(|seed| sim.run(&gait, &class, seed).state_digest)
+        .collect();
+    assert_eq!(
+        digests[0],
+        sim.run(&gait, &class, 0).state_digest,
+        "a seed gives its robot again"
+    );
+    assert!(
+        digests[0] != digests[1] && digests[1] != digests[2],
+        "each seed draws another robot: {digests:x?}"
+    );
+    // The nominal world has no noise at all: every seed is the same trial.
+    // Randomising only the servos and masses must still change it.
+    let nominal = sim.run(&gait, &Environment::nominal(), 0).state_digest;
+    assert!(digests.iter().all(|&d| d != nominal));
+
+    let negative = "model = \"driven\"\n[trial_noise]\nextra_deadband = -0.001\n";
+    let m = Environment::from_toml_str(negative, source)
+        .unwrap_err()
+        .to_string();
+    assert!(m.contains("`trial_noise.extra_deadband` = -0.001"), "{m}");
+    let unknown_link = "model = \"driven\"\n[trial_noise.mass_scale]\nhead = 0.1\n";
+    let profile = Environment::from_toml_str(unknown_link, source).unwrap();
+    let m = sim.check(&profile).unwrap_err().to_string();
+    assert!(
+        m.contains("`trial_noise.mass_scale.head`") && m.contains("has no link `head`"),
+        "{m}"
+    );
+}
