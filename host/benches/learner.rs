@@ -1,4 +1,4 @@
-//! The learner's own cost per generation, trials excluded: the GA, the
+//! The learner's own cost per generation, trials excluded: the GA or CMA-ES, the
 //! bookkeeping of Table I and the correction model, with evaluators that
 //! cost nothing (closed-form functions of the walking schema's space).
 //!
@@ -13,6 +13,7 @@ use gaitlab_host::evaluator::FnEvaluator;
 use gaitlab_host::ga::{Ga, GaConfig, Scored};
 use gaitlab_host::interleave::{InterleaveConfig, NoObserver, interleaved};
 use gaitlab_host::run::RunConfig;
+use gaitlab_host::search::{Breeder, Search};
 use gaitlab_host::seed::generation_rng;
 use gaitlab_host::space::SearchSpace;
 
@@ -30,6 +31,17 @@ fn real(v: &[f64]) -> f64 {
         .sum()
 }
 
+fn scored_by_sim(population: &[Vec<f64>]) -> Vec<Scored> {
+    population
+        .iter()
+        .map(|x| Scored {
+            x: x.clone(),
+            fitness: sim(x),
+            fell: false,
+        })
+        .collect()
+}
+
 fn main() {
     let space = SearchSpace::from_schema(&Behaviour::Walk.schema());
     println!(
@@ -40,14 +52,7 @@ fn main() {
     // The GA alone.
     let ga = Ga::new(GaConfig::paper(space.step_unit()), space.default_unit()).expect("valid");
     let population = ga.initial(&mut generation_rng(1, 0));
-    let scored: Vec<Scored> = population
-        .iter()
-        .map(|x| Scored {
-            x: x.clone(),
-            fitness: sim(x),
-            fell: false,
-        })
-        .collect();
+    let scored = scored_by_sim(&population);
     let reps = 20_000;
     let start = Instant::now();
     for g in 0..reps {
@@ -56,14 +61,43 @@ fn main() {
     let per = start.elapsed().as_secs_f64() / reps as f64;
     println!("{:<54} {:>10.2} us", "GA next_generation", per * 1e6);
 
+    // CMA-ES alone: a tell (with the eigendecomposition) and an ask.
+    let mut cma = Breeder::new(
+        Search::Cmaes,
+        GaConfig::paper(space.step_unit()),
+        space.default_unit(),
+    )
+    .expect("valid");
+    let mut population = cma.initial(&mut generation_rng(1, 0));
+    let reps = 2_000;
+    let start = Instant::now();
+    for g in 0..reps {
+        let scored = scored_by_sim(&population);
+        population = cma
+            .next(black_box(&scored), &[], &mut generation_rng(1, g))
+            .expect("a healthy run");
+    }
+    let per = start.elapsed().as_secs_f64() / reps as f64;
+    println!(
+        "{:<54} {:>10.2} us",
+        "CMA-ES next generation (tell, ask)",
+        per * 1e6
+    );
+
     // The whole loop, per iteration (simulated generation or real step).
     let defaults = RunConfig::default();
-    for (rounds, h) in [(4, 5), (25, 10)] {
+    let schedules = [
+        (4, 5, Search::Ga),
+        (25, 10, Search::Ga),
+        (4, 25, Search::Cmaes),
+    ];
+    for (rounds, h, search) in schedules {
         // `grounded` fits a simulation's physics (its cost is simulation,
         // which a learn summary reports); these runs have functions.
         for model in ModelKind::ALL.into_iter().filter(|m| !m.grounds()) {
             let config = InterleaveConfig {
                 ga: GaConfig::paper(space.step_unit()),
+                search,
                 h,
                 rounds,
                 real_count: 10,
@@ -98,7 +132,8 @@ fn main() {
             println!(
                 "{:<54} {:>10.2} us",
                 format!(
-                    "learn's defaults, {} model, {rounds} rounds x (h={h} + 1)",
+                    "{}, {} model, {rounds} rounds x (h={h} + 1)",
+                    search.name(),
                     model.name()
                 ),
                 per * 1e6

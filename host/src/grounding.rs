@@ -50,7 +50,9 @@
 //!
 //! # What the data identify
 //!
-//! After a fit, each knob alone is moved by one prior standard deviation
+//! After the run's last fit (the earlier ones only move the simulation;
+//! probing them too cost a third of the grounding's time and was never
+//! read), each knob alone is moved by one prior standard deviation
 //! each way (inside its bounds). A knob is *identified* when the data term
 //! of the loss rises by more than the 95 % likelihood-ratio bound (1.92)
 //! on every side: the trials reject the move. The others the trials could
@@ -212,6 +214,22 @@ impl Knob {
         }
     }
 
+    /// How much `environment` varies the knob from trial to trial (its
+    /// `trial_noise` standard deviation; 0 where it does not).
+    pub fn spread(self, environment: &Environment) -> f64 {
+        let noise = &environment.trial_noise;
+        let mass = |link: &str| noise.mass_scale.get(link).map_or(0.0, |&s| f64::from(s));
+        match self {
+            Knob::FootFriction => f64::from(noise.foot_friction),
+            Knob::ServoStrength => f64::from(noise.strength),
+            Knob::ServoLatency => f64::from(noise.extra_latency),
+            Knob::ServoBacklash => f64::from(noise.extra_backlash),
+            Knob::ServoDeadband => f64::from(noise.extra_deadband),
+            Knob::TorsoMass => mass("torso"),
+            Knob::PelvisMass => mass("pelvis"),
+        }
+    }
+
     /// Sets the knob in `environment` to `value`.
     pub fn set(self, environment: &mut Environment, value: f64) {
         let v = value as f32;
@@ -244,9 +262,9 @@ pub struct GroundingConfig {
 
 impl Default for GroundingConfig {
     /// Whole trials (the end position is the fitness), so only the 4 most
-    /// recent, and 32 evaluations: a fit simulates about 190 trials' worth
-    /// (with the identification's probes), against the 420 trials of a
-    /// run's generations.
+    /// recent, and 32 evaluations: a fit simulates 132 trials' worth (the
+    /// last fit 56 more for the identification's probes), against the 420
+    /// trials of a run's generations with the paper's h = 5.
     fn default() -> Self {
         GroundingConfig {
             evaluations: 32,
@@ -329,6 +347,14 @@ pub struct KnobEstimate {
     pub value: f64,
     /// Its prior.
     pub prior: Prior,
+    /// What the data say of it, when the fit probed it (the run's last fit
+    /// does; the earlier ones only move the simulation).
+    pub identification: Option<Identification>,
+}
+
+/// What the fitted trials say of one knob.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Identification {
     /// The posterior standard deviation from the loss's rise a prior sd
     /// away (and the prior's own).
     pub posterior_sd: f64,
@@ -357,11 +383,12 @@ pub struct Fit {
 }
 
 impl Fit {
-    /// The knobs the data could not identify, by key.
+    /// The knobs the data could not identify (or that this fit did not
+    /// probe), by key.
     pub fn unidentified(&self) -> Vec<&'static str> {
         self.estimates
             .iter()
-            .filter(|e| !e.identified)
+            .filter(|e| e.identification.is_none_or(|i| !i.identified))
             .map(|e| e.knob.key())
             .collect()
     }
@@ -551,6 +578,9 @@ impl Grounder {
     /// `grounded`.
     pub fn environment(&self) -> Environment {
         let mut environment = self.at(&self.unit);
+        // A randomised learning simulation stays randomised, now around the
+        // fit.
+        environment.trial_noise = self.base.trial_noise.clone();
         environment.name = "grounded".into();
         environment.description = format!(
             "the learning simulation `{}` grounded in {} fit(s) to real trials",
@@ -571,8 +601,12 @@ impl Grounder {
             .collect()
     }
 
+    /// The world at a unit point, without trial-to-trial changes: a fit
+    /// places the centre of the robot's physics (drawn around it, the few
+    /// fitted trials would pull the centre toward their seeds' draws).
     fn at(&self, unit: &[f64]) -> Environment {
         let mut environment = self.base.clone();
+        environment.trial_noise = Default::default();
         for (knob, value) in Knob::ALL.iter().zip(Self::values(unit)) {
             knob.set(&mut environment, value);
         }
@@ -638,9 +672,11 @@ impl Grounder {
     }
 
     /// Fits the knobs to the most recent [`GroundingConfig::trials`] usable
-    /// trials of `real` (given oldest first) and keeps the fit. With no
-    /// usable trial the fit stays where it was.
-    pub fn fit(&mut self, real: &[RealTrial<'_>]) -> Result<Fit, HostError> {
+    /// trials of `real` (given oldest first) and keeps the fit; with
+    /// `identify`, probes what the trials identify too (two more losses per
+    /// knob: the learner asks it of its last fit only). With no usable
+    /// trial the fit stays where it was.
+    pub fn fit(&mut self, real: &[RealTrial<'_>], identify: bool) -> Result<Fit, HostError> {
         let started = Instant::now();
         let span_s = self.simulator.settings().trial_seconds(self.behaviour);
         let mut dropped = 0;
@@ -703,11 +739,24 @@ impl Grounder {
             }
             cma.tell(&order)?;
         }
-        let (estimates, probes) = self.estimates(&best, best_loss, &trials);
+        if identify {
+            let (estimates, probes) = self.estimates(&best, best_loss, &trials);
+            fit.estimates = estimates;
+            fit.simulated += probes;
+        } else {
+            fit.estimates = Knob::ALL
+                .iter()
+                .zip(Self::values(&best))
+                .map(|(&knob, value)| KnobEstimate {
+                    knob,
+                    value,
+                    prior: knob.prior(),
+                    identification: None,
+                })
+                .collect();
+        }
         self.unit = best;
-        fit.estimates = estimates;
         fit.loss = best_loss;
-        fit.simulated += probes;
         fit.seconds = started.elapsed().as_secs_f64();
         Ok(fit)
     }
@@ -722,8 +771,10 @@ impl Grounder {
                 knob,
                 value,
                 prior: knob.prior(),
-                posterior_sd: knob.prior().sd,
-                identified: false,
+                identification: Some(Identification {
+                    posterior_sd: knob.prior().sd,
+                    identified: false,
+                }),
             })
             .collect()
     }
@@ -778,13 +829,15 @@ impl Grounder {
                     knob,
                     value: values[i],
                     prior,
-                    posterior_sd: if precision.is_finite() {
-                        precision.sqrt().recip()
-                    } else {
-                        0.0
-                    },
-                    identified: !sides.is_empty()
-                        && sides.iter().all(|&(rise, _)| rise > LIKELIHOOD_RATIO_95),
+                    identification: Some(Identification {
+                        posterior_sd: if precision.is_finite() {
+                            precision.sqrt().recip()
+                        } else {
+                            0.0
+                        },
+                        identified: !sides.is_empty()
+                            && sides.iter().all(|&(rise, _)| rise > LIKELIHOOD_RATIO_95),
+                    }),
                 }
             })
             .collect();
@@ -946,6 +999,25 @@ pub(crate) mod tests {
         }
     }
 
+    #[test]
+    fn the_randomised_simulation_spreads_each_knob_by_its_prior() {
+        let randomised = Environment::named("randomised").unwrap();
+        assert_eq!(randomised.model, gaitlab_sim::ModelDetail::Driven);
+        for knob in Knob::ALL {
+            assert!(
+                (knob.get(&randomised) - knob.prior().centre).abs() < 1e-6,
+                "{knob:?} is centred on its prior"
+            );
+            assert!(
+                (knob.spread(&randomised) - knob.prior().sd).abs() < 1e-6,
+                "{knob:?}: robots/simulation/randomised.toml spreads it by {}, its prior by {}",
+                knob.spread(&randomised),
+                knob.prior().sd
+            );
+        }
+        assert_eq!(Knob::ServoLatency.spread(&Environment::nominal()), 0.0);
+    }
+
     /// The Robovie-M with walking trials of `seconds`.
     pub(crate) fn walking_simulator(seconds: f32) -> Simulator {
         let settings = Settings {
@@ -1020,9 +1092,16 @@ pub(crate) mod tests {
         };
         let nominal = Environment::nominal();
         let mut grounder = Grounder::new(&simulator, &nominal, Behaviour::Walk, config, 1).unwrap();
-        let first = grounder.fit(&trials).unwrap();
-        let second = grounder.fit(&trials).unwrap();
+        let first = grounder.fit(&trials, false).unwrap();
+        let second = grounder.fit(&trials, true).unwrap();
         assert_eq!((first.trials, first.dropped), (4, 1));
+        // Only the fit asked to identify probes the knobs, two losses each
+        // over the 4 trials (fewer where a probe meets a bound).
+        assert!(first.estimates.iter().all(|e| e.identification.is_none()));
+        assert!(second.estimates.iter().all(|e| e.identification.is_some()));
+        let probes = second.simulated - first.simulated;
+        assert!(probes > 0 && probes <= 2 * Knob::ALL.len() * 4, "{probes}");
+        assert_eq!(first.unidentified().len(), Knob::ALL.len());
         assert!(
             second.loss <= first.loss && first.loss < 0.7 * first.start_loss,
             "{first:?}"
@@ -1036,6 +1115,11 @@ pub(crate) mod tests {
             (fitted.name.as_str(), fitted.model),
             ("grounded", ModelDetail::Driven)
         );
+        assert_eq!(fitted.trial_noise, nominal.trial_noise);
+        // A randomised learning simulation stays randomised around the fit.
+        let randomised = Environment::named("randomised").unwrap();
+        let around = Grounder::new(&simulator, &randomised, Behaviour::Walk, config, 1).unwrap();
+        assert_eq!(around.environment().trial_noise, randomised.trial_noise);
         for knob in [Knob::ServoStrength, Knob::TorsoMass] {
             let (got, want) = (knob.get(&fitted), knob.get(&truth));
             assert!(

@@ -321,6 +321,7 @@ mod tests {
     use crate::evaluator::FnEvaluator;
     use crate::ga::{GaConfig, Initialisation};
     use crate::interleave::{InterleaveConfig, Outcome, interleaved};
+    use crate::search::Search;
     use crate::space::SearchSpace;
 
     fn space() -> SearchSpace {
@@ -328,11 +329,16 @@ mod tests {
     }
 
     fn config() -> InterleaveConfig {
+        config_with(Search::Ga)
+    }
+
+    fn config_with(search: Search) -> InterleaveConfig {
         let mut ga = GaConfig::paper(space().step_unit());
         ga.population = 6;
         ga.initialisation = Initialisation::Uniform;
         InterleaveConfig {
             ga,
+            search,
             h: 3,
             rounds: 4,
             real_count: 3,
@@ -398,11 +404,11 @@ mod tests {
         dir
     }
 
-    fn uninterrupted() -> Outcome {
+    fn uninterrupted(search: Search) -> Outcome {
         let mut sim = FnEvaluator::new("fn:F_S", space(), f_s);
         let mut real = FnEvaluator::new("fn:F_R", space(), f_r);
         interleaved(
-            &config(),
+            &config_with(search),
             space().default_unit(),
             &mut sim,
             &mut real,
@@ -443,17 +449,23 @@ mod tests {
 
     #[test]
     fn a_killed_run_resumes_to_the_same_result_without_rerunning_real_trials() {
-        let expected = uninterrupted();
-        let dir = temp("resume");
+        for search in Search::ALL.map(|(_, s)| s) {
+            resumes_to_the_same_result(search);
+        }
+    }
+
+    fn resumes_to_the_same_result(search: Search) {
+        let expected = uninterrupted(search);
+        let dir = temp(&format!("resume-{}", search.name()));
         let path = dir.join("journal.jsonl");
 
         // First attempt: killed in the middle of the third real evaluation.
-        let killed_after = 2 * config().real_count + 1;
+        let killed_after = 2 * config_with(search).real_count + 1;
         let mut sim = FnEvaluator::new("fn:F_S", space(), f_s);
         let mut real = dying(killed_after);
         let mut journal = Journal::create(&path).unwrap();
         let killed = interleaved(
-            &config(),
+            &config_with(search),
             space().default_unit(),
             &mut sim,
             &mut real,
@@ -478,7 +490,7 @@ mod tests {
         );
         let mut real = Replay::new(dying(usize::MAX), Role::Real, &entries, &path);
         let resumed = interleaved(
-            &config(),
+            &config_with(search),
             space().default_unit(),
             &mut sim,
             &mut real,
@@ -495,7 +507,7 @@ mod tests {
         );
         assert_eq!(
             real.ran(),
-            config().real_budget() - journaled_real,
+            config_with(search).real_budget() - journaled_real,
             "no real trial ran twice"
         );
         assert_eq!(

@@ -66,6 +66,7 @@ pub mod measure;
 pub mod operator;
 pub mod param_file;
 pub mod run;
+pub mod search;
 pub mod seed;
 pub mod space;
 pub mod tracker;

@@ -46,6 +46,7 @@ use crate::interleave::{
 use crate::journal::{Entry, Journal, Replay};
 use crate::measure::MeasureSpec;
 use crate::param_file::ParamFile;
+use crate::search::Search;
 use crate::space::SearchSpace;
 
 /// The file names of a run folder.
@@ -175,6 +176,9 @@ pub struct RunConfig {
     /// The first generation: `defaults` (the defaults and mutations of
     /// them) or `uniform` (uniform in the bounds).
     pub initialisation: String,
+    /// What breeds the simulated generations: `ga` (the paper's) or
+    /// `cmaes`.
+    pub search: String,
     /// Spend the first real evaluation on the initial population.
     pub real_first: bool,
     /// Fresh real trials of `best.toml` after the run, apart from the
@@ -246,6 +250,7 @@ impl Default for RunConfig {
             crossover_fraction: 0.7,
             eligibility: 0.5,
             initialisation: "defaults".to_owned(),
+            search: Search::Ga.name().to_owned(),
             real_first: false,
             remeasure: 5,
             distinct_radius: 0.08,
@@ -394,6 +399,16 @@ impl RunConfig {
                 ),
             );
         }
+        if Search::from_name(&self.search).is_none() {
+            return bad(
+                "search",
+                format!(
+                    "`{}` is not an optimiser: expected {}",
+                    self.search,
+                    Search::ALL.map(|(n, _)| n).join(" or ")
+                ),
+            );
+        }
         // The learner's own checks name the same keys as this file.
         self.interleave_config(&SearchSpace::from_schema(&Behaviour::Walk.schema()))?
             .validate()
@@ -465,6 +480,10 @@ impl RunConfig {
         })?;
         Ok(InterleaveConfig {
             ga,
+            search: Search::from_name(&self.search).ok_or(HostError::InvalidConfig {
+                key: "search",
+                message: "expected ga or cmaes".to_owned(),
+            })?,
             h: self.h,
             rounds: self.rounds,
             real_count: self.real_count,
@@ -608,8 +627,10 @@ impl RunConfig {
             Key {
                 name: "simulation",
                 value: quoted(&self.simulation),
-                doc: "Where simulated trials run: \"nominal\" (the learning simulation) or a \
-                      reality profile name or file.",
+                doc: "Where simulated trials run: \"nominal\" (the learning simulation: one \
+                      robot, no noise), \"randomised\" (the same, each trial another robot of \
+                      the class: robots/simulation/randomised.toml) or a reality profile name \
+                      or file.",
             },
             Key {
                 name: "real",
@@ -662,6 +683,14 @@ impl RunConfig {
                 value: quoted(&self.initialisation),
                 doc: "The first generation: \"defaults\" (the hand-made parameters and \
                       mutations of them, as the paper) or \"uniform\" (uniform in the bounds).",
+            },
+            Key {
+                name: "search",
+                value: quoted(&self.search),
+                doc: "What breeds the simulated generations: \"ga\" (the paper's genetic \
+                      algorithm, with the operators above) or \"cmaes\" (CMA-ES from the \
+                      defaults, population samples a generation ranked by F_C; the paper's \
+                      GA stays the real-only baseline and `model = \"paper\"`'s).",
             },
             Key {
                 name: "real_first",
@@ -1381,12 +1410,15 @@ fn grounding_section(
         for fit in fits {
             let _ = write!(s, " {:.4} |", fit.estimates[i].value);
         }
-        let _ = write!(
-            s,
-            " {:.4} | {} |",
-            estimate.posterior_sd,
-            if estimate.identified { "yes" } else { "no" }
-        );
+        let _ = match estimate.identification {
+            Some(i) => write!(
+                s,
+                " {:.4} | {} |",
+                i.posterior_sd,
+                if i.identified { "yes" } else { "no" }
+            ),
+            None => write!(s, " - | not probed |"),
+        };
         match truth {
             Some(truth) => {
                 let _ = writeln!(s, " {:.4} |", estimate.knob.get(truth));
@@ -1427,12 +1459,16 @@ fn summary(
     let _ = writeln!(s, "Made by `{}`.\n", context.command);
     let _ = writeln!(
         s,
-        "Simulation `{}`, real trials on `{}`; seed {}, population {}, h = {}, {} real \
+        "Simulation `{}`, real trials on `{}`; seed {}, {}, population {}, h = {}, {} real \
          evaluations of the best {}, correction `{}` with sigma = {}. {} iterations, {} \
          simulated and {} real trials.",
         context.evaluators.0,
         context.evaluators.1,
         c.seed,
+        match Search::from_name(&c.search) {
+            Some(Search::Cmaes) => "CMA-ES breeding",
+            _ => "the paper's GA breeding",
+        },
         c.population,
         c.h,
         c.rounds,
@@ -1617,6 +1653,7 @@ mod tests {
             ("real = \"robot\"\n", "real"),
             ("behaviour = \"run\"\n", "behaviour"),
             ("initialisation = \"random\"\n", "initialisation"),
+            ("search = \"pso\"\n", "search"),
             ("remeasure = 101\n", "remeasure"),
             ("repeat_share = 1.0\n", "repeat_share"),
             ("distinct_radius = -0.1\n", "distinct_radius"),

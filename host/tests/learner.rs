@@ -8,6 +8,7 @@ use gaitlab_host::correction::{ModelKind, Noise};
 use gaitlab_host::evaluator::{Candidate, Evaluator, SimEvaluator};
 use gaitlab_host::ga::GaConfig;
 use gaitlab_host::interleave::{InterleaveConfig, NoObserver, interleaved};
+use gaitlab_host::search::Search;
 use gaitlab_host::seed::{Stream, trial_seed};
 use gaitlab_host::space::SearchSpace;
 use gaitlab_sim::{Environment, Gait, Settings, Simulator};
@@ -79,6 +80,7 @@ fn interleaving_runs_on_the_simulation() {
     ga.population = 2;
     let config = InterleaveConfig {
         ga,
+        search: Search::Ga,
         h: 1,
         rounds: 1,
         real_count: 1,

@@ -48,6 +48,7 @@ use crate::correction::{ModelKind, Noise};
 use crate::evaluator::FnEvaluator;
 use crate::ga::{GaConfig, Initialisation};
 use crate::interleave::{InterleaveConfig, NoObserver, Outcome};
+use crate::search::Search;
 use crate::space::SearchSpace;
 
 /// The real fitness `F_R` of the example.
@@ -180,6 +181,7 @@ impl OneDConfig {
         let width = space.dims()[0].width();
         let config = InterleaveConfig {
             ga,
+            search: Search::Ga,
             h: self.h,
             rounds: self.rounds,
             real_count: self.real_count,
