@@ -103,9 +103,10 @@ pub enum RobotCommand {
 /// Arguments of `gaitlab robot emulate`.
 #[derive(Debug, clap::Args)]
 pub struct EmulateArgs {
-    /// The body's world: `nominal` (the learning simulation), a built-in
-    /// reality profile (worn-servos, slippery-floor, heavy-battery), or a
-    /// profile file.
+    /// The body's world: `nominal` (the learning simulation), `randomised`
+    /// (the same, each trial another robot of the class), a built-in reality
+    /// profile (worn-servos, slippery-floor, heavy-battery), or a profile
+    /// file.
     #[arg(long, value_name = "NAME", default_value = "nominal")]
     pub profile: String,
     /// The first trial's seed (trial k uses seed + k).

@@ -27,7 +27,8 @@ pub struct Args {
     /// without it, the default parameters.
     #[arg(long, value_name = "FILE")]
     pub params: Option<PathBuf>,
-    /// Where to run: `nominal` (the learning simulation), a built-in reality
+    /// Where to run: `nominal` (the learning simulation), `randomised` (the
+    /// same, each seed another robot of the class), a built-in reality
     /// profile (worn-servos, slippery-floor, heavy-battery), or a profile file.
     #[arg(long, value_name = "NAME", default_value = "nominal")]
     pub profile: String,
