@@ -23,9 +23,10 @@ use crate::interleave::{self, InterleaveConfig, Observer, Outcome};
 pub enum Method {
     /// Table I with this correction model.
     Interleaved(ModelKind),
-    /// A GA on `F_R` alone with the same real budget.
+    /// The paper's GA on `F_R` alone with the same real budget.
     RealOnly,
-    /// A GA on `F_S` alone, its best measured once for real.
+    /// The learner's optimiser (its `search`: the GA, or CMA-ES) on `F_S`
+    /// alone, its best measured once for real.
     SimOnly,
 }
 
@@ -35,7 +36,9 @@ impl Method {
         match self {
             Method::Interleaved(m) => format!("interleaved ({})", m.name()),
             Method::RealOnly => "real-only GA".to_owned(),
-            Method::SimOnly => "sim-only GA".to_owned(),
+            // It breeds as the learner does: the GA or CMA-ES (the
+            // configuration beside the table says which).
+            Method::SimOnly => "sim-only".to_owned(),
         }
     }
 

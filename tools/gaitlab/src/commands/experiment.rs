@@ -41,8 +41,9 @@ pub enum Experiment {
     /// correction model against a real-only and a sim-only GA, over many seeds.
     OneD(OneDArgs),
     /// The paper's robot experiment (section V, Fig. 7): interleaved
-    /// learning of walking against a real-only and a sim-only GA with the
-    /// same 40 real trials, on a reality profile, over many seeds.
+    /// learning of walking against a real-only GA and a sim-only learner
+    /// (the config's `search`) with the same 40 real trials, on a reality
+    /// profile, over many seeds.
     Walk(RobotArgs),
     /// The same experiment for kicking.
     Kick(RobotArgs),
@@ -145,7 +146,7 @@ pub struct MergeArgs {
 #[derive(Debug, clap::Args)]
 #[command(
     after_help = "Each seed runs every interleaved model, the real-only GA and the \
-    sim-only GA, then re-measures each run's X* and the default gait on 5 fresh real \
+    sim-only learner (breeding as the config's `search`: the GA or CMA-ES), then re-measures each run's X* and the default gait on 5 fresh real \
     trials: about 3,070 simulated and 370 real trials per seed with the defaults (and the \
     grounding fits' short ones). The \
     table (best real fitness, X* re-measured, speed-up over real-only, the F_S - F_R gap \
