@@ -16,6 +16,7 @@ use crate::HostError;
 use crate::correction::ModelKind;
 use crate::evaluator::Evaluator;
 use crate::interleave::{self, InterleaveConfig, Observer, Outcome};
+use crate::search::Search;
 
 /// Which learner a row of a comparison is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -36,9 +37,7 @@ impl Method {
         match self {
             Method::Interleaved(m) => format!("interleaved ({})", m.name()),
             Method::RealOnly => "real-only GA".to_owned(),
-            // It breeds as the learner does: the GA or CMA-ES (the
-            // configuration beside the table says which).
-            Method::SimOnly => "sim-only".to_owned(),
+            Method::SimOnly => "sim-only GA".to_owned(),
         }
     }
 
@@ -155,6 +154,10 @@ pub struct MethodResult {
     pub real_trials: usize,
     /// Simulated trials per run.
     pub sim_trials: usize,
+    /// What bred the sim-only row, when not the GA (the learner's
+    /// `search`); absent in a comparison made before it could be another.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub optimiser: Option<Search>,
 }
 
 impl MethodResult {
@@ -173,6 +176,16 @@ impl MethodResult {
             diverged: 0,
             real_trials: 0,
             sim_trials: 0,
+            optimiser: None,
+        }
+    }
+
+    /// The row's name: the method's, with the optimiser that bred a
+    /// sim-only row.
+    pub fn name(&self) -> String {
+        match (self.method, self.optimiser) {
+            (Method::SimOnly, Some(Search::Cmaes)) => "sim-only CMA-ES".to_owned(),
+            _ => self.method.name(),
         }
     }
 
@@ -333,7 +346,7 @@ pub fn table(methods: &[MethodResult], unit: &str) -> String {
             .map(|(s, r)| s - r)
             .collect();
         let mut row = vec![
-            m.method.name(),
+            m.name(),
             m.real_trials.to_string(),
             m.sim_trials.to_string(),
             cell(&m.best_real),
@@ -367,7 +380,7 @@ pub fn table(methods: &[MethodResult], unit: &str) -> String {
 pub fn per_seed_table(methods: &[MethodResult]) -> String {
     let mut out = String::from("| seed |");
     for m in methods {
-        let _ = write!(out, " {} |", m.method.name());
+        let _ = write!(out, " {} |", m.name());
     }
     out.push_str("\n|---:|");
     out.push_str(&"---:|".repeat(methods.len()));
@@ -478,7 +491,7 @@ mod tests {
         assert!(row("interleaved").contains("| 350.00 ± 0.00 |"), "{text}");
         assert!(row("interleaved").contains("| 5.00x |"), "{text}");
         assert!(row("interleaved").contains("| 2/2 |"), "{text}");
-        assert!(row("sim-only").contains("| 450.00 ± 0.00 |"), "{text}");
+        assert!(row("sim-only GA").contains("| 450.00 ± 0.00 |"), "{text}");
         assert!(text.contains("best F_R measured [mm]"), "{text}");
         let seeds = per_seed_table(&methods);
         assert_eq!(seeds.lines().count(), 4, "{seeds}");

@@ -32,6 +32,7 @@ use crate::correction::ModelKind;
 use crate::evaluator::{Candidate, Evaluator};
 use crate::interleave::{EvaluationEvent, Observer, Outcome, Role};
 use crate::run::RunConfig;
+use crate::search::Search;
 use crate::seed::{Stream, trial_seed};
 use crate::space::SearchSpace;
 
@@ -242,7 +243,7 @@ impl RobotComparison {
             table,
             "\n| reference | real trials | re-measured [{unit}] | {} re-measured X* / it |\n\
              |---|---:|---:|---:|",
-            best.map_or("the best interleaved".to_owned(), |m| m.method.name())
+            best.map_or("the best interleaved".to_owned(), |m| m.name())
         );
         let share = |reference: f64| match best {
             Some(m) if reference > 1e-12 => format!("{:.2}", again(m) / reference),
@@ -385,7 +386,14 @@ pub fn compare(
     config.validate()?;
     let space = SearchSpace::from_schema(&config.behaviour.schema());
     let methods = Method::all(&config.models);
-    let mut results: Vec<MethodResult> = methods.iter().map(|&m| MethodResult::new(m)).collect();
+    let search = Search::from_name(&config.learner.search).unwrap_or(Search::Ga);
+    let mut results: Vec<MethodResult> = methods
+        .iter()
+        .map(|&m| MethodResult {
+            optimiser: (m == Method::SimOnly && search != Search::Ga).then_some(search),
+            ..MethodResult::new(m)
+        })
+        .collect();
     let mut default_again = Vec::new();
     for seed in config.first_seed..config.first_seed + config.seeds {
         // Seed words past those of `afterwards`.
@@ -472,7 +480,7 @@ impl RobotComparison {
                 let (returned, _) = super::mean_sd(&m.returned_again);
                 format!(
                     "{} {returned:.1} {unit} (its best measured gait: {best:.1} {unit})",
-                    m.method.name()
+                    m.name()
                 )
             })
             .collect();
@@ -510,18 +518,18 @@ fn write_figures(comparison: &RobotComparison, dir: &Path) -> Result<Vec<PathBuf
     for m in &comparison.methods {
         let curve = m.mean_real_curve();
         for (k, v) in curve.iter().enumerate() {
-            let _ = writeln!(csv, "{},{},{v}", m.method.name(), k + 1);
+            let _ = writeln!(csv, "{},{},{v}", m.name(), k + 1);
         }
         // Sim-only spends one real trial: drawn as a level across the budget.
         let (name, points) = if m.method == Method::SimOnly {
             let level = curve.first().copied().unwrap_or(f64::NAN);
             (
-                format!("{} (its one real trial)", m.method.name()),
+                format!("{} (its one real trial)", m.name()),
                 vec![(1.0, level), (budget as f64, level)],
             )
         } else {
             (
-                m.method.name(),
+                m.name(),
                 curve
                     .iter()
                     .enumerate()
@@ -557,10 +565,10 @@ fn write_figures(comparison: &RobotComparison, dir: &Path) -> Result<Vec<PathBuf
     {
         let curve = m.mean_learner_curve();
         for (i, v) in curve.iter().enumerate() {
-            let _ = writeln!(csv, "{},{i},{v}", m.method.name());
+            let _ = writeln!(csv, "{},{i},{v}", m.name());
         }
         series.push(Series {
-            name: m.method.name(),
+            name: m.name(),
             points: curve
                 .iter()
                 .enumerate()
@@ -640,7 +648,7 @@ pub fn merge(mut parts: Vec<RobotComparison>) -> Result<RobotComparison, HostErr
             })
         };
         let methods = |c: &RobotComparison| {
-            let names: Vec<String> = c.methods.iter().map(|m| m.method.name()).collect();
+            let names: Vec<String> = c.methods.iter().map(|m| m.name()).collect();
             names.join(", ")
         };
         let ceiling = |c: &RobotComparison| format!("{:?}", c.ceiling);
@@ -729,7 +737,7 @@ fn write_folder(
          trials flatters, this is what the gait gives.\n\n\
          {table}\n\
          The real-only row is the paper's GA; the sim-only row breeds as the interleaved \
-         learners do (their `search`, in the constants below).\n\n\
+         learners do (their `search`: the GA, or CMA-ES as its name says).\n\n\
          The paper (one run): interleaved 512 mm, real-only 130 mm (speed-up 3.94), \
          sim-only 668 mm in simulation and 488 mm for real (gap 180 mm).\n\n\
          Best F_R measured within the budget, per seed:\n\n{per_seed}\n\
@@ -884,11 +892,7 @@ mod tests {
         // The legend names each method as the table does.
         let svg = std::fs::read_to_string(dir.join("fig7.svg")).unwrap();
         for m in &comparison.methods {
-            assert!(
-                svg.contains(&m.method.name()),
-                "fig7.svg lacks {}",
-                m.method.name()
-            );
+            assert!(svg.contains(&m.name()), "fig7.svg lacks {}", m.name());
         }
         std::fs::remove_dir_all(&dir).unwrap();
     }
