@@ -51,7 +51,7 @@
 //! # What the data identify
 //!
 //! After the run's last fit (the earlier ones only move the simulation;
-//! probing them too cost a third of the grounding's time and was never
+//! probing them too cost 56 of each fit's 188 trials and was never
 //! read), each knob alone is moved by one prior standard deviation
 //! each way (inside its bounds). A knob is *identified* when the data term
 //! of the loss rises by more than the 95 % likelihood-ratio bound (1.92)

@@ -5,7 +5,8 @@
 //! One *round* of [`interleaved`] is Table I's loop body:
 //! 1. `h` times: score the population with `F_C = F_S + ΔF` (a simulated
 //!    trial per individual), record the iteration, breed the next
-//!    generation with the [`Ga`];
+//!    generation with the [`Ga`] (or CMA-ES: [`Search`], a deviation from
+//!    the paper that `search = "cmaes"` chooses);
 //! 2. score the new population in simulation, pick its `real_count` best by
 //!    `F_C` (individuals that fell in simulation last), evaluate them for
 //!    real, and let the [`CorrectionModel`] absorb `(X_k, F_R, F_C)`.
@@ -799,8 +800,8 @@ fn pick_real(
     picks
 }
 
-/// A plain GA on one evaluator for `generations` generations; returns the
-/// history and the last scored generation.
+/// A plain search (GA or CMA-ES) on one evaluator for `generations`
+/// generations; returns the history and the last scored generation.
 fn evolve(
     breeder: &mut Breeder,
     generations: usize,

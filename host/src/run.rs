@@ -399,7 +399,7 @@ impl RunConfig {
                 ),
             );
         }
-        if Search::from_name(&self.search).is_none() {
+        if self.search().is_none() {
             return bad(
                 "search",
                 format!(
@@ -412,6 +412,11 @@ impl RunConfig {
         // The learner's own checks name the same keys as this file.
         self.interleave_config(&SearchSpace::from_schema(&Behaviour::Walk.schema()))?
             .validate()
+    }
+
+    /// The optimiser `search` names.
+    pub fn search(&self) -> Option<Search> {
+        Search::from_name(&self.search)
     }
 
     fn initialisation(&self) -> Option<Initialisation> {
@@ -480,7 +485,7 @@ impl RunConfig {
         })?;
         Ok(InterleaveConfig {
             ga,
-            search: Search::from_name(&self.search).ok_or(HostError::InvalidConfig {
+            search: self.search().ok_or(HostError::InvalidConfig {
                 key: "search",
                 message: "expected ga or cmaes".to_owned(),
             })?,
@@ -1465,7 +1470,7 @@ fn summary(
         context.evaluators.0,
         context.evaluators.1,
         c.seed,
-        match Search::from_name(&c.search) {
+        match c.search() {
             Some(Search::Cmaes) => "CMA-ES breeding",
             _ => "the paper's GA breeding",
         },

@@ -386,7 +386,7 @@ pub fn compare(
     config.validate()?;
     let space = SearchSpace::from_schema(&config.behaviour.schema());
     let methods = Method::all(&config.models);
-    let search = Search::from_name(&config.learner.search).unwrap_or(Search::Ga);
+    let search = config.learner.search().unwrap_or(Search::Ga);
     let mut results: Vec<MethodResult> = methods
         .iter()
         .map(|&m| MethodResult {
