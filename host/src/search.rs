@@ -16,6 +16,7 @@ use serde::{Deserialize, Serialize};
 use crate::HostError;
 use crate::cma::{CmaEs, fold_into_unit};
 use crate::evaluator::Evaluation;
+use crate::experiment::ceiling::CeilingConfig;
 use crate::ga::{Ga, GaConfig, Initialisation, Scored};
 
 /// Which optimiser breeds the simulated generations.
@@ -51,10 +52,10 @@ impl Search {
 }
 
 /// CMA-ES's initial step from the defaults, as a fraction of each
-/// parameter's range: the ceiling's (`CeilingConfig::DEFAULT_SIGMA`, which
+/// parameter's range: the ceiling's ([`CeilingConfig::DEFAULT_SIGMA`], which
 /// documents the steps tried), since the gaits that stand are a narrow
 /// region around the default.
-pub const CMA_SIGMA: f64 = 0.05;
+pub const CMA_SIGMA: f64 = CeilingConfig::DEFAULT_SIGMA;
 
 /// CMA-ES's start with `initialisation = "uniform"`: the centre of the cube
 /// and a step as wide as the uniform draw's spread (`1/√12`).
@@ -110,7 +111,11 @@ impl Breeder {
         match self {
             Breeder::Ga(ga) => Ok(ga.next_generation(scored, rng)),
             Breeder::Cmaes(cma) => {
-                cma.tell(&best_first(scored, simulated))?;
+                // Ranked by F_C; a fall's time is its simulated trial's.
+                cma.tell(&best_first(scored.len(), |i| {
+                    let fell_at_s = simulated.get(i).and_then(|e| e.record.fell_at_s);
+                    (scored[i].fitness, scored[i].fell, fell_at_s)
+                }))?;
                 Ok(ask(cma, rng))
             }
         }
@@ -121,19 +126,21 @@ fn ask(cma: &mut CmaEs, rng: &mut ChaCha8Rng) -> Vec<Vec<f64>> {
     cma.ask(rng).iter().map(|x| fold_into_unit(x)).collect()
 }
 
-/// The indices of a generation, best first: those that stood by `F_C`,
+/// The indices of `count` trials, best first, `outcome(i)` giving the
+/// score, whether it fell and when of trial `i`: those that stood by score,
 /// then those that fell by how long they stood (a gait that falls later is
-/// nearer one that does not), non-finite scores last.
-pub fn best_first(scored: &[Scored], simulated: &[Evaluation]) -> Vec<usize> {
+/// nearer one that does not), non-finite scores last. CMA-ES only sees this
+/// order, so the learner and the ceiling's search rank alike.
+pub fn best_first(count: usize, outcome: impl Fn(usize) -> (f64, bool, Option<f32>)) -> Vec<usize> {
     let key = |i: usize| -> (u8, f64) {
-        let fell_at = simulated.get(i).and_then(|e| e.record.fell_at_s);
-        match (scored[i].fell, scored[i].fitness.is_finite()) {
-            (false, true) => (0, scored[i].fitness),
-            (true, _) => (1, fell_at.map_or(0.0, f64::from)),
+        let (score, fell, fell_at_s) = outcome(i);
+        match (fell, score.is_finite()) {
+            (false, true) => (0, score),
+            (true, _) => (1, fell_at_s.map_or(0.0, f64::from)),
             (false, false) => (2, 0.0),
         }
     };
-    let mut order: Vec<usize> = (0..scored.len()).collect();
+    let mut order: Vec<usize> = (0..count).collect();
     order.sort_by(|&a, &b| {
         let (ga, va) = key(a);
         let (gb, vb) = key(b);
@@ -161,7 +168,8 @@ mod tests {
     #[test]
     fn a_generation_ranks_standing_gaits_by_fitness_then_falls_then_nan() {
         let s = scored(&[(1.0, false), (f64::NAN, false), (9.0, true), (5.0, false)]);
-        assert_eq!(best_first(&s, &[]), vec![3, 0, 2, 1]);
+        let order = best_first(s.len(), |i| (s[i].fitness, s[i].fell, None));
+        assert_eq!(order, vec![3, 0, 2, 1]);
     }
 
     #[test]

@@ -20,7 +20,6 @@
 //! and that gait is measured on `final_trials` fresh trials, which are the
 //! ceiling reported (mean ± sd, falls, coefficient of variation).
 
-use std::cmp::Ordering;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -35,6 +34,7 @@ use crate::cma::{CmaEs, fold_into_unit};
 use crate::evaluator::{Candidate, Evaluation, Evaluator};
 use crate::interleave::{Batch, Observer, Role, evaluate_population, real_only, refs};
 use crate::run::{RunConfig, param_file};
+use crate::search::best_first;
 use crate::seed::{Stream, generation_rng, trial_seed};
 use crate::space::SearchSpace;
 
@@ -545,25 +545,12 @@ fn cma_search(
     })
 }
 
-/// The indices of `evaluations`, best first: those that stood by fitness,
-/// then those that fell by how long they stood (a gait that falls later is
-/// nearer one that does not), non-finite values last.
+/// The indices of `evaluations`, best first ([`best_first`]).
 fn ranking(evaluations: &[Evaluation]) -> Vec<usize> {
-    let key = |e: &Evaluation| -> (u8, f64) {
-        match (e.fell, e.fitness.is_finite()) {
-            (false, true) => (0, e.fitness),
-            (true, _) => (1, e.record.fell_at_s.map_or(0.0, f64::from)),
-            (false, false) => (2, 0.0),
-        }
-    };
-    let mut order: Vec<usize> = (0..evaluations.len()).collect();
-    order.sort_by(|&a, &b| {
-        let (ga, va) = key(&evaluations[a]);
-        let (gb, vb) = key(&evaluations[b]);
-        ga.cmp(&gb)
-            .then(vb.partial_cmp(&va).unwrap_or(Ordering::Equal))
-    });
-    order
+    best_first(evaluations.len(), |i| {
+        let e = &evaluations[i];
+        (e.fitness, e.fell, e.record.fell_at_s)
+    })
 }
 
 /// Writes `ceiling` into `dir` (which must exist): `table.md`,
