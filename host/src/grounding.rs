@@ -744,16 +744,7 @@ impl Grounder {
             fit.estimates = estimates;
             fit.simulated += probes;
         } else {
-            fit.estimates = Knob::ALL
-                .iter()
-                .zip(Self::values(&best))
-                .map(|(&knob, value)| KnobEstimate {
-                    knob,
-                    value,
-                    prior: knob.prior(),
-                    identification: None,
-                })
-                .collect();
+            fit.estimates = Self::estimates_at(&best, |_| None);
         }
         self.unit = best;
         fit.loss = best_loss;
@@ -761,9 +752,11 @@ impl Grounder {
         Ok(fit)
     }
 
-    /// The estimates of a fit that had no data: the values at `unit`, each
-    /// as uncertain as its prior.
-    fn priors_at(unit: &[f64]) -> Vec<KnobEstimate> {
+    /// The knobs' values at `unit`, each with `identification(knob)`.
+    fn estimates_at(
+        unit: &[f64],
+        identification: impl Fn(Knob) -> Option<Identification>,
+    ) -> Vec<KnobEstimate> {
         Knob::ALL
             .iter()
             .zip(Self::values(unit))
@@ -771,12 +764,20 @@ impl Grounder {
                 knob,
                 value,
                 prior: knob.prior(),
-                identification: Some(Identification {
-                    posterior_sd: knob.prior().sd,
-                    identified: false,
-                }),
+                identification: identification(knob),
             })
             .collect()
+    }
+
+    /// The estimates of a fit that had no data: the values at `unit`, each
+    /// as uncertain as its prior.
+    fn priors_at(unit: &[f64]) -> Vec<KnobEstimate> {
+        Self::estimates_at(unit, |knob| {
+            Some(Identification {
+                posterior_sd: knob.prior().sd,
+                identified: false,
+            })
+        })
     }
 
     /// Each knob's identification at the fit `unit` (whose loss is
@@ -788,12 +789,11 @@ impl Grounder {
         loss: f64,
         trials: &[(Gait, Features)],
     ) -> (Vec<KnobEstimate>, usize) {
-        let values = Self::values(unit);
         let data = |u: &[f64], loss: f64| loss - 0.5 * Self::prior_term(u);
         let fitted = data(unit, loss);
         // (knob, step in knob units, probe) for each side inside the bounds.
-        let mut probes: Vec<(usize, f64, Vec<f64>)> = Vec::new();
-        for (i, knob) in Knob::ALL.iter().enumerate() {
+        let mut probes: Vec<(Knob, f64, Vec<f64>)> = Vec::new();
+        for (i, &knob) in Knob::ALL.iter().enumerate() {
             let p = knob.prior();
             let h = p.sd / (p.max - p.min);
             for side in [-h, h] {
@@ -801,46 +801,37 @@ impl Grounder {
                 probe[i] = (unit[i] + side).clamp(0.0, 1.0);
                 let step = (probe[i] - unit[i]).abs() * (p.max - p.min);
                 if step > 0.0 {
-                    probes.push((i, step, probe));
+                    probes.push((knob, step, probe));
                 }
             }
         }
         let points: Vec<Vec<f64>> = probes.iter().map(|(_, _, u)| u.clone()).collect();
         let losses = self.losses(&points, trials);
-        let estimates = Knob::ALL
-            .iter()
-            .enumerate()
-            .map(|(i, &knob)| {
-                let prior = knob.prior();
-                // The data's rise over each side, and its curvature there
-                // (a rise of ½ c h² for a quadratic).
-                let sides: Vec<(f64, f64)> = probes
-                    .iter()
-                    .zip(&losses)
-                    .filter(|((k, _, _), _)| *k == i)
-                    .map(|((_, h, u), &l)| {
-                        let rise = data(u, l) - fitted;
-                        (rise, 2.0 * rise.max(0.0) / (h * h))
-                    })
-                    .collect();
-                let curvature = sides.iter().map(|s| s.1).sum::<f64>() / sides.len().max(1) as f64;
-                let precision = curvature + 1.0 / (prior.sd * prior.sd);
-                KnobEstimate {
-                    knob,
-                    value: values[i],
-                    prior,
-                    identification: Some(Identification {
-                        posterior_sd: if precision.is_finite() {
-                            precision.sqrt().recip()
-                        } else {
-                            0.0
-                        },
-                        identified: !sides.is_empty()
-                            && sides.iter().all(|&(rise, _)| rise > LIKELIHOOD_RATIO_95),
-                    }),
-                }
+        let estimates = Self::estimates_at(unit, |knob| {
+            let prior = knob.prior();
+            // The data's rise over each side, and its curvature there
+            // (a rise of ½ c h² for a quadratic).
+            let sides: Vec<(f64, f64)> = probes
+                .iter()
+                .zip(&losses)
+                .filter(|((k, _, _), _)| *k == knob)
+                .map(|((_, h, u), &l)| {
+                    let rise = data(u, l) - fitted;
+                    (rise, 2.0 * rise.max(0.0) / (h * h))
+                })
+                .collect();
+            let curvature = sides.iter().map(|s| s.1).sum::<f64>() / sides.len().max(1) as f64;
+            let precision = curvature + 1.0 / (prior.sd * prior.sd);
+            Some(Identification {
+                posterior_sd: if precision.is_finite() {
+                    precision.sqrt().recip()
+                } else {
+                    0.0
+                },
+                identified: !sides.is_empty()
+                    && sides.iter().all(|&(rise, _)| rise > LIKELIHOOD_RATIO_95),
             })
-            .collect();
+        });
         (estimates, points.len() * trials.len())
     }
 
