@@ -16,7 +16,9 @@
 //! the picks skip gaits within [`InterleaveConfig::distinct_radius`] of one
 //! already picked or measured (a converged population's best ten are ten
 //! draws of one gait), and from the second round [`InterleaveConfig::repeats`]
-//! of them re-measure the measured gaits with the best mean `F_R`. The
+//! of them re-measure the measured gaits with the best mean `F_R`, the
+//! round's new gaits included (the repeats run after them: a new gait that
+//! measured well is the one whose second trial decides most). The
 //! repeats show the measurement noise, which an interpolating correction
 //! told [`Noise::Estimated`] smooths with
 //! ([`crate::correction::Measured::noise_sd`]).
@@ -93,9 +95,9 @@ pub struct InterleaveConfig {
     pub distinct_radius: f64,
     /// Real trials of each round after the first that re-measure the
     /// measured gaits with the best mean `F_R` (the candidates for the
-    /// result), on fresh trials: they show the noise and average it out
-    /// where it decides. Slots that the distinct picks leave empty go to
-    /// repeats too.
+    /// result), on fresh trials, after the round's new gaits (which compete
+    /// for them): they show the noise and average it out where it decides.
+    /// Slots that the distinct picks leave empty go to repeats too.
     pub repeats: usize,
     /// What the correction knows of the real trials' noise (the
     /// interpolating models smooth with it; the kernel sums ignore it).
@@ -341,6 +343,19 @@ pub(crate) fn evaluate_population(
     batch_at: Batch,
     points: &[&[f64]],
 ) -> Result<Vec<Evaluation>, HostError> {
+    evaluate_from(evaluator, observer, batch_at, 0, points)
+}
+
+/// [`evaluate_population`] for the trials `first..` of a batch whose
+/// trials `..first` ran before: trial `k` of `points` is the batch's trial
+/// `first + k`, in its seed and in its event.
+fn evaluate_from(
+    evaluator: &mut dyn Evaluator,
+    observer: &mut dyn Observer,
+    batch_at: Batch,
+    first: usize,
+    points: &[&[f64]],
+) -> Result<Vec<Evaluation>, HostError> {
     let Batch {
         role,
         run_seed,
@@ -352,7 +367,7 @@ pub(crate) fn evaluate_population(
         Role::Simulated => Stream::Simulated,
         Role::Real => Stream::Real,
     };
-    let seeds: Vec<u64> = (0..points.len())
+    let seeds: Vec<u64> = (first..first + points.len())
         .map(|k| trial_seed(run_seed, stream, seed_generation, k as u64))
         .collect();
     let batch: Vec<Candidate<'_>> = points
@@ -384,7 +399,7 @@ pub(crate) fn evaluate_population(
                 evaluator: &label,
                 iteration,
                 generation,
-                individual: part_index * chunk + k,
+                individual: first + part_index * chunk + k,
                 x: candidate.x,
                 seed: candidate.seed,
                 evaluation,
@@ -560,8 +575,6 @@ fn interleaved_in(
             observer,
         )?;
         let scored = corrected(&population, &fs, model.as_ref());
-        let picks = pick_real(config, &scored, &fs, model.as_ref());
-        let chosen: Vec<&[f64]> = picks.iter().map(|p| p.x.as_slice()).collect();
         let at = Batch {
             role: Role::Real,
             run_seed: seed,
@@ -569,7 +582,16 @@ fn interleaved_in(
             generation,
             seed_index: round as u64,
         };
-        let fr = evaluate_population(real, observer, at, &chosen)?;
+        // New gaits first, then the repeats, chosen with the new gaits'
+        // results in hand: a gait that measured well this round is the one
+        // whose second trial decides most.
+        let mut picks = pick_new(config, &scored, &fs, model.as_ref());
+        let chosen: Vec<&[f64]> = picks.iter().map(|p| p.x.as_slice()).collect();
+        let mut fr = evaluate_population(real, observer, at, &chosen)?;
+        let repeats = pick_repeats(config.real_count - picks.len(), &picks, &fr, model.as_ref());
+        let chosen: Vec<&[f64]> = repeats.iter().map(|p| p.x.as_slice()).collect();
+        fr.extend(evaluate_from(real, observer, at, picks.len(), &chosen)?);
+        picks.extend(repeats);
         real_trials += fr.len();
         let real_values: Vec<f64> = fr.iter().map(|e| e.fitness).collect();
         for (pick, e) in picks.iter().zip(&fr) {
@@ -722,12 +744,13 @@ struct Pick {
     corrected: f64,
 }
 
-/// A round's `real_count` real trials: the population's best by `F_C`
-/// (gaits that fell in simulation last), skipping any within
+/// A round's new real picks: the population's best by `F_C` (gaits that
+/// fell in simulation last), skipping any within
 /// [`InterleaveConfig::distinct_radius`] of one picked or measured before,
-/// then [`InterleaveConfig::repeats`] (and any slot left empty) re-measuring
-/// the measured gaits with the best mean `F_R`.
-fn pick_real(
+/// leaving [`InterleaveConfig::repeats`] slots (and any the distinct gaits
+/// do not fill) to [`pick_repeats`]. Before anything is measured there is
+/// nothing to repeat, and the crowded gaits fill the round, best first.
+fn pick_new(
     config: &InterleaveConfig,
     scored: &[Scored],
     fs: &[Evaluation],
@@ -760,7 +783,6 @@ fn pick_real(
         }
     }
     if measured.points.is_empty() {
-        // Nothing to repeat yet: fill up with the crowded ones, best first.
         for &k in &order {
             if taken.len() == config.real_count {
                 break;
@@ -770,34 +792,51 @@ fn pick_real(
             }
         }
     }
-    let mut picks: Vec<Pick> = taken
+    taken
         .into_iter()
         .map(|k| Pick {
             x: scored[k].x.clone(),
             simulated: fs[k].fitness,
             corrected: scored[k].fitness,
         })
-        .collect();
-    // The measured gaits by mean F_R, best first; among equals, the one
-    // measured fewer times.
-    let mut ranked: Vec<usize> = (0..measured.points.len()).collect();
+        .collect()
+}
+
+/// `slots` re-measurements of the measured gaits with the best mean `F_R`,
+/// this round's new gaits (`picks`, measured as `fr`) among them; among
+/// equal means, the gait measured fewer times. More slots than gaits go
+/// round the ranking again.
+fn pick_repeats(
+    slots: usize,
+    picks: &[Pick],
+    fr: &[Evaluation],
+    model: &dyn CorrectionModel,
+) -> Vec<Pick> {
+    let mut so_far = model.measured().clone();
+    for (pick, e) in picks.iter().zip(fr) {
+        so_far.record(&pick.x, e.fitness, pick.simulated);
+    }
+    let mut ranked: Vec<usize> = (0..so_far.points.len()).collect();
     ranked.sort_by(|&a, &b| {
-        let (ra, rb) = (&measured.repeats[a], &measured.repeats[b]);
+        let (ra, rb) = (&so_far.repeats[a], &so_far.repeats[b]);
         rb.mean
             .partial_cmp(&ra.mean)
             .unwrap_or(std::cmp::Ordering::Equal)
             .then(ra.count.cmp(&rb.count))
     });
-    let missing = config.real_count - picks.len();
-    picks.extend(ranked.iter().cycle().take(missing).map(|&i| {
-        let (x, simulated) = (&measured.points[i], measured.simulated[i]);
-        Pick {
-            x: x.clone(),
-            simulated,
-            corrected: model.corrected(x, simulated),
-        }
-    }));
-    picks
+    ranked
+        .iter()
+        .cycle()
+        .take(slots)
+        .map(|&i| {
+            let (x, simulated) = (&so_far.points[i], so_far.simulated[i]);
+            Pick {
+                x: x.clone(),
+                simulated,
+                corrected: model.corrected(x, simulated),
+            }
+        })
+        .collect()
 }
 
 /// A plain search (GA or CMA-ES) on one evaluator for `generations`
@@ -1273,20 +1312,31 @@ mod tests {
         let rounds = out.history.iter().filter(|r| !r.real.is_empty());
         for (round, record) in rounds.enumerate() {
             assert_eq!(record.real.len(), c.real_count, "round {round}");
-            let (repeated, new): (Vec<&RealPoint>, Vec<&RealPoint>) = record
-                .real
-                .iter()
-                .partition(|p| earlier.iter().any(|(x, _)| *x == p.x));
+            // The new gaits come first, then the repeats (none in the first
+            // round, whose fill-up may pick copies of a gait).
+            let seen = |i: usize| {
+                let x = &record.real[i].x;
+                earlier.iter().any(|(e, _)| e == x) || record.real[..i].iter().any(|p| p.x == *x)
+            };
+            let new_count = match round {
+                0 => c.real_count,
+                _ => (0..c.real_count).take_while(|&i| !seen(i)).count(),
+            };
+            let (new, repeated) = record.real.split_at(new_count);
+            assert!((new_count..c.real_count).all(seen), "round {round}");
             if round == 0 {
                 assert!(repeated.is_empty());
             } else {
                 assert!(repeated.len() >= c.repeats, "round {round}");
+                // The first repeat is the best mean so far, the round's new
+                // gaits (one trial each) among the candidates.
                 let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
-                let best = earlier
+                let candidates = earlier
                     .iter()
-                    .max_by(|a, b| mean(&a.1).total_cmp(&mean(&b.1)))
-                    .unwrap();
-                assert_eq!(repeated[0].x, best.0, "round {round}");
+                    .map(|(x, v)| (x, mean(v)))
+                    .chain(new.iter().map(|p| (&p.x, p.real)));
+                let best = candidates.max_by(|a, b| a.1.total_cmp(&b.1)).unwrap();
+                assert_eq!(repeated[0].x, *best.0, "round {round}");
             }
             // Each new gait is apart from those before it, except for the
             // first round's fill-up (nothing to repeat yet) once the
@@ -1316,6 +1366,35 @@ mod tests {
         // The repeats showed the noise (uniform ±1: sd 0.58).
         let sd = out.correction.noise_sd().expect("noise is estimated");
         assert!(sd > 0.1 && sd < 1.5, "{sd}");
+    }
+
+    #[test]
+    fn a_new_gait_that_measured_best_is_the_first_repeated() {
+        let mut model = ModelKind::Interpolating.build(0.2, Noise::Estimated);
+        let (old, new) = (vec![0.2, 0.2], vec![0.8, 0.8]);
+        model
+            .absorb(&[old.clone(), old.clone()], &[5.0, 7.0], &[4.0, 4.0])
+            .unwrap();
+        let measured = |fitness| Evaluation {
+            fitness,
+            fell: false,
+            record: Default::default(),
+        };
+        let pick = |x: &Vec<f64>| Pick {
+            x: x.clone(),
+            simulated: 3.0,
+            corrected: 3.0,
+        };
+        // The new gait's one trial (6.5) beats the old gait's mean (6): it
+        // goes first, then the old one, then round again.
+        let repeats = pick_repeats(3, &[pick(&new)], &[measured(6.5)], model.as_ref());
+        let order: Vec<&Vec<f64>> = repeats.iter().map(|p| &p.x).collect();
+        assert_eq!(order, [&new, &old, &new]);
+        assert_eq!(repeats[0].simulated, 3.0);
+        // Measured below the old gait's mean, it waits its turn.
+        let repeats = pick_repeats(1, &[pick(&new)], &[measured(5.5)], model.as_ref());
+        assert_eq!(repeats[0].x, old);
+        assert_eq!(repeats[0].simulated, 4.0);
     }
 
     #[test]

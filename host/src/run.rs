@@ -719,7 +719,8 @@ impl RunConfig {
                 value: float(self.repeat_share),
                 doc: "The share of each round's real trials, after the first round, that \
                       re-measure the measured gaits with the best mean real fitness on fresh \
-                      trials (rounded down: the default 0.2 of 10 is 2): they estimate the \
+                      trials, after the round's new gaits and with them among the candidates \
+                      (rounded down: the default 0.2 of 10 is 2): they estimate the \
                       noise and average it where it decides the result. Slots the distinct \
                       picks leave empty are repeats too. In [0, 1).",
             },
