@@ -114,7 +114,7 @@ fn a_run_writes_its_folder_and_the_same_seed_gives_the_same_run() {
         assert!(summary.contains(embedded), "{summary}");
     }
     assert!(
-        summary.contains("learning simulation `nominal`")
+        summary.contains("learning simulation `randomised`")
             && summary.contains("reality profile `heavy-battery`"),
         "{summary}"
     );
@@ -497,8 +497,13 @@ fn the_default_configuration_is_printed_documented() {
             config.rounds,
             config.real_count
         ),
-        (20, 5, 4, 10)
+        (20, 20, 4, 10)
     );
+    assert_eq!(
+        (config.search.as_str(), config.simulation.as_str()),
+        ("cmaes", "randomised")
+    );
+    assert!(text.contains("1620 simulated"), "{text}");
     assert!(text.contains("# Kernel width"), "{text}");
     let help = ok(&["learn", "--help"]);
     assert!(help.contains("reality:heavy-battery"), "{help}");
@@ -656,7 +661,10 @@ fn reals(dir: &Path) -> Vec<serde_json::Value> {
 #[test]
 fn a_robot_over_serial_measured_by_a_tracker() {
     let root = scratch("serial-tracker");
-    let config = write(&root.join("tiny.toml"), TINY);
+    // The paper's GA, whose first generation holds the defaults and their
+    // mutants: gaits that walk, so that the tracker's numbers become the
+    // fitness (CMA-ES's first samples are further out, and fall).
+    let config = write(&root.join("tiny.toml"), &format!("{TINY}search = \"ga\"\n"));
     let link = root.join("robot");
     let emulator = Emulator::start(&link);
     let out = root.join("run");

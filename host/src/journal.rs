@@ -281,7 +281,9 @@ impl<E: Evaluator> Evaluator for Replay<E> {
                             line: None,
                             message: format!(
                                 "the trial with seed {} was recorded at another point: \
-                                 the journal is from another configuration or schema",
+                                 the journal is from another configuration, schema or \
+                                 version of gaitlab; resume it with the gaitlab that \
+                                 started it, or start a new run",
                                 c.seed
                             ),
                         });

@@ -6,8 +6,13 @@
 //! which runs Table I with a journal and resumes a killed run from it.
 //!
 //! **The configuration.** Every key has a default; the defaults are the
-//! paper's robot experiment (population 20, `h = 5`, 4 real evaluations of
-//! the best 10: 24 iterations, 40 real trials). [`RunConfig::to_toml`]
+//! paper's robot experiment (population 20, 4 real evaluations of the best
+//! 10: 40 real trials) with three departures that its measurements chose
+//! (`docs/experiments/learn-defaults/`): CMA-ES breeds (`search`), the
+//! simulated trials run on robots drawn from the class (`simulation =
+//! "randomised"`), and `h = 20` generations come before each real
+//! evaluation instead of 5. `search = "ga"`, `simulation = "nominal"` and
+//! `h = 5` are the paper's. [`RunConfig::to_toml`]
 //! writes every key with its documentation; `gaitlab learn walk
 //! --print-config` prints it. Unknown keys are refused, and so are wrong
 //! types and impossible values, naming the key and its line.
@@ -238,19 +243,19 @@ impl Default for RunConfig {
             schema: None,
             seed: 0,
             population: 20,
-            h: 5,
+            h: H_DEFAULT,
             rounds: 4,
             real_count: 10,
             sigma: 0.4,
             model: ModelKind::default().name().to_owned(),
-            simulation: "nominal".to_owned(),
+            simulation: "randomised".to_owned(),
             real: "reality:heavy-battery".to_owned(),
             measure: "robot".to_owned(),
             slot: 0,
             crossover_fraction: 0.7,
             eligibility: 0.5,
             initialisation: "defaults".to_owned(),
-            search: Search::Ga.name().to_owned(),
+            search: Search::Cmaes.name().to_owned(),
             real_first: false,
             remeasure: 5,
             distinct_radius: 0.08,
@@ -262,6 +267,11 @@ impl Default for RunConfig {
         }
     }
 }
+
+/// The default `h`: simulated generations before each real evaluation. The
+/// paper's 5 leave CMA-ES too few generations to climb the randomised
+/// simulation between real evaluations (docs/experiments/learn-defaults/).
+const H_DEFAULT: usize = 20;
 
 /// The most fresh trials `remeasure` may ask for.
 const MAX_REMEASURE: usize = 100;
@@ -592,7 +602,8 @@ impl RunConfig {
                 name: "h",
                 value: self.h.to_string(),
                 doc: "Simulated generations before each real evaluation (Table I's h; \
-                      paper: 5). At least 1.",
+                      paper: 5, which leaves CMA-ES too few generations to climb the \
+                      randomised simulation). At least 1.",
             },
             Key {
                 name: "rounds",
@@ -632,10 +643,11 @@ impl RunConfig {
             Key {
                 name: "simulation",
                 value: quoted(&self.simulation),
-                doc: "Where simulated trials run: \"nominal\" (the learning simulation: one \
-                      robot, no noise), \"randomised\" (the same, each trial another robot of \
-                      the class: robots/simulation/randomised.toml) or a reality profile name \
-                      or file.",
+                doc: "Where simulated trials run: \"randomised\" (the learning simulation, \
+                      each trial another robot of the class: robots/simulation/randomised.toml; \
+                      a gait must walk on most of them), \"nominal\" (one robot, no noise, as \
+                      the paper; its long-search optimum falls on every stand-in robot) or a \
+                      reality profile name or file.",
             },
             Key {
                 name: "real",
@@ -692,10 +704,11 @@ impl RunConfig {
             Key {
                 name: "search",
                 value: quoted(&self.search),
-                doc: "What breeds the simulated generations: \"ga\" (the paper's genetic \
-                      algorithm, with the operators above) or \"cmaes\" (CMA-ES from the \
-                      defaults, population samples a generation ranked by F_C; the paper's \
-                      GA stays the real-only baseline and `model = \"paper\"`'s).",
+                doc: "What breeds the simulated generations: \"cmaes\" (CMA-ES from the \
+                      defaults, population samples a generation ranked by F_C: it climbs the \
+                      randomised simulation, where the GA's best stays where it was) or \"ga\" \
+                      (the paper's genetic algorithm, with the operators above; it stays the \
+                      real-only baseline and `model = \"paper\"`'s).",
             },
             Key {
                 name: "real_first",
@@ -775,10 +788,19 @@ impl RunConfig {
     /// The configuration as a TOML file with every key documented (keys
     /// without a value, the unset identity keys, are left out).
     pub fn to_toml(&self) -> String {
-        let mut text = String::from(
-            "# gaitlab learn: a run configuration. Every key is optional; the defaults are\n\
-             # the paper's robot experiment (population 20, h = 5, 4 real evaluations of\n\
-             # the best 10: 420 simulated and 40 real trials).\n",
+        let d = RunConfig::default();
+        let mut text = format!(
+            "# gaitlab learn: a run configuration. Every key is optional. The defaults are\n\
+             # the paper's robot experiment (population {}, {} real evaluations of the best\n\
+             # {}) bred by CMA-ES on the randomised simulation with h = {}: {} simulated\n\
+             # and {} real trials. search = \"ga\", simulation = \"nominal\", h = 5 are the\n\
+             # paper's.\n",
+            d.population,
+            d.rounds,
+            d.real_count,
+            d.h,
+            (d.rounds * d.h + 1) * d.population,
+            d.rounds * d.real_count,
         );
         for key in self.keys() {
             if key.value.is_empty() {
@@ -875,6 +897,10 @@ impl RunFolder {
             // Made before runs re-measured their result: resumed exactly as
             // it was made, without the fresh trials.
             config.remeasure = 0;
+        }
+        if !recorded.contains("search") {
+            // Made before CMA-ES could breed: the paper's GA bred it.
+            config.search = Search::Ga.name().to_owned();
         }
         if !recorded.contains("noise") {
             // Made before the real budget was spread and noise-aware:
@@ -1634,7 +1660,11 @@ mod tests {
     #[test]
     fn defaults_are_the_papers_robot_experiment_and_round_trip() {
         let c = RunConfig::default();
-        assert_eq!((c.population, c.h, c.rounds, c.real_count), (20, 5, 4, 10));
+        assert_eq!((c.population, c.rounds, c.real_count), (20, 4, 10));
+        assert_eq!(
+            (c.h, c.search(), c.simulation.as_str()),
+            (H_DEFAULT, Some(Search::Cmaes), "randomised")
+        );
         assert_eq!(c.real, "reality:heavy-battery");
         let full = c.clone().for_behaviour(Behaviour::Walk).unwrap();
         let back = RunConfig::parse(&full.to_toml(), "config.toml").unwrap();
@@ -1642,8 +1672,12 @@ mod tests {
         assert_eq!(RunConfig::parse("", "empty.toml").unwrap(), c);
         let space = SearchSpace::from_schema(&Behaviour::Walk.schema());
         let l = c.interleave_config(&space).unwrap();
-        assert_eq!((l.rounds * l.h + 1) * l.ga.population, 420);
+        assert_eq!((l.rounds * l.h + 1) * l.ga.population, 80 * H_DEFAULT + 20);
         assert_eq!(l.real_budget(), 40);
+        assert!(
+            full.to_toml()
+                .contains(&format!("{} simulated\n", 80 * H_DEFAULT + 20))
+        );
     }
 
     #[test]
@@ -1758,6 +1792,18 @@ mod tests {
         let (_, without) = RunFolder::open(&dir).unwrap();
         assert_eq!(without.measure, "robot");
         assert_eq!(without, recorded);
+        // One made before `search`: bred by the paper's GA, as then (the
+        // default is CMA-ES now).
+        assert_eq!(recorded.search(), Some(Search::Cmaes));
+        let before_search: String = std::fs::read_to_string(&path)
+            .unwrap()
+            .lines()
+            .filter(|l| !l.starts_with("search"))
+            .map(|l| format!("{l}\n"))
+            .collect();
+        std::fs::write(&path, before_search).unwrap();
+        let (_, without) = RunFolder::open(&dir).unwrap();
+        assert_eq!(without.search(), Some(Search::Ga));
         std::fs::remove_dir_all(&dir).unwrap();
         let error = RunFolder::open(&dir).unwrap_err().to_string();
         assert!(error.contains("not a gaitlab learn run folder"), "{error}");
