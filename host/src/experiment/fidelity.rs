@@ -6,7 +6,8 @@
 //! - the Spearman rank correlation of `F_S` and `F_R` over the drawn gaits
 //!   (does the simulation order gaits as the robot does?);
 //! - `F_R / F_S` of the default gait and of the sim-only optimum (the best
-//!   gait of a GA run on the simulation alone, with the learner's budget):
+//!   gait of the learner's search, GA or CMA-ES, run on the simulation
+//!   alone with the learner's budget):
 //!   how much of what the simulation promises the robot delivers, and how
 //!   much a simulation-only learner overfits;
 //! - the re-measurement coefficient of variation (sd / mean of repeated
@@ -27,9 +28,9 @@ use serde::Serialize;
 use super::{mean_sd, write_text};
 use crate::HostError;
 use crate::evaluator::{Candidate, Evaluation, Evaluator};
-use crate::ga::Ga;
 use crate::interleave::{NoObserver, sim_only};
 use crate::run::RunConfig;
+use crate::search::Breeder;
 use crate::seed::{Stream, mix, trial_seed};
 use crate::space::SearchSpace;
 
@@ -101,7 +102,8 @@ impl FidelityConfig {
 /// One gait re-measured on fresh real trials.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Remeasured {
-    /// `F_S` (the simulation is deterministic: one trial).
+    /// `F_S`: one simulated trial (exact in a deterministic simulation; in
+    /// a randomised one, one robot of the class, as the learner sees it).
     pub sim: f64,
     /// Each fresh real trial's fitness.
     pub real: Vec<f64>,
@@ -280,12 +282,12 @@ pub fn measure(
     config.validate()?;
     let learner = config.learner.interleave_config(space)?;
     let seed = learner.seed;
-    let ga = Ga::new(learner.ga.clone(), space.default_unit())?;
+    let mut breeder = Breeder::new(learner.search, learner.ga.clone(), space.default_unit())?;
     let mut drawn: Vec<Vec<f64>> = Vec::with_capacity(config.gaits);
     let mut draw = 0;
     while drawn.len() < config.gaits {
         let mut rng = ChaCha8Rng::seed_from_u64(mix(&[seed, 0x6669_6465_6c69_7479, draw]));
-        drawn.extend(ga.initial(&mut rng));
+        drawn.extend(breeder.initial(&mut rng));
         draw += 1;
     }
     drawn.truncate(config.gaits);
