@@ -1751,59 +1751,40 @@ mod tests {
         assert_eq!(recorded, config);
         assert_eq!(recorded.remeasure, 5);
         assert!(!folder.is_finished());
-        // A folder made before runs re-measured their result resumes as it
-        // was made: without the fresh trials.
+        // The folder's config.toml as a gaitlab before `keys` wrote it: the
+        // configuration it resumes with.
         let path = dir.join(files::CONFIG);
-        let text = std::fs::read_to_string(&path).unwrap();
-        let old: String = text
-            .lines()
-            .filter(|l| !l.starts_with("remeasure"))
-            .map(|l| format!("{l}\n"))
-            .collect();
-        std::fs::write(&path, &old).unwrap();
-        let (_, recorded) = RunFolder::open(&dir).unwrap();
+        let open_without = |keys: &[&str]| {
+            let text = std::fs::read_to_string(&path).unwrap();
+            let old: String = text
+                .lines()
+                .filter(|l| !keys.iter().any(|k| l.starts_with(k)))
+                .map(|l| format!("{l}\n"))
+                .collect();
+            std::fs::write(&path, old).unwrap();
+            RunFolder::open(&dir).unwrap().1
+        };
+        // Made before runs re-measured their result: resumed as it was
+        // made, without the fresh trials.
+        let recorded = open_without(&["remeasure"]);
         assert_eq!(recorded.remeasure, 0);
         assert_eq!((recorded.distinct_radius, recorded.repeats()), (0.08, 2));
-        // One made before distinct picks, repeats and the noise estimate:
+        // Made before distinct picks, repeats and the noise estimate:
         // Table I's picks, measurements taken as exact.
-        let older: String = old
-            .lines()
-            .filter(|l| {
-                !["distinct_radius", "repeat_share", "noise"]
-                    .iter()
-                    .any(|k| l.starts_with(k))
-            })
-            .map(|l| format!("{l}\n"))
-            .collect();
-        std::fs::write(&path, older).unwrap();
-        let (_, recorded) = RunFolder::open(&dir).unwrap();
+        let recorded = open_without(&["distinct_radius", "repeat_share", "noise"]);
         assert_eq!((recorded.distinct_radius, recorded.repeats()), (0.0, 0));
         assert_eq!(recorded.noise.noise(), Some(Noise::Ignored));
-        // One made before `measure`: its robot's own report, as then, and
-        // the same configuration as a run asking for the default.
+        // Made before `measure`: its robot's own report, as then, and the
+        // same configuration as a run asking for the default.
         let text = std::fs::read_to_string(&path).unwrap();
         assert!(text.contains("\nmeasure = \"robot\"\n"), "{text}");
-        let before_measure: String = text
-            .lines()
-            .filter(|l| !l.starts_with("measure"))
-            .map(|l| format!("{l}\n"))
-            .collect();
-        std::fs::write(&path, before_measure).unwrap();
-        let (_, without) = RunFolder::open(&dir).unwrap();
+        let without = open_without(&["measure"]);
         assert_eq!(without.measure, "robot");
         assert_eq!(without, recorded);
-        // One made before `search`: bred by the paper's GA, as then (the
+        // Made before `search`: bred by the paper's GA, as then (the
         // default is CMA-ES now).
         assert_eq!(recorded.search(), Some(Search::Cmaes));
-        let before_search: String = std::fs::read_to_string(&path)
-            .unwrap()
-            .lines()
-            .filter(|l| !l.starts_with("search"))
-            .map(|l| format!("{l}\n"))
-            .collect();
-        std::fs::write(&path, before_search).unwrap();
-        let (_, without) = RunFolder::open(&dir).unwrap();
-        assert_eq!(without.search(), Some(Search::Ga));
+        assert_eq!(open_without(&["search"]).search(), Some(Search::Ga));
         std::fs::remove_dir_all(&dir).unwrap();
         let error = RunFolder::open(&dir).unwrap_err().to_string();
         assert!(error.contains("not a gaitlab learn run folder"), "{error}");
