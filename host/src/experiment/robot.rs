@@ -274,10 +274,7 @@ impl RobotComparison {
     }
 
     fn unit(&self) -> &'static str {
-        match Behaviour::from_name(&self.behaviour) {
-            Some(Behaviour::Kick) => "mm·s",
-            _ => "mm",
-        }
+        Behaviour::from_name(&self.behaviour).map_or("mm", Behaviour::fitness_unit)
     }
 }
 
@@ -729,7 +726,7 @@ fn write_folder(
         "# Robot experiment (paper, section V): {behaviour}\n\n\
          {MADE_BY}{command}`.{drawn_by}\n\n\
          Simulation `{sim}`, real trials on `{real}`, {seeds} seeds; fitness in {unit} per trial \
-         (walking: forward minus sideways distance in a 20 s trial; 0 after a fall). \
+         ({fitness}; 0 after a fall). \
          F_R(X*) and F_S(X*) measure each run's returned individual once more after the run \
          (F_S in the simulation the run ended on: a grounded run's fit); \
          \"best again\" is the mean of {repeats} fresh real trials of the best gait measured \
@@ -754,6 +751,11 @@ fn write_folder(
         sim = comparison.simulation,
         real = comparison.real,
         unit = comparison.unit(),
+        fitness = match Behaviour::from_name(&comparison.behaviour) {
+            Some(Behaviour::Kick) =>
+                "kicking: the time left in the 10 s trial when the goal was scored",
+            _ => "walking: forward minus sideways distance in a 20 s trial",
+        },
         learner = comparison.learner,
         repeats = REPEATS,
     );
