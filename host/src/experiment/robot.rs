@@ -22,6 +22,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use fuzzy_nostd::Behaviour;
+use gaitlab_sim::Settings;
 use serde::{Deserialize, Serialize};
 
 use super::comparison::{self, Afterwards, Method, MethodResult};
@@ -275,6 +276,21 @@ impl RobotComparison {
 
     fn unit(&self) -> &'static str {
         Behaviour::from_name(&self.behaviour).map_or("mm", Behaviour::fitness_unit)
+    }
+
+    /// What the fitness measures, for the README (the trial lengths are the
+    /// simulator's, which the experiment ran with).
+    fn fitness_meaning(&self) -> String {
+        let behaviour = Behaviour::from_name(&self.behaviour).unwrap_or(Behaviour::Walk);
+        let seconds = Settings::default().trial_seconds(behaviour);
+        match behaviour {
+            Behaviour::Walk => {
+                format!("walking: forward minus sideways distance in a {seconds} s trial")
+            }
+            Behaviour::Kick => {
+                format!("kicking: the time left in the {seconds} s trial when the goal was scored")
+            }
+        }
     }
 }
 
@@ -751,11 +767,7 @@ fn write_folder(
         sim = comparison.simulation,
         real = comparison.real,
         unit = comparison.unit(),
-        fitness = match Behaviour::from_name(&comparison.behaviour) {
-            Some(Behaviour::Kick) =>
-                "kicking: the time left in the 10 s trial when the goal was scored",
-            _ => "walking: forward minus sideways distance in a 20 s trial",
-        },
+        fitness = comparison.fitness_meaning(),
         learner = comparison.learner,
         repeats = REPEATS,
     );
