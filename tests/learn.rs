@@ -487,6 +487,43 @@ fn a_non_empty_out_folder_is_refused_and_kept() {
 }
 
 #[test]
+fn model_paper_runs_table_i_in_full_and_says_so() {
+    let root = scratch("paper");
+    let config = write(
+        &root.join("tiny.toml"),
+        &format!("{TINY}model = \"paper\"\nsearch = \"cmaes\"\n"),
+    );
+    let dir = root.join("run");
+    let out = support::gaitlab(&learn_walk(&config, &dir));
+    assert!(out.status.success(), "{}", support::text(&out.stderr));
+    let told = support::text(&out.stderr);
+    assert!(
+        told.contains(
+            "model = \"paper\" is Table I in full: it runs with search = \"ga\", \
+                       distinct_radius = 0.0, repeat_share = 0.0, noise = \"ignored\""
+        ),
+        "{told}"
+    );
+    // The run folder records what ran, so that it resumes as it ran.
+    let recorded = RunConfig::read(&dir.join("config.toml")).unwrap();
+    assert_eq!(
+        (
+            recorded.search.as_str(),
+            recorded.distinct_radius,
+            recorded.repeat_share
+        ),
+        ("ga", 0.0, 0.0)
+    );
+    let summary = std::fs::read_to_string(dir.join("summary.md")).unwrap();
+    assert!(summary.contains("the paper's GA breeding"), "{summary}");
+    assert!(
+        summary.contains("the best by corrected fitness, as Table I; 0 repeats per round"),
+        "{summary}"
+    );
+    std::fs::remove_dir_all(&root).unwrap();
+}
+
+#[test]
 fn the_default_configuration_is_printed_documented() {
     let text = ok(&["learn", "walk", "--print-config"]);
     let config = RunConfig::parse(&text, "printed").unwrap();

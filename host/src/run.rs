@@ -424,6 +424,33 @@ impl RunConfig {
             .validate()
     }
 
+    /// This configuration as it runs: with `model = "paper"`, Table I in
+    /// full (the GA, the best `real_count` by `F_C` as picks, no repeats,
+    /// every measurement exact), as [`InterleaveConfig::table_i`] makes
+    /// the learner's; any other model unchanged. The second value lists
+    /// the keys it changed, with their new TOML values, for the user to be
+    /// told.
+    pub fn as_run(self) -> (RunConfig, Vec<(&'static str, String)>) {
+        if self.model_kind() != ModelKind::Paper {
+            return (self, Vec::new());
+        }
+        let table_i = RunConfig {
+            search: Search::Ga.name().to_owned(),
+            distinct_radius: 0.0,
+            repeat_share: 0.0,
+            noise: NoiseKey::Name("ignored".to_owned()),
+            ..self.clone()
+        };
+        let changed = self
+            .keys()
+            .into_iter()
+            .zip(table_i.keys())
+            .filter(|(a, b)| a.value != b.value)
+            .map(|(_, b)| (b.name, b.value))
+            .collect();
+        (table_i, changed)
+    }
+
     /// The optimiser `search` names.
     pub fn search(&self) -> Option<Search> {
         Search::from_name(&self.search)
@@ -637,8 +664,9 @@ impl RunConfig {
                       simulation whose physics are fitted to the real trials' telemetry after \
                       each real evaluation: see grounding_evaluations), \
                       \"sequential\" (the paper's kernels added one at a time) or \"paper\" \
-                      (Table I literally; diverges on a converged population, which the \
-                      summary reports).",
+                      (Table I literally: its GA and real picks, so search, distinct_radius, \
+                      repeat_share and noise are Table I's whatever this file says; diverges \
+                      on a converged population, which the summary reports).",
             },
             Key {
                 name: "simulation",
@@ -1678,6 +1706,29 @@ mod tests {
             full.to_toml()
                 .contains(&format!("{} simulated\n", 80 * H_DEFAULT + 20))
         );
+    }
+
+    #[test]
+    fn model_paper_runs_table_i_in_full_and_other_models_run_as_written() {
+        let space = SearchSpace::from_schema(&Behaviour::Walk.schema());
+        let paper = RunConfig {
+            model: "paper".to_owned(),
+            ..RunConfig::default()
+        };
+        let (run, changed) = paper.clone().as_run();
+        assert_eq!(
+            run.interleave_config(&space).unwrap(),
+            paper.interleave_config(&space).unwrap().table_i()
+        );
+        let names: Vec<&str> = changed.iter().map(|(name, _)| *name).collect();
+        assert_eq!(
+            names,
+            ["search", "distinct_radius", "repeat_share", "noise"]
+        );
+        // Already Table I: nothing to tell.
+        assert_eq!(run.clone().as_run(), (run, Vec::new()));
+        let interpolating = RunConfig::default();
+        assert_eq!(interpolating.clone().as_run(), (interpolating, Vec::new()));
     }
 
     #[test]

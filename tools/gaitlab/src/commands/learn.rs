@@ -241,7 +241,23 @@ fn requested_config(
     recorded: Option<&RunConfig>,
 ) -> Result<RunConfig> {
     let mut config = match (&args.config, recorded) {
-        (Some(path), _) => RunConfig::read(path)?,
+        (Some(path), _) => {
+            let (config, changed) = RunConfig::read(path)?.as_run();
+            if !changed.is_empty() {
+                let keys: Vec<String> = changed
+                    .iter()
+                    .map(|(key, value)| format!("{key} = {value}"))
+                    .collect();
+                eprintln!(
+                    "{}: model = \"paper\" is Table I in full: it runs with {}, whatever the \
+                     file or the defaults say",
+                    path.display(),
+                    keys.join(", ")
+                );
+            }
+            config
+        }
+        // A recorded run resumes as it was made.
         (None, Some(recorded)) => recorded.clone(),
         (None, None) => RunConfig::default(),
     };
