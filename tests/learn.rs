@@ -264,6 +264,12 @@ fn a_grounded_run_writes_its_fitted_simulation_and_resumes_exactly() {
     ] {
         assert!(summary.contains(needle), "{needle} in\n{summary}");
     }
+    // What the fits cost, as a share of the learning's wall time.
+    let (before, _) = summary
+        .split_once(" % of the learning's ")
+        .unwrap_or_else(|| panic!("the grounding's share of the wall time in\n{summary}"));
+    let share: f64 = before.rsplit(' ').next().unwrap().parse().unwrap();
+    assert!((0.0..=100.0).contains(&share), "{share} %");
     let lines = journal(&whole);
     for real in lines.iter().filter(|l| l["role"] == "real") {
         let telemetry = &real["record"]["telemetry"];

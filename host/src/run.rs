@@ -1106,6 +1106,9 @@ pub struct ResultContext<'a> {
     pub evaluators: (String, String),
     /// The command line that made (or resumed) the run.
     pub command: &'a str,
+    /// Wall time of this session's learning (its trials and fits, not the
+    /// results), in s: what the grounding's share is reported against.
+    pub learning_seconds: f64,
     /// Pictures made outside this crate (the filmstrip of `best.toml`),
     /// written into the folder and shown in the summary after the curve.
     pub figures: Vec<ExtraFigure>,
@@ -1413,6 +1416,7 @@ fn grounding_section(
     outcome: &Outcome,
     span_s: f32,
     truth: Option<&gaitlab_sim::Environment>,
+    learning_seconds: f64,
 ) -> String {
     let fits = &outcome.grounding;
     let mut s = String::from("\n## Grounding\n\n");
@@ -1494,12 +1498,13 @@ fn grounding_section(
     let _ = writeln!(
         s,
         "\nLoss per fit (start → fitted): {}. The fits simulated {simulated} trials of at most \
-         {span_s} s in {seconds:.1} s of wall time; {dropped} real trial(s) were left out for \
-         missing or non-finite telemetry.",
+         {span_s} s in {seconds:.1} s of wall time, {:.0} % of the learning's {learning_seconds:.1} \
+         s; {dropped} real trial(s) were left out for missing or non-finite telemetry.",
         fits.iter()
             .map(|f| format!("{:.2} → {:.2} ({} trials)", f.start_loss, f.loss, f.trials))
             .collect::<Vec<_>>()
-            .join(", ")
+            .join(", "),
+        100.0 * seconds / learning_seconds.max(f64::MIN_POSITIVE),
     );
     s
 }
@@ -1636,6 +1641,7 @@ fn summary(
             outcome,
             c.grounding_seconds,
             truth.as_ref(),
+            context.learning_seconds,
         ));
     }
     let _ = writeln!(

@@ -446,12 +446,14 @@ fn learn(
     let learned = result?;
     let (outcome, replayed) = (&learned.outcome, learned.replayed);
     let figure_start = Instant::now();
+    let learning_seconds = figure_start.duration_since(start).as_secs_f64();
     let filmstrip = best_filmstrip(config, behaviour, folder, &outcome.returned.x)?;
     let context = ResultContext {
         behaviour,
         config,
         evaluators: labels,
         command,
+        learning_seconds,
         figures: vec![filmstrip],
     };
     let headline = run::write_results(folder, &learned, &context)?;
@@ -490,7 +492,7 @@ fn learn(
             "grounding: {} fits in {seconds:.1} s of the learning's {:.1} s; the simulation as \
              fitted: {dir}/{}; not identified by the data: {}\n",
             outcome.grounding.len(),
-            figure_start.duration_since(start).as_secs_f64(),
+            learning_seconds,
             files::GROUNDED,
             if unidentified.is_empty() {
                 "none".to_owned()
