@@ -261,6 +261,7 @@ fn a_grounded_run_writes_its_fitted_simulation_and_resumes_exactly() {
         "## Grounding",
         "`servo.strength`",
         "`body.mass_scale.torso`",
+        "its data term's reduced χ²",
     ] {
         assert!(summary.contains(needle), "{needle} in\n{summary}");
     }

@@ -60,6 +60,18 @@
 //! rise also gives the knob's posterior spread (its curvature, with the
 //! prior's). A chaotic robot's loss is rough at small scales; a probe
 //! narrower than the prior's spread would read the roughness as certainty.
+//! For the same reason the rises are first divided by the fit's misfit
+//! ratio, the data term's reduced χ² ([`Fit::misfit_ratio`]): on the
+//! stand-in robots, whose 22 joints the learning model merges, a fit may
+//! reproduce its trials many times worse than the scales expect (a fast
+//! gait's end position spreads by hundreds of mm, not 50), and read at
+//! face value every knob was "identified" with a posterior sd of a few per
+//! cent of its prior's: slippery-floor's sole friction at 1.35 ± 0.006
+//! where the floor's is 0.45 (`gaitlab learn walk` with `model =
+//! "grounded"`, seed 2; misfit ratio 36.8). Widened it reads 1.35 ± 0.034
+//! and two knobs of seven fewer are "identified": better, and still far
+//! from the truth, because a probe a prior sd away meets the loss's
+//! roughness too.
 
 use std::time::Instant;
 
@@ -362,6 +374,33 @@ pub struct Identification {
     pub identified: bool,
 }
 
+impl Identification {
+    /// What probes of a knob say of it: `sides` holds, for each side
+    /// probed, the data term's rise over the fit and the step taken (in
+    /// the knob's units); both are read `ratio` (the fit's misfit ratio)
+    /// times weaker. Identified when every side rises by more than the
+    /// 95 % likelihood-ratio bound; the posterior precision is the mean
+    /// curvature of the rises (½ c h² for a quadratic) plus the prior's.
+    fn from_probes(sides: &[(f64, f64)], ratio: f64, prior: Prior) -> Identification {
+        let rises: Vec<(f64, f64)> = sides.iter().map(|&(rise, h)| (rise / ratio, h)).collect();
+        let curvature = rises
+            .iter()
+            .map(|&(rise, h)| 2.0 * rise.max(0.0) / (h * h))
+            .sum::<f64>()
+            / rises.len().max(1) as f64;
+        let precision = curvature + 1.0 / (prior.sd * prior.sd);
+        Identification {
+            posterior_sd: if precision.is_finite() {
+                precision.sqrt().recip()
+            } else {
+                0.0
+            },
+            identified: !rises.is_empty()
+                && rises.iter().all(|&(rise, _)| rise > LIKELIHOOD_RATIO_95),
+        }
+    }
+}
+
 /// What one fit did.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Fit {
@@ -378,6 +417,12 @@ pub struct Fit {
     pub dropped: usize,
     /// Trials simulated by the fit (each [`GroundingConfig::seconds`] long).
     pub simulated: usize,
+    /// With the identification: how many times larger than the loss's
+    /// scales assume the fitted trials' misfit is (the data term's reduced
+    /// χ², at least 1). The probes' rises and curvatures are divided by it,
+    /// so a fit that reproduces its trials no better than this is not read
+    /// as certain.
+    pub misfit_ratio: Option<f64>,
     /// Wall time of the fit, in s.
     pub seconds: f64,
 }
@@ -506,6 +551,18 @@ impl Features {
             _ => 0.0,
         };
         fall + spread + cycle + end
+    }
+
+    /// What [`Features::misfit`] against this real trial would be on
+    /// average if the simulation were right and the real trial differed
+    /// from it only by the scales' noise: each squared residual over its
+    /// scale is 1 on average, so the standing time counts 1, the spread 2
+    /// (two axes), the cycle 2 (16 residuals weighted 1/8) and the end
+    /// position 2, the last two when the real trial has them.
+    fn expected_misfit(&self) -> f64 {
+        1.0 + 2.0
+            + if self.cycle.is_some() { 2.0 } else { 0.0 }
+            + if self.end_mm.is_some() { 2.0 } else { 0.0 }
     }
 
     /// The same features, with the trial's end position.
@@ -712,6 +769,7 @@ impl Grounder {
             trials: trials.len(),
             dropped,
             simulated: 0,
+            misfit_ratio: None,
             seconds: 0.0,
         };
         if trials.is_empty() {
@@ -740,8 +798,9 @@ impl Grounder {
             cma.tell(&order)?;
         }
         if identify {
-            let (estimates, probes) = self.estimates(&best, best_loss, &trials);
+            let (estimates, ratio, probes) = self.estimates(&best, best_loss, &trials);
             fit.estimates = estimates;
+            fit.misfit_ratio = Some(ratio);
             fit.simulated += probes;
         } else {
             fit.estimates = Self::estimates_at(&best, |_| None);
@@ -782,15 +841,34 @@ impl Grounder {
 
     /// Each knob's identification at the fit `unit` (whose loss is
     /// `loss`): the knob alone moved by one prior sd each way, inside its
-    /// bounds, and what the data term of the loss says of it.
+    /// bounds, and what the data term of the loss says of it, widened by
+    /// the fit's misfit ratio (returned second; the third value is the
+    /// trials the probes simulated).
+    ///
+    /// The loss's scales are the noise of a repeated trial; a simulation
+    /// that cannot reproduce its trials that closely (a model of merged
+    /// joints fitted to a robot with all of them, a chaotic gait) leaves a
+    /// data term many times what the scales expect, and every probe then
+    /// rises by more than the 95 % bound however little the data say.
+    /// Dividing by the reduced χ² (the data term over its expectation,
+    /// ½ (Σ expected misfit − knobs)) is the least-squares practice of
+    /// scaling a fit's covariance by its residuals (a Birge ratio).
     fn estimates(
         &self,
         unit: &[f64],
         loss: f64,
         trials: &[(Gait, Features)],
-    ) -> (Vec<KnobEstimate>, usize) {
+    ) -> (Vec<KnobEstimate>, f64, usize) {
         let data = |u: &[f64], loss: f64| loss - 0.5 * Self::prior_term(u);
         let fitted = data(unit, loss);
+        let expected = 0.5
+            * (trials.iter().map(|(_, f)| f.expected_misfit()).sum::<f64>()
+                - Knob::ALL.len() as f64);
+        let ratio = if expected > 0.0 && fitted.is_finite() {
+            (fitted / expected).max(1.0)
+        } else {
+            1.0
+        };
         // (knob, step in knob units, probe) for each side inside the bounds.
         let mut probes: Vec<(Knob, f64, Vec<f64>)> = Vec::new();
         for (i, &knob) in Knob::ALL.iter().enumerate() {
@@ -808,31 +886,16 @@ impl Grounder {
         let points: Vec<Vec<f64>> = probes.iter().map(|(_, _, u)| u.clone()).collect();
         let losses = self.losses(&points, trials);
         let estimates = Self::estimates_at(unit, |knob| {
-            let prior = knob.prior();
-            // The data's rise over each side, and its curvature there
-            // (a rise of ½ c h² for a quadratic).
+            // The data term's rise over each side, with the step taken.
             let sides: Vec<(f64, f64)> = probes
                 .iter()
                 .zip(&losses)
                 .filter(|((k, _, _), _)| *k == knob)
-                .map(|((_, h, u), &l)| {
-                    let rise = data(u, l) - fitted;
-                    (rise, 2.0 * rise.max(0.0) / (h * h))
-                })
+                .map(|((_, h, u), &l)| (data(u, l) - fitted, *h))
                 .collect();
-            let curvature = sides.iter().map(|s| s.1).sum::<f64>() / sides.len().max(1) as f64;
-            let precision = curvature + 1.0 / (prior.sd * prior.sd);
-            Some(Identification {
-                posterior_sd: if precision.is_finite() {
-                    precision.sqrt().recip()
-                } else {
-                    0.0
-                },
-                identified: !sides.is_empty()
-                    && sides.iter().all(|&(rise, _)| rise > LIKELIHOOD_RATIO_95),
-            })
+            Some(Identification::from_probes(&sides, ratio, knob.prior()))
         });
-        (estimates, points.len() * trials.len())
+        (estimates, ratio, points.len() * trials.len())
     }
 
     fn gait(&self, x: &[f64]) -> Result<Gait, HostError> {
@@ -1119,5 +1182,75 @@ pub(crate) mod tests {
                 knob.key()
             );
         }
+        assert!(second.misfit_ratio.is_some_and(|r| r >= 1.0), "{second:?}");
+        assert_eq!(first.misfit_ratio, None, "only an identifying fit has one");
+    }
+
+    #[test]
+    fn probes_are_read_as_weaker_by_the_misfit_ratio() {
+        let prior = Knob::ServoStrength.prior();
+        let h = prior.sd;
+        // A rise of 8 on both sides a prior sd away: rejected at face
+        // value, not when the fit misses its trials 10 times over.
+        let sides = [(8.0, h), (8.0, h)];
+        let plain = Identification::from_probes(&sides, 1.0, prior);
+        let widened = Identification::from_probes(&sides, 10.0, prior);
+        assert!(plain.identified && !widened.identified);
+        // Precision = 2 rise / h² + 1 / sd², with h = sd: 17 / sd² and
+        // 2.6 / sd².
+        assert!((plain.posterior_sd - prior.sd / 17.0f64.sqrt()).abs() < 1e-12);
+        assert!((widened.posterior_sd - prior.sd / 2.6f64.sqrt()).abs() < 1e-12);
+        // A side that falls identifies nothing; no probe, nothing either.
+        assert!(!Identification::from_probes(&[(8.0, h), (-1.0, h)], 1.0, prior).identified);
+        let none = Identification::from_probes(&[], 1.0, prior);
+        assert!(!none.identified && none.posterior_sd == prior.sd);
+    }
+
+    #[test]
+    fn a_fit_that_cannot_reproduce_its_trials_is_not_read_as_certain() {
+        // Each gait paired with the telemetry and end of another gait's
+        // trial (its neighbour's, in a ring): no knob makes the simulation
+        // do that, so the data term stays far above its expectation, and
+        // the identification is widened by as much.
+        let simulator = walking_simulator(3.0);
+        let mut truth = Environment::nominal();
+        truth.model = ModelDetail::Driven;
+        Knob::ServoStrength.set(&mut truth, 0.7);
+        let (xs, evaluations) = trials_on(&simulator, &truth, 4);
+        let honest: Vec<RealTrial<'_>> = xs
+            .iter()
+            .zip(&evaluations)
+            .map(|(x, e)| RealTrial::of(x, e))
+            .collect();
+        let swapped: Vec<RealTrial<'_>> = (0..xs.len())
+            .map(|k| RealTrial {
+                x: &xs[k],
+                ..RealTrial::of(&xs[k], &evaluations[(k + 1) % xs.len()])
+            })
+            .collect();
+        let config = GroundingConfig {
+            evaluations: 16,
+            seconds: 3.0,
+            trials: 4,
+        };
+        let fit = |trials: &[RealTrial<'_>]| {
+            Grounder::new(
+                &simulator,
+                &Environment::nominal(),
+                Behaviour::Walk,
+                config,
+                1,
+            )
+            .unwrap()
+            .fit(trials, true)
+            .unwrap()
+        };
+        let (honest, swapped) = (fit(&honest), fit(&swapped));
+        let (r_honest, r_swapped) = (honest.misfit_ratio.unwrap(), swapped.misfit_ratio.unwrap());
+        // Measured: 1.00 (a perfect fit exists) against 15.2.
+        assert!(
+            r_honest < 2.0 && r_swapped > 3.0 * r_honest,
+            "misfit ratio: honest {r_honest}, swapped {r_swapped}"
+        );
     }
 }

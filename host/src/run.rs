@@ -1490,6 +1490,14 @@ fn grounding_section(
             None => s.push('\n'),
         }
     }
+    if let Some(ratio) = last.misfit_ratio {
+        let _ = writeln!(
+            s,
+            "\nThe last fit reproduces its trials {ratio:.1} times worse than the noise of a \
+             repeated trial would explain (its data term's reduced χ², at least 1): the sd and \
+             identification above are widened by it."
+        );
+    }
     let seconds: f64 = fits.iter().map(|f| f.seconds).sum();
     let simulated: usize = fits.iter().map(|f| f.simulated).sum();
     // Each fit looks at every real trial so far: the last one's count is
