@@ -39,7 +39,12 @@
 //!
 //! It is the negative log posterior of the knobs under Gaussian errors;
 //! CMA-ES ([`crate::cma`]) minimises it, warm-started from the previous
-//! fit. A shorter span is cheaper but does not reach the end position:
+//! fit. The scales are the noise of a repeated trial; with
+//! [`MisfitScales::Estimated`] (`grounding_scales = "estimated"`) they are
+//! multiplied by one factor fitted with the knobs (the profile likelihood:
+//! the data term becomes `N/2 (ln(D/N) + 1)` for a misfit `D` above its
+//! expectation `N`), so that a simulation that cannot reproduce its trials
+//! leans on the priors rather than chasing the misfit. A shorter span is cheaper but does not reach the end position:
 //! fitted to 8 trials' first 5 s only (falls and accelerometer), the
 //! grounded learner's `X*` walked 857 mm where the interpolating one's
 //! walked 1009 (`gaitlab experiment walk`, 3 seeds on heavy-battery), its
@@ -261,7 +266,55 @@ impl Knob {
     }
 }
 
-/// How much a fit may spend.
+/// How a fit weighs its trials' misfit against the knobs' priors.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum MisfitScales {
+    /// The loss's scales as they are (`S_FALL`, `S_ACCEL`, `S_POSITION`):
+    /// the noise of a repeated trial. A fit that cannot reproduce its
+    /// trials that closely is pulled by them as hard as one that can.
+    #[default]
+    Assumed,
+    /// The scales times one common factor, estimated with the knobs from
+    /// the fit's own misfit (at least 1): the profile likelihood of an
+    /// unknown noise level, `N/2 (ln(D/N) + 1)` for a misfit `D` of
+    /// expectation `N` when `D > N`, `D/2` below. A fit whose trials the
+    /// simulation cannot reproduce leans on the priors in proportion.
+    Estimated,
+}
+
+impl MisfitScales {
+    /// Every choice and its configuration name.
+    pub const ALL: [(&'static str, MisfitScales); 2] = [
+        ("assumed", MisfitScales::Assumed),
+        ("estimated", MisfitScales::Estimated),
+    ];
+
+    /// The choice `name` names.
+    pub fn from_name(name: &str) -> Option<MisfitScales> {
+        Self::ALL.iter().find(|(n, _)| *n == name).map(|&(_, m)| m)
+    }
+
+    /// Its configuration name.
+    pub fn name(self) -> &'static str {
+        Self::ALL
+            .iter()
+            .find(|(_, m)| *m == self)
+            .map_or("", |(n, _)| n)
+    }
+
+    /// Twice the data term of the loss for a misfit `misfit` (the sum of
+    /// the trials' [`Features::misfit`]) whose expectation is `expected`.
+    fn data_term(self, misfit: f64, expected: f64) -> f64 {
+        match self {
+            MisfitScales::Estimated if misfit > expected && expected > 0.0 => {
+                expected * ((misfit / expected).ln() + 1.0)
+            }
+            _ => misfit,
+        }
+    }
+}
+
+/// How much a fit may spend, and how it weighs its trials.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GroundingConfig {
     /// Loss evaluations per fit (each simulates every fitted trial).
@@ -270,6 +323,8 @@ pub struct GroundingConfig {
     pub seconds: f32,
     /// Real trials fitted, the most recent first.
     pub trials: usize,
+    /// The misfit's scales: assumed, or estimated with the knobs.
+    pub scales: MisfitScales,
 }
 
 impl Default for GroundingConfig {
@@ -282,6 +337,7 @@ impl Default for GroundingConfig {
             evaluations: 32,
             seconds: 20.0,
             trials: 4,
+            scales: MisfitScales::Assumed,
         }
     }
 }
@@ -684,6 +740,25 @@ impl Grounder {
     /// The loss of every unit point in `points` over `trials`, simulated in
     /// one parallel batch.
     fn losses(&self, points: &[Vec<f64>], trials: &[(Gait, Features)]) -> Vec<f64> {
+        let expected = Self::expected_misfit(trials);
+        self.misfits(points, trials)
+            .into_iter()
+            .zip(points)
+            .map(|(misfit, unit)| {
+                0.5 * (self.config.scales.data_term(misfit, expected) + Self::prior_term(unit))
+            })
+            .collect()
+    }
+
+    /// What the trials' misfit sums to on average when the simulation is
+    /// right ([`Features::expected_misfit`]).
+    fn expected_misfit(trials: &[(Gait, Features)]) -> f64 {
+        trials.iter().map(|(_, f)| f.expected_misfit()).sum()
+    }
+
+    /// The trials' summed [`Features::misfit`] at every unit point in
+    /// `points`, simulated in one parallel batch.
+    fn misfits(&self, points: &[Vec<f64>], trials: &[(Gait, Features)]) -> Vec<f64> {
         let environments: Vec<Environment> = points.iter().map(|u| self.at(u)).collect();
         let jobs: Vec<Job<'_>> = environments
             .iter()
@@ -698,12 +773,9 @@ impl Grounder {
         let runs = self.simulator.run_batch_traced(&jobs);
         let period_s = self.simulator.settings().control_period_s();
         let span_s = self.simulator.settings().trial_seconds(self.behaviour);
-        points
-            .iter()
-            .zip(runs.chunks(trials.len()))
-            .map(|(unit, runs)| {
-                let data: f64 = runs
-                    .iter()
+        runs.chunks(trials.len())
+            .map(|runs| {
+                runs.iter()
                     .zip(trials)
                     .map(|((result, trace), (gait, real))| {
                         let accelerometer: Vec<[f32; 2]> =
@@ -722,8 +794,7 @@ impl Grounder {
                             None => f64::INFINITY,
                         }
                     })
-                    .sum();
-                0.5 * (data + Self::prior_term(unit))
+                    .sum()
             })
             .collect()
     }
@@ -798,7 +869,7 @@ impl Grounder {
             cma.tell(&order)?;
         }
         if identify {
-            let (estimates, ratio, probes) = self.estimates(&best, best_loss, &trials);
+            let (estimates, ratio, probes) = self.estimates(&best, &trials);
             fit.estimates = estimates;
             fit.misfit_ratio = Some(ratio);
             fit.simulated += probes;
@@ -856,19 +927,8 @@ impl Grounder {
     fn estimates(
         &self,
         unit: &[f64],
-        loss: f64,
         trials: &[(Gait, Features)],
     ) -> (Vec<KnobEstimate>, f64, usize) {
-        let data = |u: &[f64], loss: f64| loss - 0.5 * Self::prior_term(u);
-        let fitted = data(unit, loss);
-        let expected = 0.5
-            * (trials.iter().map(|(_, f)| f.expected_misfit()).sum::<f64>()
-                - Knob::ALL.len() as f64);
-        let ratio = if expected > 0.0 && fitted.is_finite() {
-            (fitted / expected).max(1.0)
-        } else {
-            1.0
-        };
         // (knob, step in knob units, probe) for each side inside the bounds.
         let mut probes: Vec<(Knob, f64, Vec<f64>)> = Vec::new();
         for (i, &knob) in Knob::ALL.iter().enumerate() {
@@ -883,15 +943,27 @@ impl Grounder {
                 }
             }
         }
-        let points: Vec<Vec<f64>> = probes.iter().map(|(_, _, u)| u.clone()).collect();
-        let losses = self.losses(&points, trials);
+        // The fit itself first: the data say what they say whatever the
+        // fit's weighting ([`MisfitScales`]), so the probes compare the
+        // trials' misfit itself, half of it being the data term.
+        let points: Vec<Vec<f64>> = std::iter::once(unit.to_vec())
+            .chain(probes.iter().map(|(_, _, u)| u.clone()))
+            .collect();
+        let misfits = self.misfits(&points, trials);
+        let fitted = misfits[0];
+        let expected = Self::expected_misfit(trials) - Knob::ALL.len() as f64;
+        let ratio = if expected > 0.0 && fitted.is_finite() {
+            (fitted / expected).max(1.0)
+        } else {
+            1.0
+        };
         let estimates = Self::estimates_at(unit, |knob| {
             // The data term's rise over each side, with the step taken.
             let sides: Vec<(f64, f64)> = probes
                 .iter()
-                .zip(&losses)
+                .zip(&misfits[1..])
                 .filter(|((k, _, _), _)| *k == knob)
-                .map(|((_, h, u), &l)| (data(u, l) - fitted, *h))
+                .map(|((_, h, _), &m)| (0.5 * (m - fitted), *h))
                 .collect();
             Some(Identification::from_probes(&sides, ratio, knob.prior()))
         });
@@ -1143,6 +1215,7 @@ pub(crate) mod tests {
             evaluations: 48,
             seconds: 3.0,
             trials: 8,
+            scales: MisfitScales::Assumed,
         };
         let nominal = Environment::nominal();
         let mut grounder = Grounder::new(&simulator, &nominal, Behaviour::Walk, config, 1).unwrap();
@@ -1150,11 +1223,15 @@ pub(crate) mod tests {
         let second = grounder.fit(&trials, true).unwrap();
         assert_eq!((first.trials, first.dropped), (4, 1));
         // Only the fit asked to identify probes the knobs, two losses each
-        // over the 4 trials (fewer where a probe meets a bound).
+        // over the 4 trials (fewer where a probe meets a bound), and the
+        // fit itself once more.
         assert!(first.estimates.iter().all(|e| e.identification.is_none()));
         assert!(second.estimates.iter().all(|e| e.identification.is_some()));
         let probes = second.simulated - first.simulated;
-        assert!(probes > 0 && probes <= 2 * Knob::ALL.len() * 4, "{probes}");
+        assert!(
+            probes > 0 && probes <= (2 * Knob::ALL.len() + 1) * 4,
+            "{probes}"
+        );
         assert_eq!(first.unidentified().len(), Knob::ALL.len());
         assert!(
             second.loss <= first.loss && first.loss < 0.7 * first.start_loss,
@@ -1228,29 +1305,57 @@ pub(crate) mod tests {
                 ..RealTrial::of(&xs[k], &evaluations[(k + 1) % xs.len()])
             })
             .collect();
-        let config = GroundingConfig {
-            evaluations: 16,
+        let config = |scales| GroundingConfig {
+            evaluations: 48,
             seconds: 3.0,
             trials: 4,
+            scales,
         };
-        let fit = |trials: &[RealTrial<'_>]| {
-            Grounder::new(
-                &simulator,
-                &Environment::nominal(),
-                Behaviour::Walk,
-                config,
-                1,
-            )
-            .unwrap()
-            .fit(trials, true)
-            .unwrap()
+        let fitted = |trials: &[RealTrial<'_>], scales| {
+            let nominal = Environment::nominal();
+            let mut grounder =
+                Grounder::new(&simulator, &nominal, Behaviour::Walk, config(scales), 1).unwrap();
+            let fit = grounder.fit(trials, true).unwrap();
+            (fit, Grounder::prior_term(&grounder.unit))
         };
-        let (honest, swapped) = (fit(&honest), fit(&swapped));
+        let fit = |trials: &[RealTrial<'_>]| fitted(trials, MisfitScales::Assumed).0;
+        let swapped_trials = swapped;
+        let (honest, swapped) = (fit(&honest), fit(&swapped_trials));
         let (r_honest, r_swapped) = (honest.misfit_ratio.unwrap(), swapped.misfit_ratio.unwrap());
-        // Measured: 1.00 (a perfect fit exists) against 15.2.
+        // Measured: 1.00 (a perfect fit exists) against 13.4.
         assert!(
             r_honest < 2.0 && r_swapped > 3.0 * r_honest,
             "misfit ratio: honest {r_honest}, swapped {r_swapped}"
         );
+        // With the scales estimated, the fit of trials it cannot reproduce
+        // stays nearer the priors (measured: a prior term of 2.4 against
+        // 7.9).
+        let (_, assumed) = fitted(&swapped_trials, MisfitScales::Assumed);
+        let (_, estimated) = fitted(&swapped_trials, MisfitScales::Estimated);
+        assert!(
+            estimated < assumed,
+            "prior term: assumed {assumed}, estimated {estimated}"
+        );
+    }
+
+    #[test]
+    fn an_estimated_scale_is_the_profile_likelihood_above_the_expected_misfit() {
+        let (assumed, estimated) = (MisfitScales::Assumed, MisfitScales::Estimated);
+        for misfit in [0.0, 3.0, 10.0] {
+            // At or below what the scales expect: the loss as it is.
+            assert_eq!(estimated.data_term(misfit, 10.0), misfit);
+        }
+        assert_eq!(assumed.data_term(400.0, 10.0), 400.0);
+        // N (ln(D/N) + 1): 10 (ln 40 + 1).
+        let d = estimated.data_term(400.0, 10.0);
+        assert!((d - 10.0 * (40.0f64.ln() + 1.0)).abs() < 1e-9, "{d}");
+        // Continuous and rising through the expectation.
+        assert!((estimated.data_term(10.0 + 1e-9, 10.0) - 10.0).abs() < 1e-6);
+        assert!(estimated.data_term(20.0, 10.0) > estimated.data_term(15.0, 10.0));
+        for (name, scales) in MisfitScales::ALL {
+            assert_eq!(MisfitScales::from_name(name), Some(scales));
+            assert_eq!(scales.name(), name);
+        }
+        assert_eq!(MisfitScales::from_name("loud"), None);
     }
 }

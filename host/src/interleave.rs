@@ -1092,6 +1092,7 @@ mod tests {
                 evaluations: 8,
                 seconds: 1.0,
                 trials: 2,
+                ..GroundingConfig::default()
             },
             ..c
         };

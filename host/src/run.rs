@@ -43,7 +43,7 @@ use crate::evaluator::{Evaluation, Evaluator};
 use crate::experiment::mean_sd;
 use crate::experiment::plot::{self, Figure, Line, Marker, Panel, Series, Style};
 use crate::ga::{GaConfig, Initialisation};
-use crate::grounding::GroundingConfig;
+use crate::grounding::{GroundingConfig, MisfitScales};
 use crate::interleave::{
     Batch, EvaluationEvent, InterleaveConfig, Observer, Outcome, Role, evaluate_population,
     interleaved,
@@ -204,6 +204,10 @@ pub struct RunConfig {
     pub grounding_seconds: f32,
     /// Real trials a grounding fit reproduces, the most recent first.
     pub grounding_trials: usize,
+    /// How a grounding fit weighs its trials: `assumed` (the loss's noise
+    /// scales as they are) or `estimated` (times a factor fitted with the
+    /// knobs).
+    pub grounding_scales: String,
 }
 
 /// The `noise` key's value: a name, or a known standard deviation in the
@@ -264,6 +268,7 @@ impl Default for RunConfig {
             grounding_evaluations: GroundingConfig::default().evaluations,
             grounding_seconds: GroundingConfig::default().seconds,
             grounding_trials: GroundingConfig::default().trials,
+            grounding_scales: GroundingConfig::default().scales.name().to_owned(),
         }
     }
 }
@@ -409,6 +414,16 @@ impl RunConfig {
                 ),
             );
         }
+        if MisfitScales::from_name(&self.grounding_scales).is_none() {
+            return bad(
+                "grounding_scales",
+                format!(
+                    "`{}` is not a choice: expected {}",
+                    self.grounding_scales,
+                    MisfitScales::ALL.map(|(n, _)| n).join(" or ")
+                ),
+            );
+        }
         if self.search().is_none() {
             return bad(
                 "search",
@@ -543,6 +558,12 @@ impl RunConfig {
                 evaluations: self.grounding_evaluations,
                 seconds: self.grounding_seconds,
                 trials: self.grounding_trials,
+                scales: MisfitScales::from_name(&self.grounding_scales).ok_or(
+                    HostError::InvalidConfig {
+                        key: "grounding_scales",
+                        message: "expected assumed or estimated".to_owned(),
+                    },
+                )?,
             },
         })
     }
@@ -802,6 +823,17 @@ impl RunConfig {
                 doc: "With model = \"grounded\": the real trials each fit reproduces, the \
                       most recent first (trials without telemetry, or with missing or \
                       non-finite samples, are left out and counted). At least 1.",
+            },
+            Key {
+                name: "grounding_scales",
+                value: quoted(&self.grounding_scales),
+                doc: "With model = \"grounded\": how a fit weighs its trials against the \
+                      knobs' priors. \"assumed\": by the loss's scales, the noise of a \
+                      repeated trial (1 s of standing time, 0.3 m/s² of accelerometer, 50 mm \
+                      of end position). \"estimated\": by those scales times one factor \
+                      fitted with the knobs from how well the simulation reproduces the \
+                      trials (at least 1), so that a fit that cannot reproduce them leans on \
+                      the priors instead of chasing the misfit.",
             },
             Key {
                 name: "remeasure",
@@ -1763,6 +1795,7 @@ mod tests {
             ("repeat_share = 1.0\n", "repeat_share"),
             ("distinct_radius = -0.1\n", "distinct_radius"),
             ("noise = \"loud\"\n", "noise"),
+            ("grounding_scales = \"loud\"\n", "grounding_scales"),
             ("noise = -3.0\n", "noise"),
             ("measure = \"bogus\"\n", "measure"),
             ("measure = \"tracker:\"\n", "measure"),
