@@ -44,8 +44,9 @@
 //! multiplied by one factor fitted with the knobs (the profile likelihood:
 //! the data term becomes `N/2 (ln(D/N) + 1)` for a misfit `D` above its
 //! expectation `N`), so that a simulation that cannot reproduce its trials
-//! leans on the priors rather than chasing the misfit. A shorter span is cheaper but does not reach the end position:
-//! fitted to 8 trials' first 5 s only (falls and accelerometer), the
+//! leans on the priors rather than chasing the misfit. A shorter span is
+//! cheaper but does not reach the end position: fitted to 8 trials' first
+//! 5 s only (falls and accelerometer), the
 //! grounded learner's `X*` walked 857 mm where the interpolating one's
 //! walked 1009 (`gaitlab experiment walk`, 3 seeds on heavy-battery), its
 //! simulation sure of the sway and wrong about the progress; fitted to 4
@@ -433,8 +434,8 @@ pub struct Identification {
 impl Identification {
     /// What probes of a knob say of it: `sides` holds, for each side
     /// probed, the data term's rise over the fit and the step taken (in
-    /// the knob's units); both are read `ratio` (the fit's misfit ratio)
-    /// times weaker. Identified when every side rises by more than the
+    /// the knob's units); each rise is read `ratio` (the fit's misfit
+    /// ratio) times weaker. Identified when every side rises by more than the
     /// 95 % likelihood-ratio bound; the posterior precision is the mean
     /// curvature of the rises (½ c h² for a quadratic) plus the prior's.
     fn from_probes(sides: &[(f64, f64)], ratio: f64, prior: Prior) -> Identification {
@@ -910,9 +911,8 @@ impl Grounder {
         })
     }
 
-    /// Each knob's identification at the fit `unit` (whose loss is
-    /// `loss`): the knob alone moved by one prior sd each way, inside its
-    /// bounds, and what the data term of the loss says of it, widened by
+    /// Each knob's identification at the fit `unit`: the knob alone moved
+    /// by one prior sd each way, inside its bounds, and what the data term of the loss says of it, widened by
     /// the fit's misfit ratio (returned second; the third value is the
     /// trials the probes simulated).
     ///
@@ -1300,10 +1300,7 @@ pub(crate) mod tests {
             .map(|(x, e)| RealTrial::of(x, e))
             .collect();
         let swapped: Vec<RealTrial<'_>> = (0..xs.len())
-            .map(|k| RealTrial {
-                x: &xs[k],
-                ..RealTrial::of(&xs[k], &evaluations[(k + 1) % xs.len()])
-            })
+            .map(|k| RealTrial::of(&xs[k], &evaluations[(k + 1) % xs.len()]))
             .collect();
         let config = |scales| GroundingConfig {
             evaluations: 48,
