@@ -499,6 +499,14 @@ impl Fit {
 /// Phase bins of a gait cycle in the accelerometer signature a fit compares.
 pub const PHASE_BINS: usize = 8;
 
+/// A fit's loss at a point, and the trials' misfit in it (its data term
+/// before [`MisfitScales`] weighs it).
+#[derive(Debug, Clone, Copy)]
+struct Loss {
+    total: f64,
+    misfit: f64,
+}
+
 /// A trial's features: how long it stood within the span, and its
 /// accelerometer's signature while it stood: the mean reading in each
 /// eighth of the gait's cycle (the oscillator's period), and the spread
@@ -740,13 +748,15 @@ impl Grounder {
 
     /// The loss of every unit point in `points` over `trials`, simulated in
     /// one parallel batch.
-    fn losses(&self, points: &[Vec<f64>], trials: &[(Gait, Features)]) -> Vec<f64> {
+    fn losses(&self, points: &[Vec<f64>], trials: &[(Gait, Features)]) -> Vec<Loss> {
         let expected = Self::expected_misfit(trials);
         self.misfits(points, trials)
             .into_iter()
             .zip(points)
-            .map(|(misfit, unit)| {
-                0.5 * (self.config.scales.data_term(misfit, expected) + Self::prior_term(unit))
+            .map(|(misfit, unit)| Loss {
+                total: 0.5
+                    * (self.config.scales.data_term(misfit, expected) + Self::prior_term(unit)),
+                misfit,
             })
             .collect()
     }
@@ -848,9 +858,10 @@ impl Grounder {
             fit.estimates = Self::priors_at(&start);
             return Ok(fit);
         }
-        fit.start_loss = self.losses(std::slice::from_ref(&start), &trials)[0];
+        let mut best_loss = self.losses(std::slice::from_ref(&start), &trials)[0];
+        fit.start_loss = best_loss.total;
         fit.simulated += trials.len();
-        let (mut best, mut best_loss) = (start.clone(), fit.start_loss);
+        let mut best = start.clone();
         // The first fit searches the prior's breadth (its spreads are about
         // a fifth of each knob's range); later ones refine the last.
         let sigma = if self.fits == 1 { 0.2 } else { 0.1 };
@@ -862,15 +873,15 @@ impl Grounder {
             let losses = self.losses(&points, &trials);
             fit.simulated += points.len() * trials.len();
             let mut order: Vec<usize> = (0..points.len()).collect();
-            order.sort_by(|&a, &b| losses[a].total_cmp(&losses[b]));
-            if losses[order[0]] < best_loss {
+            order.sort_by(|&a, &b| losses[a].total.total_cmp(&losses[b].total));
+            if losses[order[0]].total < best_loss.total {
                 best_loss = losses[order[0]];
                 best = points[order[0]].clone();
             }
             cma.tell(&order)?;
         }
         if identify {
-            let (estimates, ratio, probes) = self.estimates(&best, &trials);
+            let (estimates, ratio, probes) = self.estimates(&best, best_loss.misfit, &trials);
             fit.estimates = estimates;
             fit.misfit_ratio = Some(ratio);
             fit.simulated += probes;
@@ -878,7 +889,7 @@ impl Grounder {
             fit.estimates = Self::estimates_at(&best, |_| None);
         }
         self.unit = best;
-        fit.loss = best_loss;
+        fit.loss = best_loss.total;
         fit.seconds = started.elapsed().as_secs_f64();
         Ok(fit)
     }
@@ -911,8 +922,9 @@ impl Grounder {
         })
     }
 
-    /// Each knob's identification at the fit `unit`: the knob alone moved
-    /// by one prior sd each way, inside its bounds, and what the data term of the loss says of it, widened by
+    /// Each knob's identification at the fit `unit` (where the trials'
+    /// misfit is `fitted`): the knob alone moved by one prior sd each way,
+    /// inside its bounds, and what the data term of the loss says of it, widened by
     /// the fit's misfit ratio (returned second; the third value is the
     /// trials the probes simulated).
     ///
@@ -927,6 +939,7 @@ impl Grounder {
     fn estimates(
         &self,
         unit: &[f64],
+        fitted: f64,
         trials: &[(Gait, Features)],
     ) -> (Vec<KnobEstimate>, f64, usize) {
         // (knob, step in knob units, probe) for each side inside the bounds.
@@ -943,14 +956,11 @@ impl Grounder {
                 }
             }
         }
-        // The fit itself first: the data say what they say whatever the
-        // fit's weighting ([`MisfitScales`]), so the probes compare the
-        // trials' misfit itself, half of it being the data term.
-        let points: Vec<Vec<f64>> = std::iter::once(unit.to_vec())
-            .chain(probes.iter().map(|(_, _, u)| u.clone()))
-            .collect();
+        // The data say what they say whatever the fit's weighting
+        // ([`MisfitScales`]), so the probes compare the trials' misfit
+        // itself, half of it being the data term.
+        let points: Vec<Vec<f64>> = probes.iter().map(|(_, _, u)| u.clone()).collect();
         let misfits = self.misfits(&points, trials);
-        let fitted = misfits[0];
         let expected = Self::expected_misfit(trials) - Knob::ALL.len() as f64;
         let ratio = if expected > 0.0 && fitted.is_finite() {
             (fitted / expected).max(1.0)
@@ -961,7 +971,7 @@ impl Grounder {
             // The data term's rise over each side, with the step taken.
             let sides: Vec<(f64, f64)> = probes
                 .iter()
-                .zip(&misfits[1..])
+                .zip(&misfits)
                 .filter(|((k, _, _), _)| *k == knob)
                 .map(|((_, h, _), &m)| (0.5 * (m - fitted), *h))
                 .collect();
@@ -1223,15 +1233,11 @@ pub(crate) mod tests {
         let second = grounder.fit(&trials, true).unwrap();
         assert_eq!((first.trials, first.dropped), (4, 1));
         // Only the fit asked to identify probes the knobs, two losses each
-        // over the 4 trials (fewer where a probe meets a bound), and the
-        // fit itself once more.
+        // over the 4 trials (fewer where a probe meets a bound).
         assert!(first.estimates.iter().all(|e| e.identification.is_none()));
         assert!(second.estimates.iter().all(|e| e.identification.is_some()));
         let probes = second.simulated - first.simulated;
-        assert!(
-            probes > 0 && probes <= (2 * Knob::ALL.len() + 1) * 4,
-            "{probes}"
-        );
+        assert!(probes > 0 && probes <= 2 * Knob::ALL.len() * 4, "{probes}");
         assert_eq!(first.unidentified().len(), Knob::ALL.len());
         assert!(
             second.loss <= first.loss && first.loss < 0.7 * first.start_loss,

@@ -414,16 +414,6 @@ impl RunConfig {
                 ),
             );
         }
-        if MisfitScales::from_name(&self.grounding_scales).is_none() {
-            return bad(
-                "grounding_scales",
-                format!(
-                    "`{}` is not a choice: expected {}",
-                    self.grounding_scales,
-                    MisfitScales::ALL.map(|(n, _)| n).join(" or ")
-                ),
-            );
-        }
         if self.search().is_none() {
             return bad(
                 "search",
@@ -558,12 +548,16 @@ impl RunConfig {
                 evaluations: self.grounding_evaluations,
                 seconds: self.grounding_seconds,
                 trials: self.grounding_trials,
-                scales: MisfitScales::from_name(&self.grounding_scales).ok_or(
+                scales: MisfitScales::from_name(&self.grounding_scales).ok_or_else(|| {
                     HostError::InvalidConfig {
                         key: "grounding_scales",
-                        message: "expected assumed or estimated".to_owned(),
-                    },
-                )?,
+                        message: format!(
+                            "`{}` is not a choice: expected {}",
+                            self.grounding_scales,
+                            MisfitScales::ALL.map(|(n, _)| n).join(" or ")
+                        ),
+                    }
+                })?,
             },
         })
     }
