@@ -8,6 +8,7 @@ use std::hint::black_box;
 use std::time::Instant;
 
 use fuzzy_nostd::Behaviour;
+use gaitlab_host::choice::Choice;
 use gaitlab_host::correction::ModelKind;
 use gaitlab_host::evaluator::FnEvaluator;
 use gaitlab_host::ga::{Ga, GaConfig, Scored};
@@ -85,7 +86,11 @@ fn main() {
     );
 
     // The whole loop, per iteration (simulated generation or real step).
-    let defaults = RunConfig::default();
+    // `gaitlab learn`'s defaults for the rest: distinct picks, repeats
+    // raced, the noise estimated and smoothed, X* among the measured gaits.
+    let defaults = RunConfig::default()
+        .interleave_config(&space)
+        .expect("the defaults are valid");
     let schedules = [
         (4, 5, Search::Ga),
         (25, 10, Search::Ga),
@@ -105,12 +110,8 @@ fn main() {
                 model,
                 seed: 3,
                 real_first: false,
-                // `gaitlab learn`'s defaults: distinct picks, repeats, the
-                // noise estimated and smoothed.
-                distinct_radius: defaults.distinct_radius,
-                repeats: defaults.repeats(),
-                noise: defaults.noise.noise().expect("the default noise is valid"),
                 grounding: Default::default(),
+                ..defaults.clone()
             };
             let runs = if rounds > 10 { 3 } else { 30 };
             let start = Instant::now();

@@ -26,6 +26,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 
 use crate::HostError;
+use crate::choice::Choice;
 
 /// One individual with its score.
 #[derive(Debug, Clone, PartialEq)]
@@ -48,6 +49,13 @@ pub enum Initialisation {
     AroundDefaults,
     /// Every coordinate uniform in `[0, 1]`.
     Uniform,
+}
+
+impl Choice for Initialisation {
+    const ALL: &'static [(&'static str, Initialisation)] = &[
+        ("defaults", Initialisation::AroundDefaults),
+        ("uniform", Initialisation::Uniform),
+    ];
 }
 
 /// The GA's constants (the paper's by [`GaConfig::paper`]).

@@ -88,6 +88,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
 use crate::HostError;
+use crate::choice::Choice;
 use crate::cma::{CmaEs, fold_into_unit};
 use crate::evaluator::{Evaluation, Telemetry};
 use crate::seed::mix;
@@ -283,26 +284,14 @@ pub enum MisfitScales {
     Estimated,
 }
 
-impl MisfitScales {
-    /// Every choice and its configuration name.
-    pub const ALL: [(&'static str, MisfitScales); 2] = [
+impl Choice for MisfitScales {
+    const ALL: &'static [(&'static str, MisfitScales)] = &[
         ("assumed", MisfitScales::Assumed),
         ("estimated", MisfitScales::Estimated),
     ];
+}
 
-    /// The choice `name` names.
-    pub fn from_name(name: &str) -> Option<MisfitScales> {
-        Self::ALL.iter().find(|(n, _)| *n == name).map(|&(_, m)| m)
-    }
-
-    /// Its configuration name.
-    pub fn name(self) -> &'static str {
-        Self::ALL
-            .iter()
-            .find(|(_, m)| *m == self)
-            .map_or("", |(n, _)| n)
-    }
-
+impl MisfitScales {
     /// Twice the data term of the loss for a misfit `misfit` (the sum of
     /// the trials' [`Features::misfit`]) whose expectation is `expected`.
     fn data_term(self, misfit: f64, expected: f64) -> f64 {
@@ -1355,10 +1344,5 @@ pub(crate) mod tests {
         // Continuous and rising through the expectation.
         assert!((estimated.data_term(10.0 + 1e-9, 10.0) - 10.0).abs() < 1e-6);
         assert!(estimated.data_term(20.0, 10.0) > estimated.data_term(15.0, 10.0));
-        for (name, scales) in MisfitScales::ALL {
-            assert_eq!(MisfitScales::from_name(name), Some(scales));
-            assert_eq!(scales.name(), name);
-        }
-        assert_eq!(MisfitScales::from_name("loud"), None);
     }
 }

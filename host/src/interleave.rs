@@ -18,7 +18,9 @@
 //! draws of one gait), and from the second round [`InterleaveConfig::repeats`]
 //! of them re-measure the measured gaits with the best mean `F_R`, the
 //! round's new gaits included (the repeats run after them: a new gait that
-//! measured well is the one whose second trial decides most). The
+//! measured well is the one whose second trial decides most), one at a
+//! time by default ([`RepeatRule::Leader`]: each repeat goes to the gait
+//! that leads after the trials before it). The
 //! repeats show the measurement noise, which an interpolating correction
 //! told [`Noise::Estimated`] smooths with
 //! ([`crate::correction::Measured::noise_sd`]).
@@ -34,10 +36,14 @@
 //! `(R h + 1) · population` simulated trials and `R · real_count` real ones;
 //! it has `R (h + 1)` iterations in the paper's counting (each simulated
 //! generation and each real evaluation is one). After the last round the
-//! learner returns `X* = argmax F_C` over the final population with the
-//! final correction (and, when the correction smooths noise, over the
-//! measured gaits too, whose `F_C` is then their smoothed real mean), and
-//! the best individual actually measured for real.
+//! learner returns `X* = argmax F_C` with the final correction, and the
+//! best individual actually measured for real. Table I takes `X*` from the
+//! final population; by default ([`BestFrom::Measured`]) it is taken from
+//! the gaits measured for real, whose `F_C` is their real mean (smoothed
+//! when the correction knows the noise): on a robot that falls, a gait
+//! that never touched it is the simulation's guess exactly where the
+//! simulation is wrong (heavy-battery, seed 4: an unmeasured `X*` fell in
+//! 8 of 10 fresh trials where the best measured gait stood in all 10).
 //!
 //! Every evaluation goes through the [`Observer`] before the learner uses it,
 //! which is where a journal records (and flushes) it.
@@ -52,6 +58,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::HostError;
+use crate::choice::Choice;
 use crate::correction::{
     CorrectionModel, Divergence, Health, Measured, ModelKind, Noise, distance,
 };
@@ -96,12 +103,17 @@ pub struct InterleaveConfig {
     /// Real trials of each round after the first that re-measure the
     /// measured gaits with the best mean `F_R` (the candidates for the
     /// result), on fresh trials, after the round's new gaits (which compete
-    /// for them): they show the noise and average it out where it decides.
-    /// Slots that the distinct picks leave empty go to repeats too.
+    /// for them), as [`InterleaveConfig::repeat_rule`] says: they show the
+    /// noise and average it out where it decides. Slots that the distinct
+    /// picks leave empty go to repeats too.
     pub repeats: usize,
+    /// Which measured gaits a round's repeats re-measure.
+    pub repeat_rule: RepeatRule,
     /// What the correction knows of the real trials' noise (the
     /// interpolating models smooth with it; the kernel sums ignore it).
     pub noise: Noise,
+    /// Where the run's result `X*` is chosen.
+    pub best_from: BestFrom,
     /// What a fit of the simulation's physics may spend (the `grounded`
     /// model only).
     pub grounding: GroundingConfig,
@@ -170,14 +182,16 @@ impl InterleaveConfig {
         Ok(())
     }
 
-    /// These constants with Table I's GA and real picks: the best
-    /// `real_count` by `F_C`, no repeats, every measurement taken as exact.
+    /// These constants with Table I's GA, real picks and result: the best
+    /// `real_count` by `F_C`, no repeats, every measurement taken as exact,
+    /// `X*` from the final population.
     pub fn table_i(self) -> Self {
         InterleaveConfig {
             search: Search::Ga,
             distinct_radius: 0.0,
             repeats: 0,
             noise: Noise::Ignored,
+            best_from: BestFrom::Population,
             ..self
         }
     }
@@ -192,6 +206,53 @@ impl InterleaveConfig {
     pub fn simulated_generations(&self) -> usize {
         self.rounds * self.h - if self.real_first { self.h } else { 0 }
     }
+}
+
+/// Which measured gaits a round's repeats re-measure
+/// ([`InterleaveConfig::repeats`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum RepeatRule {
+    /// Each repeat, in turn, re-measures the gait with the best mean `F_R`
+    /// after every trial before it (among equal means, the one measured
+    /// fewer times), as racing algorithms for best-arm identification do:
+    /// a leader that stays ahead is confirmed trial by trial, and one whose
+    /// luck runs out (a fall) hands the next repeat to the gait behind it.
+    #[default]
+    Leader,
+    /// The best means, one repeat each in their order, chosen before any
+    /// of the repeats runs.
+    Ranking,
+}
+
+impl Choice for RepeatRule {
+    const ALL: &'static [(&'static str, RepeatRule)] = &[
+        ("leader", RepeatRule::Leader),
+        ("ranking", RepeatRule::Ranking),
+    ];
+}
+
+/// Where a run's result `X*` (what `best.toml` holds) is chosen.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum BestFrom {
+    /// The gaits measured on the robot, by `F_C`: their real mean smoothed
+    /// by the noise when the correction knows it, their latest trial when
+    /// it takes trials as exact. The gait a user uploads has walked on the
+    /// robot; an unmeasured gait's `F_C` is the simulation's word, corrected
+    /// by its neighbours, and on a robot that falls the simulation is
+    /// wrong exactly where it matters.
+    #[default]
+    Measured,
+    /// Table I: the final population by `F_C` (and the measured gaits too
+    /// when the correction smooths noise, whose `F_C` is then their
+    /// smoothed mean).
+    Population,
+}
+
+impl Choice for BestFrom {
+    const ALL: &'static [(&'static str, BestFrom)] = &[
+        ("measured", BestFrom::Measured),
+        ("population", BestFrom::Population),
+    ];
 }
 
 /// Which evaluator produced an evaluation.
@@ -281,9 +342,10 @@ pub struct IterationRecord {
 
 /// The result of a learning run.
 pub struct Outcome {
-    /// What the run returns: `argmax` of the learner's fitness over the final
-    /// population (`X*` of Table I; for sim-only, by `F_S`), and over the
-    /// measured gaits when the correction smooths noise.
+    /// What the run returns: `argmax` of the learner's fitness over the
+    /// gaits [`InterleaveConfig::best_from`] names (`X*` of Table I; for
+    /// sim-only, by `F_S` over its final population; for real-only, by
+    /// `F_R` over its last generation).
     pub returned: Best,
     /// The best individual measured for real during the run (for sim-only:
     /// the returned one, measured once at the end).
@@ -588,10 +650,17 @@ fn interleaved_in(
         let mut picks = pick_new(config, &scored, &fs, model.as_ref());
         let chosen: Vec<&[f64]> = picks.iter().map(|p| p.x.as_slice()).collect();
         let mut fr = evaluate_population(real, observer, at, &chosen)?;
-        let repeats = pick_repeats(config.real_count - picks.len(), &picks, &fr, model.as_ref());
-        let chosen: Vec<&[f64]> = repeats.iter().map(|p| p.x.as_slice()).collect();
-        fr.extend(evaluate_from(real, observer, at, picks.len(), &chosen)?);
-        picks.extend(repeats);
+        let slots = config.real_count - picks.len();
+        let batches = match config.repeat_rule {
+            RepeatRule::Leader => vec![1; slots],
+            RepeatRule::Ranking => vec![slots],
+        };
+        for batch in batches {
+            let repeats = pick_repeats(batch, &picks, &fr, model.as_ref());
+            let chosen: Vec<&[f64]> = repeats.iter().map(|p| p.x.as_slice()).collect();
+            fr.extend(evaluate_from(real, observer, at, picks.len(), &chosen)?);
+            picks.extend(repeats);
+        }
         real_trials += fr.len();
         let real_values: Vec<f64> = fr.iter().map(|e| e.fitness).collect();
         for (pick, e) in picks.iter().zip(&fr) {
@@ -656,24 +725,29 @@ fn interleaved_in(
     }
 
     let fs = cached.expect("at least one round ran");
-    let mut candidates = corrected(&population, &fs, model.as_ref());
-    if model.noise_sd().is_some() {
+    let measured = model.measured();
+    let measured_gaits = measured
+        .points
+        .iter()
+        .zip(&measured.simulated)
+        .map(|(x, &s)| Scored {
+            x: x.clone(),
+            fitness: model.corrected(x, s),
+            fell: false,
+        });
+    let candidates: Vec<Scored> = match config.best_from {
+        BestFrom::Measured => measured_gaits.collect(),
         // With noise accounted for, `F_C` at a measured gait is its smoothed
         // real mean, so the measured gaits compete too. (Taken as exact,
         // their `F_C` would be their latest, often luckiest, trial.)
-        let measured = model.measured();
-        candidates.extend(
-            measured
-                .points
-                .iter()
-                .zip(&measured.simulated)
-                .map(|(x, &s)| Scored {
-                    x: x.clone(),
-                    fitness: model.corrected(x, s),
-                    fell: false,
-                }),
-        );
-    }
+        BestFrom::Population if model.noise_sd().is_some() => {
+            corrected(&population, &fs, model.as_ref())
+                .into_iter()
+                .chain(measured_gaits)
+                .collect()
+        }
+        BestFrom::Population => corrected(&population, &fs, model.as_ref()),
+    };
     let returned = best_of(&candidates);
     Ok(Outcome {
         returned,
@@ -803,9 +877,10 @@ fn pick_new(
 }
 
 /// `slots` re-measurements of the measured gaits with the best mean `F_R`,
-/// this round's new gaits (`picks`, measured as `fr`) among them; among
-/// equal means, the gait measured fewer times. More slots than gaits go
-/// round the ranking again.
+/// this round's trials so far (`picks`, measured as `fr`: new gaits and
+/// earlier repeats) among them; among equal means, the gait measured fewer
+/// times. More slots than gaits go round the ranking again. One slot is
+/// [`RepeatRule::Leader`]'s next repeat.
 fn pick_repeats(
     slots: usize,
     picks: &[Pick],
@@ -1016,7 +1091,9 @@ mod tests {
             real_first: false,
             distinct_radius: 0.0,
             repeats: 0,
+            repeat_rule: RepeatRule::Leader,
             noise: Noise::Ignored,
+            best_from: BestFrom::Population,
             grounding: Default::default(),
         }
     }
@@ -1132,7 +1209,7 @@ mod tests {
 
     #[test]
     fn interleaved_spends_the_documented_budget_and_sees_everything() {
-        for search in Search::ALL.map(|(_, s)| s) {
+        for search in Search::values() {
             spends_the_documented_budget(search);
         }
     }
@@ -1185,7 +1262,7 @@ mod tests {
             )
             .unwrap()
         };
-        for search in Search::ALL.map(|(_, s)| s) {
+        for search in Search::values() {
             let (a, b, c) = (run(1, search), run(1, search), run(2, search));
             assert_eq!(a.history, b.history, "{search:?}");
             assert_eq!(a.returned, b.returned, "{search:?}");
@@ -1198,7 +1275,7 @@ mod tests {
     fn the_correction_pulls_the_learner_to_the_real_optimum() {
         // F_S peaks at -5, F_R at +5: with a correction, the returned X*
         // moves towards +5 and F_C there matches F_R.
-        for search in Search::ALL.map(|(_, s)| s) {
+        for search in Search::values() {
             pulls_the_learner_to_the_real_optimum(search);
         }
     }
@@ -1294,9 +1371,36 @@ mod tests {
 
     #[test]
     fn real_trials_go_to_distinct_gaits_and_repeat_the_best_measured() {
+        for rule in RepeatRule::values() {
+            spread_and_repeated(rule);
+        }
+    }
+
+    /// The gaits of `state` (each with its real trials) by mean, best
+    /// first; among equal means, the one measured fewer times.
+    fn ranked(state: &[(Vec<f64>, Vec<f64>)]) -> Vec<Vec<f64>> {
+        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+        let mut order: Vec<&(Vec<f64>, Vec<f64>)> = state.iter().collect();
+        order.sort_by(|a, b| {
+            mean(&b.1)
+                .total_cmp(&mean(&a.1))
+                .then(a.1.len().cmp(&b.1.len()))
+        });
+        order.into_iter().map(|(x, _)| x.clone()).collect()
+    }
+
+    fn add_trial(state: &mut Vec<(Vec<f64>, Vec<f64>)>, p: &RealPoint) {
+        match state.iter_mut().find(|(x, _)| *x == p.x) {
+            Some((_, values)) => values.push(p.real),
+            None => state.push((p.x.clone(), vec![p.real])),
+        }
+    }
+
+    fn spread_and_repeated(rule: RepeatRule) {
         let mut c = config(ModelKind::Interpolating);
         c.distinct_radius = 0.05;
-        c.repeats = 2;
+        c.repeats = 3;
+        c.repeat_rule = rule;
         c.noise = Noise::Estimated;
         let mut sim = FnEvaluator::new("F_S", space(), f_s);
         let out = interleaved(
@@ -1329,15 +1433,22 @@ mod tests {
                 assert!(repeated.is_empty());
             } else {
                 assert!(repeated.len() >= c.repeats, "round {round}");
-                // The first repeat is the best mean so far, the round's new
-                // gaits (one trial each) among the candidates.
-                let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
-                let candidates = earlier
-                    .iter()
-                    .map(|(x, v)| (x, mean(v)))
-                    .chain(new.iter().map(|p| (&p.x, p.real)));
-                let best = candidates.max_by(|a, b| a.1.total_cmp(&b.1)).unwrap();
-                assert_eq!(repeated[0].x, *best.0, "round {round}");
+                // The round's new gaits (one trial each) are candidates
+                // too. A leader is chosen after every trial before it; a
+                // ranking once, after the new gaits.
+                let mut state = earlier.clone();
+                for p in new {
+                    add_trial(&mut state, p);
+                }
+                let ranking = ranked(&state);
+                for (i, p) in repeated.iter().enumerate() {
+                    let expected = match rule {
+                        RepeatRule::Leader => ranked(&state)[0].clone(),
+                        RepeatRule::Ranking => ranking[i % ranking.len()].clone(),
+                    };
+                    assert_eq!(p.x, expected, "{rule:?}, round {round}, repeat {i}");
+                    add_trial(&mut state, p);
+                }
             }
             // Each new gait is apart from those before it, except for the
             // first round's fill-up (nothing to repeat yet) once the
@@ -1358,10 +1469,7 @@ mod tests {
                 assert!(apart >= 1 && crowded[apart..].iter().all(|&c| c));
             }
             for p in &record.real {
-                match earlier.iter_mut().find(|(x, _)| *x == p.x) {
-                    Some((_, values)) => values.push(p.real),
-                    None => earlier.push((p.x.clone(), vec![p.real])),
-                }
+                add_trial(&mut earlier, p);
             }
         }
         // The repeats showed the noise (uniform ±1: sd 0.58).
@@ -1396,6 +1504,59 @@ mod tests {
         let repeats = pick_repeats(1, &[pick(&new)], &[measured(5.5)], model.as_ref());
         assert_eq!(repeats[0].x, old);
         assert_eq!(repeats[0].simulated, 4.0);
+    }
+
+    #[test]
+    fn the_result_is_a_gait_that_stood_on_the_robot() {
+        // The simulation climbs towards x = 20; the robot falls (0) from
+        // x = 1 on, as a fast gait on a top-heavy robot does. The gaits the
+        // learner has not measured keep their simulated promise: it climbs
+        // from the default (0) in mutation steps, measuring 2 of its 10
+        // gaits a round.
+        let f_s = |v: &[f64]| v[0];
+        let f_r = |v: &[f64]| if v[0] < 1.0 { v[0] } else { 0.0 };
+        let run = |best_from: BestFrom| {
+            let mut c = InterleaveConfig {
+                best_from,
+                real_count: 2,
+                distinct_radius: 0.02,
+                ..config(ModelKind::Interpolating)
+            };
+            c.ga.initialisation = Initialisation::AroundDefaults;
+            let mut sim = FnEvaluator::new("F_S", space(), f_s);
+            let mut real = FnEvaluator::new("F_R", space(), f_r);
+            let out = interleaved(
+                &c,
+                space().default_unit(),
+                &mut sim,
+                &mut real,
+                &mut NoObserver,
+            )
+            .unwrap();
+            let measured = out.correction.measured();
+            let was_measured = measured.points.contains(&out.returned.x);
+            (out.returned.clone(), was_measured, out)
+        };
+        let (best, was_measured, out) = run(BestFrom::Measured);
+        assert!(was_measured, "{best:?}");
+        let value = space().to_values(&best.x)[0];
+        assert!(value < 1.0 && f_r(&[value]) > 0.0, "{value}");
+        // It is the measured gait the correction rates best.
+        let measured = out.correction.measured();
+        let top = measured
+            .points
+            .iter()
+            .zip(&measured.simulated)
+            .map(|(x, &s)| out.correction.corrected(x, s))
+            .fold(f64::NEG_INFINITY, f64::max);
+        assert_eq!(best.fitness, top);
+        // Table I's choice here is a gait of the population that the robot
+        // never ran. (On this smooth toy it walks further than the measured
+        // one, 0.61 against 0.20: whether the simulation's word is worth
+        // more than a measurement is the stand-in robots' question, measured
+        // in docs/experiments/best-from/.)
+        let (table_i, was_measured, _) = run(BestFrom::Population);
+        assert!(!was_measured, "{table_i:?}");
     }
 
     #[test]

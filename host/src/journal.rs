@@ -319,10 +319,11 @@ impl<E: Evaluator> Evaluator for Replay<E> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::choice::Choice;
     use crate::correction::{ModelKind, Noise};
     use crate::evaluator::FnEvaluator;
     use crate::ga::{GaConfig, Initialisation};
-    use crate::interleave::{InterleaveConfig, Outcome, interleaved};
+    use crate::interleave::{BestFrom, InterleaveConfig, Outcome, RepeatRule, interleaved};
     use crate::search::Search;
     use crate::space::SearchSpace;
 
@@ -348,10 +349,13 @@ mod tests {
             model: ModelKind::Interpolating,
             seed: 9,
             real_first: false,
-            // Distinct picks and repeats: replay must follow them too.
+            // Distinct picks and repeats, one at a time: replay must
+            // follow them too.
             distinct_radius: 0.05,
-            repeats: 1,
+            repeats: 2,
+            repeat_rule: RepeatRule::Leader,
             noise: Noise::Estimated,
+            best_from: BestFrom::Measured,
             grounding: Default::default(),
         }
     }
@@ -451,18 +455,24 @@ mod tests {
 
     #[test]
     fn a_killed_run_resumes_to_the_same_result_without_rerunning_real_trials() {
-        for search in Search::ALL.map(|(_, s)| s) {
+        for search in Search::values() {
             resumes_to_the_same_result(search);
         }
     }
 
     fn resumes_to_the_same_result(search: Search) {
         let expected = uninterrupted(search);
-        let dir = temp(&format!("resume-{}", search.name()));
+        // Killed after every real trial but the last: between a round's new
+        // gaits, between them and its repeats, between two repeats.
+        for killed_after in 1..config_with(search).real_budget() {
+            resumes_after(search, killed_after, &expected);
+        }
+    }
+
+    fn resumes_after(search: Search, killed_after: usize, expected: &Outcome) {
+        let dir = temp(&format!("resume-{}-{killed_after}", search.name()));
         let path = dir.join("journal.jsonl");
 
-        // First attempt: killed in the middle of the third real evaluation.
-        let killed_after = 2 * config_with(search).real_count + 1;
         let mut sim = FnEvaluator::new("fn:F_S", space(), f_s);
         let mut real = dying(killed_after);
         let mut journal = Journal::create(&path).unwrap();

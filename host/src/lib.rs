@@ -53,6 +53,7 @@
 
 #![forbid(unsafe_code)]
 
+pub mod choice;
 pub mod cma;
 pub mod correction;
 mod error;

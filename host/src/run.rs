@@ -38,15 +38,16 @@ use fuzzy_nostd::Behaviour;
 use serde::Deserialize;
 
 use crate::HostError;
+use crate::choice::Choice;
 use crate::correction::{ModelKind, Noise};
 use crate::evaluator::{Evaluation, Evaluator};
 use crate::experiment::mean_sd;
 use crate::experiment::plot::{self, Figure, Line, Marker, Panel, Series, Style};
-use crate::ga::{GaConfig, Initialisation};
-use crate::grounding::{GroundingConfig, MisfitScales};
+use crate::ga::GaConfig;
+use crate::grounding::GroundingConfig;
 use crate::interleave::{
-    Batch, EvaluationEvent, InterleaveConfig, Observer, Outcome, Role, evaluate_population,
-    interleaved,
+    Batch, BestFrom, EvaluationEvent, InterleaveConfig, Observer, Outcome, RepeatRule, Role,
+    evaluate_population, interleaved,
 };
 use crate::journal::{Entry, Journal, Replay};
 use crate::measure::MeasureSpec;
@@ -60,7 +61,7 @@ pub mod files {
     pub const CONFIG: &str = "config.toml";
     /// Every evaluation, one JSON line each.
     pub const JOURNAL: &str = "journal.jsonl";
-    /// `X*`: the best of the final population by corrected fitness.
+    /// `X*`: the best by corrected fitness among the gaits `best_from` names.
     pub const BEST: &str = "best.toml";
     /// The best parameter set measured for real.
     pub const BEST_REAL: &str = "best-real.toml";
@@ -195,9 +196,15 @@ pub struct RunConfig {
     /// The share of each round's real trials (after the first) that
     /// re-measure the best measured gaits.
     pub repeat_share: f64,
+    /// Which gaits the repeats re-measure: `leader` (each the gait ahead
+    /// after the trials before it) or `ranking` (the best means, one each).
+    pub repeat_rule: String,
     /// The real trials' noise as the correction knows it: `"estimated"`
     /// (from the repeats), `"ignored"` or a standard deviation.
     pub noise: NoiseKey,
+    /// Where `best.toml` is chosen: `measured` (the gaits measured for
+    /// real) or `population` (Table I's final population).
+    pub best_from: String,
     /// Loss evaluations per grounding fit (`model = "grounded"`).
     pub grounding_evaluations: usize,
     /// The span of each real trial a grounding fit reproduces, in s.
@@ -264,7 +271,9 @@ impl Default for RunConfig {
             remeasure: 5,
             distinct_radius: 0.08,
             repeat_share: 0.2,
+            repeat_rule: RepeatRule::default().name().to_owned(),
             noise: NoiseKey::Name("estimated".to_owned()),
+            best_from: BestFrom::default().name().to_owned(),
             grounding_evaluations: GroundingConfig::default().evaluations,
             grounding_seconds: GroundingConfig::default().seconds,
             grounding_trials: GroundingConfig::default().trials,
@@ -290,6 +299,15 @@ struct Key {
     name: &'static str,
     value: String,
     doc: &'static str,
+}
+
+/// The choice a key's value names, or an error naming the key, the value
+/// and the choices.
+fn choice<C: Choice>(key: &'static str, value: &str) -> Result<C, HostError> {
+    C::from_name(value).ok_or_else(|| HostError::InvalidConfig {
+        key,
+        message: format!("`{value}` is not a choice: expected {}", C::names()),
+    })
 }
 
 fn quoted(s: &str) -> String {
@@ -405,25 +423,6 @@ impl RunConfig {
                 "expected \"estimated\", \"ignored\" or a standard deviation (a number)".to_owned(),
             );
         }
-        if self.initialisation().is_none() {
-            return bad(
-                "initialisation",
-                format!(
-                    "`{}` is not an initialisation: expected defaults or uniform",
-                    self.initialisation
-                ),
-            );
-        }
-        if self.search().is_none() {
-            return bad(
-                "search",
-                format!(
-                    "`{}` is not an optimiser: expected {}",
-                    self.search,
-                    Search::ALL.map(|(n, _)| n).join(" or ")
-                ),
-            );
-        }
         // The learner's own checks name the same keys as this file.
         self.interleave_config(&SearchSpace::from_schema(&Behaviour::Walk.schema()))?
             .validate()
@@ -431,7 +430,7 @@ impl RunConfig {
 
     /// This configuration as it runs: with `model = "paper"`, Table I in
     /// full (the GA, the best `real_count` by `F_C` as picks, no repeats,
-    /// every measurement exact), as [`InterleaveConfig::table_i`] makes
+    /// every measurement exact, `X*` from the final population), as [`InterleaveConfig::table_i`] makes
     /// the learner's; any other model unchanged. The second value lists
     /// the keys it changed, with their new TOML values, for the user to be
     /// told.
@@ -444,6 +443,7 @@ impl RunConfig {
             distinct_radius: 0.0,
             repeat_share: 0.0,
             noise: NoiseKey::Name("ignored".to_owned()),
+            best_from: BestFrom::Population.name().to_owned(),
             ..self.clone()
         };
         let changed = self
@@ -459,14 +459,6 @@ impl RunConfig {
     /// The optimiser `search` names.
     pub fn search(&self) -> Option<Search> {
         Search::from_name(&self.search)
-    }
-
-    fn initialisation(&self) -> Option<Initialisation> {
-        match self.initialisation.as_str() {
-            "defaults" => Some(Initialisation::AroundDefaults),
-            "uniform" => Some(Initialisation::Uniform),
-            _ => None,
-        }
     }
 
     /// Repeats per round: `repeat_share` of `real_count`, rounded down,
@@ -521,16 +513,10 @@ impl RunConfig {
         ga.population = self.population;
         ga.crossover_fraction = self.crossover_fraction;
         ga.eligibility = self.eligibility;
-        ga.initialisation = self.initialisation().ok_or(HostError::InvalidConfig {
-            key: "initialisation",
-            message: "expected defaults or uniform".to_owned(),
-        })?;
+        ga.initialisation = choice("initialisation", &self.initialisation)?;
         Ok(InterleaveConfig {
             ga,
-            search: self.search().ok_or(HostError::InvalidConfig {
-                key: "search",
-                message: "expected ga or cmaes".to_owned(),
-            })?,
+            search: choice("search", &self.search)?,
             h: self.h,
             rounds: self.rounds,
             real_count: self.real_count,
@@ -540,24 +526,17 @@ impl RunConfig {
             real_first: self.real_first,
             distinct_radius: self.distinct_radius,
             repeats: self.repeats(),
+            repeat_rule: choice("repeat_rule", &self.repeat_rule)?,
             noise: self.noise.noise().ok_or(HostError::InvalidConfig {
                 key: "noise",
                 message: "expected \"estimated\", \"ignored\" or a number".to_owned(),
             })?,
+            best_from: choice("best_from", &self.best_from)?,
             grounding: GroundingConfig {
                 evaluations: self.grounding_evaluations,
                 seconds: self.grounding_seconds,
                 trials: self.grounding_trials,
-                scales: MisfitScales::from_name(&self.grounding_scales).ok_or_else(|| {
-                    HostError::InvalidConfig {
-                        key: "grounding_scales",
-                        message: format!(
-                            "`{}` is not a choice: expected {}",
-                            self.grounding_scales,
-                            MisfitScales::ALL.map(|(n, _)| n).join(" or ")
-                        ),
-                    }
-                })?,
+                scales: choice("grounding_scales", &self.grounding_scales)?,
             },
         })
     }
@@ -781,6 +760,16 @@ impl RunConfig {
                       picks leave empty are repeats too. In [0, 1).",
             },
             Key {
+                name: "repeat_rule",
+                value: quoted(&self.repeat_rule),
+                doc: "Which measured gaits the repeats re-measure: \"leader\" (one at a \
+                      time, each the gait with the best mean real fitness after the trials \
+                      before it, so that a gait ahead is confirmed or, when it falls, \
+                      hands the next repeat on; racing, as best-arm identification does) \
+                      or \"ranking\" (the best means in order, one repeat each, chosen \
+                      together).",
+            },
+            Key {
                 name: "noise",
                 value: self.noise.to_toml(),
                 doc: "The real trials' noise as the correction knows it: \"estimated\" (the \
@@ -789,6 +778,17 @@ impl RunConfig {
                       best.toml by their smoothed mean), \"ignored\" (every trial exact, \
                       as Table I) or a known standard deviation in the fitness's unit. The \
                       kernel sums (paper, sequential) always ignore it.",
+            },
+            Key {
+                name: "best_from",
+                value: quoted(&self.best_from),
+                doc: "Where best.toml (the learner's X*) is chosen, by corrected fitness: \
+                      \"measured\" (among the gaits measured for real, whose corrected \
+                      fitness is their real mean, smoothed when the noise is known: the gait \
+                      you upload has walked on the robot) or \"population\" (Table I: the \
+                      final population, and the measured gaits too when the noise is \
+                      known; a gait never tried on the robot may then win on the \
+                      simulation's word).",
             },
             Key {
                 name: "grounding_evaluations",
@@ -962,6 +962,12 @@ impl RunFolder {
             config.distinct_radius = 0.0;
             config.repeat_share = 0.0;
             config.noise = NoiseKey::Name("ignored".to_owned());
+        }
+        if !recorded.contains("best_from") {
+            // Made before the result was chosen among the measured gaits
+            // and the repeats raced: resumed exactly as it was made.
+            config.repeat_rule = RepeatRule::Ranking.name().to_owned();
+            config.best_from = BestFrom::Population.name().to_owned();
         }
         Ok((
             RunFolder {
@@ -1158,10 +1164,13 @@ pub struct ExtraFigure {
 pub struct Headline {
     /// `F_C(X*)`.
     pub best_corrected: f64,
-    /// `F_R` of `X*` when it was measured for real.
+    /// `X*`'s mean `F_R` over its real trials during the run, when it was
+    /// measured for real.
     pub returned_real: Option<f64>,
-    /// Whether `X*` fell when it was measured for real.
-    pub returned_fell: bool,
+    /// `X*`'s real trials during the run.
+    pub returned_trials: usize,
+    /// How many of them fell.
+    pub returned_falls: usize,
     /// The best `F_R` measured.
     pub best_real: Option<f64>,
     /// `X*` on fresh real trials after the run.
@@ -1226,11 +1235,13 @@ impl Headline {
             });
         }
         let r = self.returned_real?;
-        if self.returned_fell {
+        if self.returned_falls > 0 {
             Some(format!(
-                "X* (`{}`) fell when it was measured for real; the best real trial \
+                "X* (`{}`) fell in {} of its {} real trials; the best real trial \
                  (`{}`) scored {best:.1}: prefer that one",
                 files::BEST,
+                self.returned_falls,
+                self.returned_trials,
                 files::BEST_REAL
             ))
         } else if r < best {
@@ -1242,6 +1253,19 @@ impl Headline {
             ))
         } else {
             None
+        }
+    }
+
+    /// What `X*`'s real trials during the run measured: `not measured`,
+    /// `1771.6 mm` (one trial) or `1654.8 mm (mean of 3 trials, 1 fell)`.
+    pub fn returned_measured(&self, unit: &str) -> String {
+        match (self.returned_real, self.returned_trials) {
+            (None, _) => "not measured".to_owned(),
+            (Some(r), 1) => format!("{r:.1} {unit}"),
+            (Some(r), n) => format!(
+                "{r:.1} {unit} (mean of {n} trials, {} fell)",
+                self.returned_falls
+            ),
         }
     }
 }
@@ -1304,7 +1328,7 @@ fn curve_figure(
         caption: format!(
             "X* F_C {:.1} {unit}, F_R {}; best F_R measured {}; {} simulated and {} real trials",
             headline.best_corrected,
-            opt(headline.returned_real),
+            headline.returned_measured(unit),
             opt(headline.best_real),
             outcome.sim_trials,
             outcome.real_trials
@@ -1333,9 +1357,16 @@ pub fn write_results(
         .iter()
         .flat_map(|r| r.real.iter().map(move |p| (r.iteration, p)))
         .collect();
-    let returned_measured = reals.iter().rev().find(|(_, p)| p.x == outcome.returned.x);
-    let returned_real = returned_measured.map(|(_, p)| p.real);
-    let returned_fell = returned_measured.is_some_and(|(_, p)| p.fell);
+    let returned_trials: Vec<f64> = reals
+        .iter()
+        .filter(|(_, p)| p.x == outcome.returned.x)
+        .map(|(_, p)| p.real)
+        .collect();
+    let returned_falls = reals
+        .iter()
+        .filter(|(_, p)| p.x == outcome.returned.x && p.fell)
+        .count();
+    let returned_real = (!returned_trials.is_empty()).then(|| mean_sd(&returned_trials).0);
 
     let best = param_file(behaviour, &outcome.returned.x)?;
     folder.write_new(files::BEST, best.to_toml().as_bytes())?;
@@ -1394,7 +1425,8 @@ pub fn write_results(
     let headline = Headline {
         best_corrected: outcome.returned.fitness,
         returned_real,
-        returned_fell,
+        returned_trials: returned_trials.len(),
+        returned_falls,
         best_real: outcome.best_real.as_ref().map(|b| b.fitness),
         remeasured: Remeasured::of(&learned.remeasured),
     };
@@ -1623,7 +1655,7 @@ fn summary(
     let _ = writeln!(
         s,
         "| real fitness F_R of X* (during the run) | {} |",
-        opt(headline.returned_real)
+        headline.returned_measured(unit)
     );
     if let Some(fresh) = &headline.remeasured {
         let _ = writeln!(
@@ -1749,6 +1781,42 @@ mod tests {
     }
 
     #[test]
+    fn the_headline_reads_x_star_by_all_its_trials() {
+        let headline = Headline {
+            best_corrected: 1500.0,
+            returned_real: Some(1200.0),
+            returned_trials: 3,
+            returned_falls: 1,
+            best_real: Some(1800.0),
+            remeasured: None,
+        };
+        assert_eq!(
+            headline.returned_measured("mm"),
+            "1200.0 mm (mean of 3 trials, 1 fell)"
+        );
+        let advice = headline.advice().unwrap();
+        assert!(
+            advice.contains("fell in 1 of its 3 real trials"),
+            "{advice}"
+        );
+        let once = Headline {
+            returned_trials: 1,
+            returned_falls: 0,
+            returned_real: Some(1900.0),
+            ..headline
+        };
+        assert_eq!(once.returned_measured("mm"), "1900.0 mm");
+        assert_eq!(once.advice(), None);
+        let never = Headline {
+            returned_real: None,
+            returned_trials: 0,
+            returned_falls: 0,
+            ..headline
+        };
+        assert_eq!(never.returned_measured("mm"), "not measured");
+    }
+
+    #[test]
     fn model_paper_runs_table_i_in_full_and_other_models_run_as_written() {
         let space = SearchSpace::from_schema(&Behaviour::Walk.schema());
         let paper = RunConfig {
@@ -1763,7 +1831,13 @@ mod tests {
         let names: Vec<&str> = changed.iter().map(|(name, _)| *name).collect();
         assert_eq!(
             names,
-            ["search", "distinct_radius", "repeat_share", "noise"]
+            [
+                "search",
+                "distinct_radius",
+                "repeat_share",
+                "noise",
+                "best_from"
+            ]
         );
         // Already Table I: nothing to tell.
         assert_eq!(run.clone().as_run(), (run, Vec::new()));
@@ -1789,6 +1863,8 @@ mod tests {
             ("repeat_share = 1.0\n", "repeat_share"),
             ("distinct_radius = -0.1\n", "distinct_radius"),
             ("noise = \"loud\"\n", "noise"),
+            ("repeat_rule = \"random\"\n", "repeat_rule"),
+            ("best_from = \"luckiest\"\n", "best_from"),
             ("grounding_scales = \"loud\"\n", "grounding_scales"),
             ("noise = -3.0\n", "noise"),
             ("measure = \"bogus\"\n", "measure"),
@@ -1861,6 +1937,23 @@ mod tests {
         let recorded = open_without(&["remeasure"]);
         assert_eq!(recorded.remeasure, 0);
         assert_eq!((recorded.distinct_radius, recorded.repeats()), (0.08, 2));
+        let choices = |c: &RunConfig| {
+            (
+                BestFrom::from_name(&c.best_from),
+                RepeatRule::from_name(&c.repeat_rule),
+            )
+        };
+        assert_eq!(
+            choices(&recorded),
+            (Some(BestFrom::Measured), Some(RepeatRule::Leader))
+        );
+        // Made before the result was taken from the measured gaits and the
+        // repeats raced: Table I's result, the repeats by their ranking.
+        let recorded = open_without(&["best_from", "repeat_rule"]);
+        assert_eq!(
+            choices(&recorded),
+            (Some(BestFrom::Population), Some(RepeatRule::Ranking))
+        );
         // Made before distinct picks, repeats and the noise estimate:
         // Table I's picks, measurements taken as exact.
         let recorded = open_without(&["distinct_radius", "repeat_share", "noise"]);

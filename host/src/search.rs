@@ -14,6 +14,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::HostError;
+use crate::choice::Choice;
 use crate::cma::{CmaEs, fold_into_unit};
 use crate::evaluator::Evaluation;
 use crate::experiment::ceiling::CeilingConfig;
@@ -33,22 +34,8 @@ pub enum Search {
     Cmaes,
 }
 
-impl Search {
-    /// Every optimiser, by its configuration name.
-    pub const ALL: [(&'static str, Search); 2] = [("ga", Search::Ga), ("cmaes", Search::Cmaes)];
-
-    /// The optimiser named `name` in a configuration.
-    pub fn from_name(name: &str) -> Option<Search> {
-        Self::ALL.iter().find(|(n, _)| *n == name).map(|(_, s)| *s)
-    }
-
-    /// Its configuration name.
-    pub fn name(self) -> &'static str {
-        Self::ALL
-            .iter()
-            .find(|(_, s)| *s == self)
-            .map_or("ga", |(n, _)| n)
-    }
+impl Choice for Search {
+    const ALL: &'static [(&'static str, Search)] = &[("ga", Search::Ga), ("cmaes", Search::Cmaes)];
 }
 
 /// CMA-ES's initial step from the defaults, as a fraction of each
@@ -170,15 +157,6 @@ mod tests {
         let s = scored(&[(1.0, false), (f64::NAN, false), (9.0, true), (5.0, false)]);
         let order = best_first(s.len(), |i| (s[i].fitness, s[i].fell, None));
         assert_eq!(order, vec![3, 0, 2, 1]);
-    }
-
-    #[test]
-    fn names_read_back_and_unknown_ones_are_none() {
-        for (name, search) in Search::ALL {
-            assert_eq!(Search::from_name(name), Some(search));
-            assert_eq!(search.name(), name);
-        }
-        assert_eq!(Search::from_name("pso"), None);
     }
 
     #[test]

@@ -7,7 +7,7 @@ use fuzzy_nostd::Behaviour;
 use gaitlab_host::correction::{ModelKind, Noise};
 use gaitlab_host::evaluator::{Candidate, Evaluator, SimEvaluator};
 use gaitlab_host::ga::GaConfig;
-use gaitlab_host::interleave::{InterleaveConfig, NoObserver, interleaved};
+use gaitlab_host::interleave::{BestFrom, InterleaveConfig, NoObserver, RepeatRule, interleaved};
 use gaitlab_host::search::Search;
 use gaitlab_host::seed::{Stream, trial_seed};
 use gaitlab_host::space::SearchSpace;
@@ -90,7 +90,9 @@ fn interleaving_runs_on_the_simulation() {
         real_first: false,
         distinct_radius: 0.0,
         repeats: 0,
+        repeat_rule: RepeatRule::default(),
         noise: Noise::Ignored,
+        best_from: BestFrom::Population,
         grounding: Default::default(),
     };
     let mut sim = SimEvaluator::new(simulator(), Environment::nominal(), Behaviour::Walk);

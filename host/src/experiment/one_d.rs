@@ -47,7 +47,7 @@ use crate::HostError;
 use crate::correction::{ModelKind, Noise};
 use crate::evaluator::FnEvaluator;
 use crate::ga::{GaConfig, Initialisation};
-use crate::interleave::{InterleaveConfig, NoObserver, Outcome};
+use crate::interleave::{BestFrom, InterleaveConfig, NoObserver, Outcome, RepeatRule};
 use crate::search::Search;
 use crate::space::SearchSpace;
 
@@ -189,10 +189,13 @@ impl OneDConfig {
             model,
             seed,
             real_first: self.real_first,
-            // The paper's 1-D experiment: Table I's picks, noise-free trials.
+            // The paper's 1-D experiment: Table I's picks and result,
+            // noise-free trials.
             distinct_radius: 0.0,
             repeats: 0,
+            repeat_rule: RepeatRule::default(),
             noise: Noise::Ignored,
+            best_from: BestFrom::Population,
             grounding: Default::default(),
         };
         config.validate()?;

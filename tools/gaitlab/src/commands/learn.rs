@@ -465,7 +465,7 @@ fn learn(
          best real fitness F_R {} ({dir}/{})\n",
         headline.best_corrected,
         files::BEST,
-        opt(headline.returned_real),
+        headline.returned_measured(unit),
         opt(headline.best_real),
         files::BEST_REAL,
     );
