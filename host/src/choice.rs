@@ -38,6 +38,7 @@ pub trait Choice: Copy + PartialEq + Sized + 'static {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::ga::Initialisation;
     use crate::grounding::MisfitScales;
     use crate::interleave::{BestFrom, RepeatRule};
     use crate::search::Search;
@@ -54,6 +55,7 @@ mod tests {
     #[test]
     fn every_choice_is_named_once_and_read_back() {
         names_round_trip::<Search>("pso");
+        names_round_trip::<Initialisation>("random");
         names_round_trip::<MisfitScales>("loud");
         names_round_trip::<RepeatRule>("random");
         names_round_trip::<BestFrom>("luckiest");

@@ -12,7 +12,8 @@
 //!    real, and let the [`CorrectionModel`] absorb `(X_k, F_R, F_C)`.
 //!
 //! Two departures from Table I spend step 2's real trials better on a noisy
-//! robot (both off, `distinct_radius = 0` and `repeats = 0`, is Table I):
+//! robot (both off, `distinct_radius = 0` and `repeats = 0`, with `X*` from
+//! the final population, [`BestFrom::Population`], is Table I):
 //! the picks skip gaits within [`InterleaveConfig::distinct_radius`] of one
 //! already picked or measured (a converged population's best ten are ten
 //! draws of one gait), and from the second round [`InterleaveConfig::repeats`]
@@ -36,11 +37,11 @@
 //! `(R h + 1) · population` simulated trials and `R · real_count` real ones;
 //! it has `R (h + 1)` iterations in the paper's counting (each simulated
 //! generation and each real evaluation is one). After the last round the
-//! learner returns `X* = argmax F_C` with the final correction, and the
-//! best individual actually measured for real. Table I takes `X*` from the
-//! final population; by default ([`BestFrom::Measured`]) it is taken from
-//! the gaits measured for real, whose `F_C` is their real mean (smoothed
-//! when the correction knows the noise): on a robot that falls, a gait
+//! learner returns `X*`, and the best individual actually measured for
+//! real. Table I's `X*` is `argmax F_C` over the final population; by
+//! default ([`BestFrom::Measured`]) it is the best of the gaits measured
+//! for real by their real mean (smoothed, their `F_C`, when the correction
+//! knows the noise): on a robot that falls, a gait
 //! that never touched it is the simulation's guess exactly where the
 //! simulation is wrong (heavy-battery, seed 4: an unmeasured `X*` fell in
 //! 8 of 10 fresh trials where the best measured gait stood in all 10).
@@ -234,9 +235,9 @@ impl Choice for RepeatRule {
 /// Where a run's result `X*` (what `best.toml` holds) is chosen.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum BestFrom {
-    /// The gaits measured on the robot, by `F_C`: their real mean smoothed
-    /// by the noise when the correction knows it, their latest trial when
-    /// it takes trials as exact. The gait a user uploads has walked on the
+    /// The gaits measured on the robot, by their real mean: smoothed by the
+    /// noise (their `F_C`) when the correction knows it, the plain mean of
+    /// their trials when it takes trials as exact. The gait a user uploads has walked on the
     /// robot; an unmeasured gait's `F_C` is the simulation's word, corrected
     /// by its neighbours, and on a robot that falls the simulation is
     /// wrong exactly where it matters.
@@ -725,27 +726,27 @@ fn interleaved_in(
     }
 
     let fs = cached.expect("at least one round ran");
+    // A measured gait's worth: its smoothed real mean (its `F_C`) when the
+    // correction knows the noise, else the plain mean of its trials (its
+    // `F_C` is then its latest, often luckiest, trial).
     let measured = model.measured();
-    let measured_gaits = measured
-        .points
-        .iter()
-        .zip(&measured.simulated)
-        .map(|(x, &s)| Scored {
-            x: x.clone(),
-            fitness: model.corrected(x, s),
-            fell: false,
-        });
+    let smooths = model.noise_sd().is_some();
+    let measured_gaits = measured.points.iter().enumerate().map(|(i, x)| Scored {
+        x: x.clone(),
+        fitness: if smooths {
+            model.corrected(x, measured.simulated[i])
+        } else {
+            measured.repeats[i].mean
+        },
+        fell: false,
+    });
     let candidates: Vec<Scored> = match config.best_from {
         BestFrom::Measured => measured_gaits.collect(),
-        // With noise accounted for, `F_C` at a measured gait is its smoothed
-        // real mean, so the measured gaits compete too. (Taken as exact,
-        // their `F_C` would be their latest, often luckiest, trial.)
-        BestFrom::Population if model.noise_sd().is_some() => {
-            corrected(&population, &fs, model.as_ref())
-                .into_iter()
-                .chain(measured_gaits)
-                .collect()
-        }
+        // With noise accounted for the measured gaits compete too.
+        BestFrom::Population if smooths => corrected(&population, &fs, model.as_ref())
+            .into_iter()
+            .chain(measured_gaits)
+            .collect(),
         BestFrom::Population => corrected(&population, &fs, model.as_ref()),
     };
     let returned = best_of(&candidates);
@@ -1414,6 +1415,9 @@ mod tests {
         assert_eq!(out.real_trials, c.real_budget());
         // Every gait measured before, with its measurements.
         let mut earlier: Vec<(Vec<f64>, Vec<f64>)> = Vec::new();
+        // Whether the two rules would have chosen another repeat somewhere
+        // (else this run could not tell them apart).
+        let mut rules_differ = false;
         let rounds = out.history.iter().filter(|r| !r.real.is_empty());
         for (round, record) in rounds.enumerate() {
             assert_eq!(record.real.len(), c.real_count, "round {round}");
@@ -1442,9 +1446,12 @@ mod tests {
                 }
                 let ranking = ranked(&state);
                 for (i, p) in repeated.iter().enumerate() {
+                    let leader = ranked(&state)[0].clone();
+                    let next_ranked = ranking[i % ranking.len()].clone();
+                    rules_differ |= leader != next_ranked;
                     let expected = match rule {
-                        RepeatRule::Leader => ranked(&state)[0].clone(),
-                        RepeatRule::Ranking => ranking[i % ranking.len()].clone(),
+                        RepeatRule::Leader => leader,
+                        RepeatRule::Ranking => next_ranked,
                     };
                     assert_eq!(p.x, expected, "{rule:?}, round {round}, repeat {i}");
                     add_trial(&mut state, p);
@@ -1472,6 +1479,7 @@ mod tests {
                 add_trial(&mut earlier, p);
             }
         }
+        assert!(rules_differ, "{rule:?}");
         // The repeats showed the noise (uniform ±1: sd 0.58).
         let sd = out.correction.noise_sd().expect("noise is estimated");
         assert!(sd > 0.1 && sd < 1.5, "{sd}");
@@ -1541,15 +1549,18 @@ mod tests {
         assert!(was_measured, "{best:?}");
         let value = space().to_values(&best.x)[0];
         assert!(value < 1.0 && f_r(&[value]) > 0.0, "{value}");
-        // It is the measured gait the correction rates best.
-        let measured = out.correction.measured();
-        let top = measured
-            .points
-            .iter()
-            .zip(&measured.simulated)
-            .map(|(x, &s)| out.correction.corrected(x, s))
-            .fold(f64::NEG_INFINITY, f64::max);
-        assert_eq!(best.fitness, top);
+        // It is the measured gait with the best mean of its trials (the
+        // noise ignored: its latest trial alone would be its F_C), and
+        // that mean is what it is returned with.
+        let mut trials: Vec<(Vec<f64>, Vec<f64>)> = Vec::new();
+        for p in out.history.iter().flat_map(|r| &r.real) {
+            add_trial(&mut trials, p);
+        }
+        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+        assert_eq!(ranked(&trials)[0], best.x);
+        let own = trials.iter().find(|(x, _)| *x == best.x).unwrap();
+        // (Welford's running mean against a plain sum: equal to rounding.)
+        assert!((best.fitness - mean(&own.1)).abs() < 1e-12, "{best:?}");
         // Table I's choice here is a gait of the population that the robot
         // never ran. (On this smooth toy it walks further than the measured
         // one, 0.61 against 0.20: whether the simulation's word is worth

@@ -658,8 +658,9 @@ impl RunConfig {
                       simulation whose physics are fitted to the real trials' telemetry after \
                       each real evaluation: see grounding_evaluations), \
                       \"sequential\" (the paper's kernels added one at a time) or \"paper\" \
-                      (Table I literally: its GA and real picks, so search, distinct_radius, \
-                      repeat_share and noise are Table I's whatever this file says; diverges \
+                      (Table I literally: its GA, real picks and result, so search, \
+                      distinct_radius, repeat_share, noise and best_from are Table I's \
+                      whatever this file says; diverges \
                       on a converged population, which the summary reports).",
             },
             Key {
@@ -782,13 +783,12 @@ impl RunConfig {
             Key {
                 name: "best_from",
                 value: quoted(&self.best_from),
-                doc: "Where best.toml (the learner's X*) is chosen, by corrected fitness: \
-                      \"measured\" (among the gaits measured for real, whose corrected \
-                      fitness is their real mean, smoothed when the noise is known: the gait \
-                      you upload has walked on the robot) or \"population\" (Table I: the \
-                      final population, and the measured gaits too when the noise is \
-                      known; a gait never tried on the robot may then win on the \
-                      simulation's word).",
+                doc: "Where best.toml (the learner's X*) is chosen: \"measured\" (the \
+                      gait measured for real with the best real mean, smoothed by the \
+                      correction when the noise is known: the gait you upload has walked on \
+                      the robot) or \"population\" (Table I: the final population's best by \
+                      corrected fitness, with the measured gaits when the noise is known; a \
+                      gait never tried on the robot may then win on the simulation's word).",
             },
             Key {
                 name: "grounding_evaluations",
@@ -963,10 +963,12 @@ impl RunFolder {
             config.repeat_share = 0.0;
             config.noise = NoiseKey::Name("ignored".to_owned());
         }
-        if !recorded.contains("best_from") {
-            // Made before the result was chosen among the measured gaits
-            // and the repeats raced: resumed exactly as it was made.
+        // Made before the repeats raced and the result was chosen among
+        // the measured gaits: resumed exactly as it was made.
+        if !recorded.contains("repeat_rule") {
             config.repeat_rule = RepeatRule::Ranking.name().to_owned();
+        }
+        if !recorded.contains("best_from") {
             config.best_from = BestFrom::Population.name().to_owned();
         }
         Ok((
@@ -1164,20 +1166,16 @@ pub struct ExtraFigure {
 pub struct Headline {
     /// `F_C(X*)`.
     pub best_corrected: f64,
-    /// `X*`'s mean `F_R` over its real trials during the run, when it was
-    /// measured for real.
-    pub returned_real: Option<f64>,
-    /// `X*`'s real trials during the run.
-    pub returned_trials: usize,
-    /// How many of them fell.
-    pub returned_falls: usize,
+    /// `X*`'s real trials during the run, when it was measured for real.
+    pub returned: Option<Remeasured>,
     /// The best `F_R` measured.
     pub best_real: Option<f64>,
     /// `X*` on fresh real trials after the run.
     pub remeasured: Option<Remeasured>,
 }
 
-/// A gait's fresh real trials: what it walks on average.
+/// A gait's real trials (fresh ones after the run, or its trials during
+/// it): what it walks on average.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Remeasured {
     /// Trials.
@@ -1193,16 +1191,22 @@ pub struct Remeasured {
 impl Remeasured {
     /// The figures of `trials`; `None` when there are none.
     pub fn of(trials: &[Evaluation]) -> Option<Self> {
-        if trials.is_empty() {
+        Self::of_outcomes(trials.iter().map(|e| (e.fitness, e.fell)))
+    }
+
+    /// The figures of trials given as `(fitness, fell)`; `None` when there
+    /// are none.
+    pub fn of_outcomes(trials: impl Iterator<Item = (f64, bool)>) -> Option<Self> {
+        let (fitness, fell): (Vec<f64>, Vec<bool>) = trials.unzip();
+        if fitness.is_empty() {
             return None;
         }
-        let fitness: Vec<f64> = trials.iter().map(|e| e.fitness).collect();
         let (mean, sd) = mean_sd(&fitness);
         Some(Remeasured {
-            trials: trials.len(),
+            trials: fitness.len(),
             mean,
             sd,
-            falls: trials.iter().filter(|e| e.fell).count(),
+            falls: fell.iter().filter(|&&f| f).count(),
         })
     }
 
@@ -1234,14 +1238,26 @@ impl Headline {
                 )
             });
         }
-        let r = self.returned_real?;
-        if self.returned_falls > 0 {
+        let returned = self.returned?;
+        let r = returned.mean;
+        if returned.trials > 1 {
+            // Its mean against another gait's best trial: only falls speak.
+            return (returned.falls > 0).then(|| {
+                format!(
+                    "X* (`{}`) fell in {} of its {} real trials; the best real trial \
+                     (`{}`) scored {best:.1} once: try that one, and measure it again",
+                    files::BEST,
+                    returned.falls,
+                    returned.trials,
+                    files::BEST_REAL
+                )
+            });
+        }
+        if returned.falls > 0 {
             Some(format!(
-                "X* (`{}`) fell in {} of its {} real trials; the best real trial \
+                "X* (`{}`) fell when it was measured for real; the best real trial \
                  (`{}`) scored {best:.1}: prefer that one",
                 files::BEST,
-                self.returned_falls,
-                self.returned_trials,
                 files::BEST_REAL
             ))
         } else if r < best {
@@ -1256,15 +1272,16 @@ impl Headline {
         }
     }
 
-    /// What `X*`'s real trials during the run measured: `not measured`,
-    /// `1771.6 mm` (one trial) or `1654.8 mm (mean of 3 trials, 1 fell)`.
-    pub fn returned_measured(&self, unit: &str) -> String {
-        match (self.returned_real, self.returned_trials) {
-            (None, _) => "not measured".to_owned(),
-            (Some(r), 1) => format!("{r:.1} {unit}"),
-            (Some(r), n) => format!(
-                "{r:.1} {unit} (mean of {n} trials, {} fell)",
-                self.returned_falls
+    /// `X*`'s real fitness during the run, as the summary states it:
+    /// `missing` when it was not measured, `1771.6 mm` for one trial,
+    /// `1654.8 mm (mean of 3 trials, 1 fell)` for more.
+    pub fn describe_returned(&self, unit: &str, missing: &str) -> String {
+        match self.returned {
+            None => missing.to_owned(),
+            Some(r) if r.trials == 1 => format!("{:.1} {unit}", r.mean),
+            Some(r) => format!(
+                "{:.1} {unit} (mean of {} trials, {} fell)",
+                r.mean, r.trials, r.falls
             ),
         }
     }
@@ -1328,7 +1345,7 @@ fn curve_figure(
         caption: format!(
             "X* F_C {:.1} {unit}, F_R {}; best F_R measured {}; {} simulated and {} real trials",
             headline.best_corrected,
-            headline.returned_measured(unit),
+            headline.describe_returned(unit, "-"),
             opt(headline.best_real),
             outcome.sim_trials,
             outcome.real_trials
@@ -1357,16 +1374,12 @@ pub fn write_results(
         .iter()
         .flat_map(|r| r.real.iter().map(move |p| (r.iteration, p)))
         .collect();
-    let returned_trials: Vec<f64> = reals
-        .iter()
-        .filter(|(_, p)| p.x == outcome.returned.x)
-        .map(|(_, p)| p.real)
-        .collect();
-    let returned_falls = reals
-        .iter()
-        .filter(|(_, p)| p.x == outcome.returned.x && p.fell)
-        .count();
-    let returned_real = (!returned_trials.is_empty()).then(|| mean_sd(&returned_trials).0);
+    let returned = Remeasured::of_outcomes(
+        reals
+            .iter()
+            .filter(|(_, p)| p.x == outcome.returned.x)
+            .map(|(_, p)| (p.real, p.fell)),
+    );
 
     let best = param_file(behaviour, &outcome.returned.x)?;
     folder.write_new(files::BEST, best.to_toml().as_bytes())?;
@@ -1424,9 +1437,7 @@ pub fn write_results(
     folder.write_new(files::REAL_CSV, real_csv.as_bytes())?;
     let headline = Headline {
         best_corrected: outcome.returned.fitness,
-        returned_real,
-        returned_trials: returned_trials.len(),
-        returned_falls,
+        returned,
         best_real: outcome.best_real.as_ref().map(|b| b.fitness),
         remeasured: Remeasured::of(&learned.remeasured),
     };
@@ -1655,7 +1666,7 @@ fn summary(
     let _ = writeln!(
         s,
         "| real fitness F_R of X* (during the run) | {} |",
-        headline.returned_measured(unit)
+        headline.describe_returned(unit, "not measured")
     );
     if let Some(fresh) = &headline.remeasured {
         let _ = writeln!(
@@ -1782,38 +1793,44 @@ mod tests {
 
     #[test]
     fn the_headline_reads_x_star_by_all_its_trials() {
-        let headline = Headline {
+        let trials = |trials, mean, falls| {
+            Some(Remeasured {
+                trials,
+                mean,
+                sd: 0.0,
+                falls,
+            })
+        };
+        let headline = |returned| Headline {
             best_corrected: 1500.0,
-            returned_real: Some(1200.0),
-            returned_trials: 3,
-            returned_falls: 1,
+            returned,
             best_real: Some(1800.0),
             remeasured: None,
         };
+        let fell_once = headline(trials(3, 1200.0, 1));
         assert_eq!(
-            headline.returned_measured("mm"),
+            fell_once.describe_returned("mm", "-"),
             "1200.0 mm (mean of 3 trials, 1 fell)"
         );
-        let advice = headline.advice().unwrap();
+        let advice = fell_once.advice().unwrap();
         assert!(
             advice.contains("fell in 1 of its 3 real trials"),
             "{advice}"
         );
-        let once = Headline {
-            returned_trials: 1,
-            returned_falls: 0,
-            returned_real: Some(1900.0),
-            ..headline
-        };
-        assert_eq!(once.returned_measured("mm"), "1900.0 mm");
+        // A mean below another gait's luckiest trial is no reason to prefer
+        // that gait.
+        assert_eq!(headline(trials(3, 1200.0, 0)).advice(), None);
+        let once = headline(trials(1, 1900.0, 0));
+        assert_eq!(once.describe_returned("mm", "-"), "1900.0 mm");
         assert_eq!(once.advice(), None);
-        let never = Headline {
-            returned_real: None,
-            returned_trials: 0,
-            returned_falls: 0,
-            ..headline
-        };
-        assert_eq!(never.returned_measured("mm"), "not measured");
+        let advice = headline(trials(1, 1000.0, 0)).advice().unwrap();
+        assert!(advice.contains("measured 1000.0 for real"), "{advice}");
+        let never = headline(None);
+        assert_eq!(
+            never.describe_returned("mm", "not measured"),
+            "not measured"
+        );
+        assert_eq!(never.advice(), None);
     }
 
     #[test]

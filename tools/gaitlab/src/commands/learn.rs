@@ -465,7 +465,7 @@ fn learn(
          best real fitness F_R {} ({dir}/{})\n",
         headline.best_corrected,
         files::BEST,
-        headline.returned_measured(unit),
+        headline.describe_returned(unit, "not measured"),
         opt(headline.best_real),
         files::BEST_REAL,
     );
