@@ -358,6 +358,45 @@ impl RunConfig {
         Ok(config)
     }
 
+    /// Parses a configuration that a run recorded (a run folder's
+    /// `config.toml`, an experiment's learner): a key it lacks takes the
+    /// value it had before the key existed, so that an old run resumes, and
+    /// compares, as it was made.
+    pub fn parse_recorded(text: &str, source: &str) -> Result<RunConfig, HostError> {
+        let mut config = RunConfig::parse(text, source)?;
+        let table: toml::Table = toml::from_str(text).map_err(|e| HostError::ConfigFile {
+            file: source.to_owned(),
+            line: None,
+            message: e.message().trim().to_owned(),
+        })?;
+        let recorded = |key: &str| table.contains_key(key);
+        if !recorded("remeasure") {
+            // Made before runs re-measured their result: without the fresh
+            // trials.
+            config.remeasure = 0;
+        }
+        if !recorded("search") {
+            // Made before CMA-ES could breed: the paper's GA bred it.
+            config.search = Search::Ga.name().to_owned();
+        }
+        if !recorded("noise") {
+            // Made before the real budget was spread and noise-aware: Table
+            // I's picks.
+            config.distinct_radius = 0.0;
+            config.repeat_share = 0.0;
+            config.noise = NoiseKey::Name("ignored".to_owned());
+        }
+        // Made before the repeats raced and the result was chosen among
+        // the measured gaits.
+        if !recorded("repeat_rule") {
+            config.repeat_rule = RepeatRule::Ranking.name().to_owned();
+        }
+        if !recorded("best_from") {
+            config.best_from = BestFrom::Population.name().to_owned();
+        }
+        Ok(config)
+    }
+
     /// Reads and parses a configuration file.
     pub fn read(path: &Path) -> Result<RunConfig, HostError> {
         let text = std::fs::read_to_string(path).map_err(|source| HostError::Io {
@@ -945,32 +984,9 @@ impl RunFolder {
                 ),
             });
         }
-        let mut config = RunConfig::read(&config_path)?;
-        let recorded = recorded_keys(&config_path)?;
-        if !recorded.contains("remeasure") {
-            // Made before runs re-measured their result: resumed exactly as
-            // it was made, without the fresh trials.
-            config.remeasure = 0;
-        }
-        if !recorded.contains("search") {
-            // Made before CMA-ES could breed: the paper's GA bred it.
-            config.search = Search::Ga.name().to_owned();
-        }
-        if !recorded.contains("noise") {
-            // Made before the real budget was spread and noise-aware:
-            // resumed exactly as it was made, with Table I's picks.
-            config.distinct_radius = 0.0;
-            config.repeat_share = 0.0;
-            config.noise = NoiseKey::Name("ignored".to_owned());
-        }
-        // Made before the repeats raced and the result was chosen among
-        // the measured gaits: resumed exactly as it was made.
-        if !recorded.contains("repeat_rule") {
-            config.repeat_rule = RepeatRule::Ranking.name().to_owned();
-        }
-        if !recorded.contains("best_from") {
-            config.best_from = BestFrom::Population.name().to_owned();
-        }
+        let text = std::fs::read_to_string(&config_path)
+            .map_err(io("read run configuration", &config_path))?;
+        let config = RunConfig::parse_recorded(&text, &config_path.display().to_string())?;
         Ok((
             RunFolder {
                 dir: dir.to_owned(),
@@ -1016,17 +1032,6 @@ impl RunFolder {
         std::fs::rename(&partial, &path).map_err(io("write run file", &path))?;
         Ok(path)
     }
-}
-
-/// The top-level keys a configuration file holds.
-fn recorded_keys(path: &Path) -> Result<std::collections::BTreeSet<String>, HostError> {
-    let text = std::fs::read_to_string(path).map_err(io("read run configuration", path))?;
-    let table: toml::Table = toml::from_str(&text).map_err(|e| HostError::ConfigFile {
-        file: path.display().to_string(),
-        line: None,
-        message: e.message().trim().to_owned(),
-    })?;
-    Ok(table.keys().cloned().collect())
 }
 
 /// Shows every evaluation to the journal first (which flushes it to disk),

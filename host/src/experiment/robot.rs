@@ -664,6 +664,19 @@ pub fn merge(mut parts: Vec<RobotComparison>) -> Result<RobotComparison, HostErr
             let names: Vec<String> = c.methods.iter().map(|m| m.name()).collect();
             names.join(", ")
         };
+        // The learners compared key by key (a key's documentation may have
+        // been reworded between the parts, and a part made before a key
+        // existed ran on its old value).
+        let learner = |c: &RobotComparison| RunConfig::parse_recorded(&c.learner, "the learner");
+        if let Some((key, recorded, requested)) = learner(&merged)?.mismatch(&learner(&part)?) {
+            return Err(HostError::RunMismatch {
+                key,
+                recorded,
+                requested,
+                hint: "merge only the parts of one experiment, split by --first-seed/--seeds"
+                    .to_owned(),
+            });
+        }
         let ceiling = |c: &RobotComparison| format!("{:?}", c.ceiling);
         let remeasured = |c: &RobotComparison| (!c.default_again.is_empty()).to_string();
         if let Some(error) = [
@@ -678,7 +691,6 @@ pub fn merge(mut parts: Vec<RobotComparison>) -> Result<RobotComparison, HostErr
                 merged.simulation.clone(),
                 part.simulation.clone(),
             ),
-            differs("learner", merged.learner.clone(), part.learner.clone()),
             differs("methods", methods(&merged), methods(&part)),
             differs("ceiling", ceiling(&merged), ceiling(&part)),
             differs("default_again", remeasured(&merged), remeasured(&part)),
@@ -1013,10 +1025,25 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(error.contains("seed 0 is in two"), "{error}");
-        let mut other = second;
-        other.learner = other.learner.replace("h = 2", "h = 3");
-        let error = merge(vec![first, other]).unwrap_err().to_string();
-        assert!(error.contains("learner"), "{error}");
+        // The learners are compared by their keys: reworded documentation
+        // merges, another value is refused by its key, and a key a part
+        // lacks has the value it had before it existed.
+        let mut reworded = second.clone();
+        assert!(reworded.learner.contains("\n# "));
+        reworded.learner = reworded.learner.replace("\n# ", "\n# (reworded) ");
+        assert_eq!(merge(vec![first.clone(), reworded]).unwrap(), whole);
+        let mut other = second.clone();
+        other.learner = other.learner.replace("\nh = 2\n", "\nh = 3\n");
+        let error = merge(vec![first.clone(), other]).unwrap_err().to_string();
+        assert!(error.contains("`h` = 2, not 3"), "{error}");
+        let mut older = second;
+        assert!(older.learner.contains("\nbest_from = \"measured\"\n"));
+        older.learner = older.learner.replace("\nbest_from = \"measured\"\n", "\n");
+        let error = merge(vec![first, older]).unwrap_err().to_string();
+        assert!(
+            error.contains("`best_from` = \"measured\", not \"population\""),
+            "{error}"
+        );
         assert!(merge(Vec::new()).is_err());
     }
 }
