@@ -88,22 +88,29 @@ impl FidelityConfig {
     pub fn trials(&self, space: &SearchSpace) -> Result<(usize, usize), HostError> {
         let c = self.learner.interleave_config(space)?;
         let sim_only = (c.simulated_generations() + 1) * c.ga.population;
-        // The default, the sim-only optimum and the sampled gaits each get one
-        // simulated trial and `repeats` real ones; sim-only measures its
-        // optimum once for real itself.
+        // The default, the sim-only optimum and the sampled gaits each get
+        // `repeats` simulated and `repeats` real trials; sim-only measures
+        // its optimum once for real itself.
         let remeasured = 2 + self.remeasured;
         Ok((
-            self.gaits + sim_only + remeasured,
+            self.gaits + sim_only + remeasured * self.repeats,
             self.gaits + 1 + remeasured * self.repeats,
         ))
     }
 }
 
-/// One gait re-measured on fresh real trials.
+/// The seed word of the re-measured gaits' simulated trials (`+ which`):
+/// far above every generation of the sim-only run, whose trials share the
+/// run seed.
+const REMEASURED_SIM: u64 = u64::MAX / 2;
+
+/// One gait re-measured on fresh trials in each world.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Remeasured {
-    /// `F_S`: one simulated trial (exact in a deterministic simulation; in
-    /// a randomised one, one robot of the class, as the learner sees it).
+    /// `F_S`: the mean of as many fresh simulated trials as real ones (all
+    /// alike in a deterministic simulation; in a randomised one each is
+    /// another robot of the class, and one trial is as noisy as a real
+    /// one: the sim-only optimum fell in the one trial it was once given).
     pub sim: f64,
     /// Each fresh real trial's fitness.
     pub real: Vec<f64>,
@@ -208,7 +215,7 @@ impl Fidelity {
             let (mean, sd) = m.real_mean_sd();
             let _ = writeln!(
                 t,
-                "| {name}: F_S / F_R (mean ± sd of {} fresh trials, falls) [{unit}] | {:.1} / {mean:.1} ± {sd:.1}, {} fell |",
+                "| {name}: F_S / F_R (means of {} fresh trials in each world; F_R ± sd, real falls) [{unit}] | {:.1} / {mean:.1} ± {sd:.1}, {} fell |",
                 m.real.len(),
                 m.sim,
                 m.falls
@@ -308,10 +315,13 @@ pub fn measure(
 
     let optimum = sim_only(&learner, space.default_unit(), sim, real, &mut NoObserver)?;
     let mut remeasure = |x: &[f64], which: u64| -> Result<Remeasured, HostError> {
-        let sim_trial = sim.evaluate(&[Candidate {
-            x,
-            seed: trial_seed(seed, Stream::Simulated, 1, which),
-        }])?;
+        let batch: Vec<Candidate<'_>> = (0..config.repeats as u64)
+            .map(|k| Candidate {
+                x,
+                seed: trial_seed(seed, Stream::Simulated, REMEASURED_SIM + which, k),
+            })
+            .collect();
+        let simulated: Vec<f64> = sim.evaluate(&batch)?.iter().map(|e| e.fitness).collect();
         let batch: Vec<Candidate<'_>> = (0..config.repeats as u64)
             .map(|k| Candidate {
                 x,
@@ -320,7 +330,7 @@ pub fn measure(
             .collect();
         let trials: Vec<Evaluation> = real.evaluate(&batch)?;
         Ok(Remeasured {
-            sim: sim_trial[0].fitness,
+            sim: mean_sd(&simulated).0,
             real: trials.iter().map(|e| e.fitness).collect(),
             falls: trials.iter().filter(|e| e.fell).count(),
         })
@@ -441,6 +451,48 @@ mod tests {
             table.contains("| Spearman ρ(F_S, F_R), one trial each | 1.00 |"),
             "{table}"
         );
+    }
+
+    /// A simulation whose robot falls (fitness 0) on trials with an odd
+    /// seed: one trial of a gait is all or nothing, as on a randomised
+    /// robot class.
+    struct FallsOnOddSeeds;
+
+    impl Evaluator for FallsOnOddSeeds {
+        fn label(&self) -> String {
+            "odd seeds fall".to_owned()
+        }
+
+        fn evaluate(&mut self, batch: &[Candidate<'_>]) -> Result<Vec<Evaluation>, HostError> {
+            Ok(batch
+                .iter()
+                .map(|c| {
+                    let fell = c.seed % 2 == 1;
+                    Evaluation {
+                        fitness: if fell { 0.0 } else { 1.0 },
+                        fell,
+                        record: Default::default(),
+                    }
+                })
+                .collect())
+        }
+    }
+
+    #[test]
+    fn a_re_measured_gait_is_simulated_as_often_as_it_is_run() {
+        let space = SearchSpace::from_schema(&Behaviour::Walk.schema());
+        let mut real = FnEvaluator::new("fn:real", space.clone(), |_: &[f64]| 1.0);
+        let mut config = FidelityConfig::new(RunConfig::default());
+        config.gaits = 5;
+        config.remeasured = 0;
+        config.learner.rounds = 1;
+        config.learner.h = 1;
+        let fidelity = measure(&config, &space, &mut FallsOnOddSeeds, &mut real).unwrap();
+        // The mean of 10 all-or-nothing trials: neither one trial's 0 nor
+        // its 1.
+        for m in [&fidelity.default, &fidelity.sim_only] {
+            assert!(m.sim > 0.0 && m.sim < 1.0, "{m:?}");
+        }
     }
 
     #[test]
