@@ -61,7 +61,7 @@ pub mod files {
     pub const CONFIG: &str = "config.toml";
     /// Every evaluation, one JSON line each.
     pub const JOURNAL: &str = "journal.jsonl";
-    /// `X*`: the best by corrected fitness among the gaits `best_from` names.
+    /// `X*`: the learner's best gait, among the gaits `best_from` names.
     pub const BEST: &str = "best.toml";
     /// The best parameter set measured for real.
     pub const BEST_REAL: &str = "best-real.toml";
