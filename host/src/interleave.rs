@@ -742,12 +742,14 @@ fn interleaved_in(
     });
     let candidates: Vec<Scored> = match config.best_from {
         BestFrom::Measured => measured_gaits.collect(),
-        // With noise accounted for the measured gaits compete too.
-        BestFrom::Population if smooths => corrected(&population, &fs, model.as_ref())
-            .into_iter()
-            .chain(measured_gaits)
-            .collect(),
-        BestFrom::Population => corrected(&population, &fs, model.as_ref()),
+        BestFrom::Population => {
+            let mut candidates = corrected(&population, &fs, model.as_ref());
+            // With noise accounted for the measured gaits compete too.
+            if smooths {
+                candidates.extend(measured_gaits);
+            }
+            candidates
+        }
     };
     let returned = best_of(&candidates);
     Ok(Outcome {
@@ -1541,11 +1543,11 @@ mod tests {
                 &mut NoObserver,
             )
             .unwrap();
-            let measured = out.correction.measured();
-            let was_measured = measured.points.contains(&out.returned.x);
-            (out.returned.clone(), was_measured, out)
+            let was_measured = out.correction.measured().points.contains(&out.returned.x);
+            (was_measured, out)
         };
-        let (best, was_measured, out) = run(BestFrom::Measured);
+        let (was_measured, out) = run(BestFrom::Measured);
+        let best = &out.returned;
         assert!(was_measured, "{best:?}");
         let value = space().to_values(&best.x)[0];
         assert!(value < 1.0 && f_r(&[value]) > 0.0, "{value}");
@@ -1566,8 +1568,8 @@ mod tests {
         // one, 0.61 against 0.20: whether the simulation's word is worth
         // more than a measurement is the stand-in robots' question, measured
         // in docs/experiments/best-from/.)
-        let (table_i, was_measured, _) = run(BestFrom::Population);
-        assert!(!was_measured, "{table_i:?}");
+        let (was_measured, table_i) = run(BestFrom::Population);
+        assert!(!was_measured, "{:?}", table_i.returned);
     }
 
     #[test]

@@ -456,12 +456,6 @@ impl RunConfig {
                 ),
             );
         }
-        if self.noise.noise().is_none() {
-            return bad(
-                "noise",
-                "expected \"estimated\", \"ignored\" or a standard deviation (a number)".to_owned(),
-            );
-        }
         // The learner's own checks name the same keys as this file.
         self.interleave_config(&SearchSpace::from_schema(&Behaviour::Walk.schema()))?
             .validate()
@@ -469,8 +463,9 @@ impl RunConfig {
 
     /// This configuration as it runs: with `model = "paper"`, Table I in
     /// full (the GA, the best `real_count` by `F_C` as picks, no repeats,
-    /// every measurement exact, `X*` from the final population), as [`InterleaveConfig::table_i`] makes
-    /// the learner's; any other model unchanged. The second value lists
+    /// every measurement exact, `X*` from the final population), as
+    /// [`InterleaveConfig::table_i`] makes the learner's; any other model
+    /// unchanged. The second value lists
     /// the keys it changed, with their new TOML values, for the user to be
     /// told.
     pub fn as_run(self) -> (RunConfig, Vec<(&'static str, String)>) {
@@ -568,7 +563,8 @@ impl RunConfig {
             repeat_rule: choice("repeat_rule", &self.repeat_rule)?,
             noise: self.noise.noise().ok_or(HostError::InvalidConfig {
                 key: "noise",
-                message: "expected \"estimated\", \"ignored\" or a number".to_owned(),
+                message: "expected \"estimated\", \"ignored\" or a standard deviation (a number)"
+                    .to_owned(),
             })?,
             best_from: choice("best_from", &self.best_from)?,
             grounding: GroundingConfig {

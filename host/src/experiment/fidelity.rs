@@ -315,20 +315,21 @@ pub fn measure(
 
     let optimum = sim_only(&learner, space.default_unit(), sim, real, &mut NoObserver)?;
     let mut remeasure = |x: &[f64], which: u64| -> Result<Remeasured, HostError> {
-        let batch: Vec<Candidate<'_>> = (0..config.repeats as u64)
-            .map(|k| Candidate {
-                x,
-                seed: trial_seed(seed, Stream::Simulated, REMEASURED_SIM + which, k),
-            })
+        // `repeats` fresh trials of `x`, their seeds on `(stream, word)`.
+        let fresh = |stream, word| -> Vec<Candidate<'_>> {
+            (0..config.repeats as u64)
+                .map(|k| Candidate {
+                    x,
+                    seed: trial_seed(seed, stream, word, k),
+                })
+                .collect()
+        };
+        let simulated: Vec<f64> = sim
+            .evaluate(&fresh(Stream::Simulated, REMEASURED_SIM + which))?
+            .iter()
+            .map(|e| e.fitness)
             .collect();
-        let simulated: Vec<f64> = sim.evaluate(&batch)?.iter().map(|e| e.fitness).collect();
-        let batch: Vec<Candidate<'_>> = (0..config.repeats as u64)
-            .map(|k| Candidate {
-                x,
-                seed: trial_seed(seed, Stream::Real, 1 + which, k),
-            })
-            .collect();
-        let trials: Vec<Evaluation> = real.evaluate(&batch)?;
+        let trials: Vec<Evaluation> = real.evaluate(&fresh(Stream::Real, 1 + which))?;
         Ok(Remeasured {
             sim: mean_sd(&simulated).0,
             real: trials.iter().map(|e| e.fitness).collect(),
