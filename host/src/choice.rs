@@ -1,5 +1,5 @@
 //! Configuration values that name one of a few choices (`search = "cmaes"`,
-//! `best_from = "measured"`): one table of names per enum, read and
+//! `best_from = "population"`): one table of names per enum, read and
 //! written through it, so that a name and its value cannot drift apart.
 
 /// An enum whose values a configuration file names.
@@ -20,13 +20,13 @@ pub trait Choice: Copy + PartialEq + Sized + 'static {
             .map_or("", |(n, _)| n)
     }
 
-    /// Every name, as `a or b`, for a message refusing another.
+    /// Every name, as `a, b or c`, for a message refusing another.
     fn names() -> String {
-        Self::ALL
-            .iter()
-            .map(|(n, _)| *n)
-            .collect::<Vec<_>>()
-            .join(" or ")
+        let names: Vec<&str> = Self::ALL.iter().map(|(n, _)| *n).collect();
+        match names.split_last() {
+            Some((last, rest)) if !rest.is_empty() => format!("{} or {last}", rest.join(", ")),
+            _ => names.concat(),
+        }
     }
 
     /// Every value.
@@ -58,7 +58,11 @@ mod tests {
         names_round_trip::<Initialisation>("random");
         names_round_trip::<MisfitScales>("loud");
         names_round_trip::<RepeatRule>("random");
+        assert_eq!(RepeatRule::names(), "leader or ranking");
         names_round_trip::<BestFrom>("luckiest");
-        assert_eq!(BestFrom::names(), "measured or population");
+        assert_eq!(
+            BestFrom::names(),
+            "measured-lower-bound, measured or population"
+        );
     }
 }

@@ -241,6 +241,15 @@ impl Measured {
             .fold((0.0, 0usize), |(s, d), r| (s + r.squares, d + r.count - 1));
         (dof > 0).then(|| (squares / dof as f64).sqrt())
     }
+
+    /// The point whose real mean is surest to be high: the highest lower
+    /// confidence bound `mean − noise_sd / √n` over its `n` measurements
+    /// (with `noise_sd` 0, the best plain mean); `None` before any.
+    pub fn surest(&self, noise_sd: f64) -> Option<usize> {
+        let bound = |r: &Repeats| r.mean - noise_sd / (r.count as f64).sqrt();
+        (0..self.points.len())
+            .max_by(|&a, &b| bound(&self.repeats[a]).total_cmp(&bound(&self.repeats[b])))
+    }
 }
 
 /// What a correction knows of the real trials' noise: how far two
@@ -999,6 +1008,30 @@ mod tests {
         // Pooled: (2 + 8) squared deviations over (1 + 2) degrees of freedom.
         let sd = m.noise_sd().unwrap();
         assert!((sd - (10.0f64 / 3.0).sqrt()).abs() < 1e-12, "{sd}");
+    }
+
+    #[test]
+    fn the_surest_gait_must_beat_the_repeated_ones_by_a_standard_error() {
+        let mut m = Measured::default();
+        assert_eq!(m.surest(1.0), None);
+        // 0.1 walked 10 three times; 0.2 once 11, 0.3 once 13.
+        for (x, real) in [
+            (0.1, 9.0),
+            (0.2, 11.0),
+            (0.1, 10.0),
+            (0.3, 13.0),
+            (0.1, 11.0),
+        ] {
+            m.record(&[x], real, 0.0);
+        }
+        // Noise ignored: the best plain mean, however few its trials.
+        assert_eq!(m.surest(0.0), Some(2));
+        // sd 4: 10 - 4/√3 = 7.69 against 11 - 4 = 7 and 13 - 4 = 9.
+        assert_eq!(m.surest(4.0), Some(2));
+        // sd 6: 10 - 3.46 = 6.54 against 5 and 7: still 0.3 by a little.
+        assert_eq!(m.surest(6.0), Some(2));
+        // sd 8: 5.38 against 3 and 5: the gait measured three times.
+        assert_eq!(m.surest(8.0), Some(0));
     }
 
     #[test]

@@ -39,12 +39,12 @@
 //! generation and each real evaluation is one). After the last round the
 //! learner returns `X*`, and the best individual actually measured for
 //! real. Table I's `X*` is `argmax F_C` over the final population; by
-//! default ([`BestFrom::Measured`]) it is the best of the gaits measured
-//! for real by their real mean (smoothed, their `F_C`, when the correction
-//! knows the noise): on a robot that falls, a gait
-//! that never touched it is the simulation's guess exactly where the
-//! simulation is wrong (heavy-battery, seed 4: an unmeasured `X*` fell in
-//! 8 of 10 fresh trials where the best measured gait stood in all 10).
+//! default ([`BestFrom::LowerBound`]) it is the best of the gaits measured
+//! for real by a lower confidence bound of their real mean: on a robot that
+//! falls, a gait that never touched it is the simulation's guess exactly
+//! where the simulation is wrong (heavy-battery, seed 4: an unmeasured `X*`
+//! fell in 8 of 10 fresh trials where the best measured gait stood in all
+//! 10), and a gait measured once is one draw of the robot's noise.
 //!
 //! Every evaluation goes through the [`Observer`] before the learner uses it,
 //! which is where a journal records (and flushes) it.
@@ -235,13 +235,24 @@ impl Choice for RepeatRule {
 /// Where a run's result `X*` (what `best.toml` holds) is chosen.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum BestFrom {
+    /// The gaits measured on the robot, by a lower confidence bound of
+    /// their real mean: `mean − sd / √n` over a gait's `n` trials, `sd` the
+    /// noise as [`InterleaveConfig::noise`] knows it (the plain mean when
+    /// it is ignored). A gait measured once must beat one measured three
+    /// times by a standard error, so a single lucky trial does not decide,
+    /// and the simulation has no say. The smoothed mean of
+    /// [`BestFrom::Measured`] leans on `F_S` for a gait measured once: on
+    /// 30 runs on the stand-ins it chose such a gait 6 times, and the lower
+    /// bound's choices walk 2–5 % further on average, with 7 re-measure
+    /// falls in 150 trials where it had 13 (docs/experiments/lower-bound/).
+    #[default]
+    LowerBound,
     /// The gaits measured on the robot, by their real mean: smoothed by the
     /// noise (their `F_C`) when the correction knows it, the plain mean of
-    /// their trials when it takes trials as exact. The gait a user uploads has walked on the
-    /// robot; an unmeasured gait's `F_C` is the simulation's word, corrected
-    /// by its neighbours, and on a robot that falls the simulation is
-    /// wrong exactly where it matters.
-    #[default]
+    /// their trials when it takes trials as exact. The gait a user uploads
+    /// has walked on the robot; an unmeasured gait's `F_C` is the
+    /// simulation's word, corrected by its neighbours, and on a robot that
+    /// falls the simulation is wrong exactly where it matters.
     Measured,
     /// Table I: the final population by `F_C` (and the measured gaits too
     /// when the correction smooths noise, whose `F_C` is then their
@@ -251,6 +262,7 @@ pub enum BestFrom {
 
 impl Choice for BestFrom {
     const ALL: &'static [(&'static str, BestFrom)] = &[
+        ("measured-lower-bound", BestFrom::LowerBound),
         ("measured", BestFrom::Measured),
         ("population", BestFrom::Population),
     ];
@@ -741,6 +753,12 @@ fn interleaved_in(
         fell: false,
     });
     let candidates: Vec<Scored> = match config.best_from {
+        // Chosen by its bound, returned with its `F_C` as the others are.
+        BestFrom::LowerBound => {
+            let surest = measured.surest(config.noise.sd(measured).unwrap_or(0.0));
+            let mut gaits = measured_gaits;
+            surest.and_then(|i| gaits.nth(i)).into_iter().collect()
+        }
         BestFrom::Measured => measured_gaits.collect(),
         BestFrom::Population => {
             let mut candidates = corrected(&population, &fs, model.as_ref());
@@ -1563,6 +1581,9 @@ mod tests {
         let own = trials.iter().find(|(x, _)| *x == best.x).unwrap();
         // (Welford's running mean against a plain sum: equal to rounding.)
         assert!((best.fitness - mean(&own.1)).abs() < 1e-12, "{best:?}");
+        // With the noise ignored the lower bound is that plain mean too.
+        let (_, surest) = run(BestFrom::LowerBound);
+        assert_eq!(surest.returned, out.returned);
         // Table I's choice here is a gait of the population that the robot
         // never ran. (On this smooth toy it walks further than the measured
         // one, 0.61 against 0.20: whether the simulation's word is worth

@@ -202,8 +202,9 @@ pub struct RunConfig {
     /// The real trials' noise as the correction knows it: `"estimated"`
     /// (from the repeats), `"ignored"` or a standard deviation.
     pub noise: NoiseKey,
-    /// Where `best.toml` is chosen: `measured` (the gaits measured for
-    /// real) or `population` (Table I's final population).
+    /// Where `best.toml` is chosen: `measured-lower-bound` or `measured`
+    /// (the gaits measured for real, by a lower bound of their mean or by
+    /// their smoothed mean) or `population` (Table I's final population).
     pub best_from: String,
     /// Loss evaluations per grounding fit (`model = "grounded"`).
     pub grounding_evaluations: usize,
@@ -810,18 +811,22 @@ impl RunConfig {
                 value: self.noise.to_toml(),
                 doc: "The real trials' noise as the correction knows it: \"estimated\" (the \
                       pooled spread of the repeated gaits; the interpolating models then \
-                      smooth each gait's mean by it, and the measured gaits compete for \
-                      best.toml by their smoothed mean), \"ignored\" (every trial exact, \
+                      smooth each gait's mean by it, and best_from's bound and smoothed \
+                      mean use it), \"ignored\" (every trial exact, \
                       as Table I) or a known standard deviation in the fitness's unit. The \
                       kernel sums (paper, sequential) always ignore it.",
             },
             Key {
                 name: "best_from",
                 value: quoted(&self.best_from),
-                doc: "Where best.toml (the learner's X*) is chosen: \"measured\" (the \
-                      gait measured for real with the best real mean, smoothed by the \
-                      correction when the noise is known: the gait you upload has walked on \
-                      the robot) or \"population\" (Table I: the final population's best by \
+                doc: "Where best.toml (the learner's X*) is chosen: \
+                      \"measured-lower-bound\" (the gait measured for real whose mean less \
+                      one standard error, mean - sd / sqrt(trials) with sd the noise, is \
+                      highest: the gait you upload has walked on the robot, and one lucky \
+                      trial does not make it), \"measured\" (the measured gait with the best \
+                      real mean, smoothed by the correction when the noise is known, which \
+                      leans on the simulation for a gait measured once) or \
+                      \"population\" (Table I: the final population's best by \
                       corrected fitness, with the measured gaits when the noise is known; a \
                       gait never tried on the robot may then win on the simulation's word).",
             },
@@ -1963,8 +1968,19 @@ mod tests {
         };
         assert_eq!(
             choices(&recorded),
-            (Some(BestFrom::Measured), Some(RepeatRule::Leader))
+            (Some(BestFrom::LowerBound), Some(RepeatRule::Leader))
         );
+        // Made when the measured gaits competed by their smoothed mean: it
+        // says so, and resumes so.
+        let text = std::fs::read_to_string(&path).unwrap();
+        let smoothed = text.replace(
+            "\nbest_from = \"measured-lower-bound\"\n",
+            "\nbest_from = \"measured\"\n",
+        );
+        assert_ne!(smoothed, text);
+        std::fs::write(&path, smoothed).unwrap();
+        let recorded = RunFolder::open(&dir).unwrap().1;
+        assert_eq!(choices(&recorded).0, Some(BestFrom::Measured));
         // Made before the result was taken from the measured gaits and the
         // repeats raced: Table I's result, the repeats by their ranking.
         let recorded = open_without(&["best_from", "repeat_rule"]);

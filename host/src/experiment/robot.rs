@@ -1037,11 +1037,12 @@ mod tests {
         let error = merge(vec![first.clone(), other]).unwrap_err().to_string();
         assert!(error.contains("`h` = 2, not 3"), "{error}");
         let mut older = second;
-        assert!(older.learner.contains("\nbest_from = \"measured\"\n"));
-        older.learner = older.learner.replace("\nbest_from = \"measured\"\n", "\n");
+        let today = "\nbest_from = \"measured-lower-bound\"\n";
+        assert!(older.learner.contains(today));
+        older.learner = older.learner.replace(today, "\n");
         let error = merge(vec![first, older]).unwrap_err().to_string();
         assert!(
-            error.contains("`best_from` = \"measured\", not \"population\""),
+            error.contains("`best_from` = \"measured-lower-bound\", not \"population\""),
             "{error}"
         );
         assert!(merge(Vec::new()).is_err());
