@@ -102,6 +102,13 @@ fn a_run_writes_its_folder_and_the_same_seed_gives_the_same_run() {
     let summary = std::fs::read_to_string(a.join("summary.md")).unwrap();
     assert!(summary.contains("best real fitness F_R"), "{summary}");
     assert!(
+        summary.contains(
+            "`best.toml` (X*) is the measured gait whose real mean less one standard \
+             error of the noise is highest (`best_from = \"measured-lower-bound\"`)"
+        ),
+        "{summary}"
+    );
+    assert!(
         summary.contains(&format!(
             "gaitlab robot --port PORT upload --slot 0 {}/best.toml",
             a.display()
@@ -525,6 +532,11 @@ fn model_paper_runs_table_i_in_full_and_says_so() {
     assert!(summary.contains("the paper's GA breeding"), "{summary}");
     assert!(
         summary.contains("the best by corrected fitness, as Table I; 0 repeats per round"),
+        "{summary}"
+    );
+    assert!(
+        summary
+            .contains("the final population's best by corrected fitness, as Table I (`best_from"),
         "{summary}"
     );
     std::fs::remove_dir_all(&root).unwrap();

@@ -192,6 +192,12 @@ pub struct Repeats {
 }
 
 impl Repeats {
+    /// A lower confidence bound of the mean: `mean − noise_sd / √count`,
+    /// one standard error below it (the mean itself when `noise_sd` is 0).
+    pub fn lower_bound(&self, noise_sd: f64) -> f64 {
+        self.mean - noise_sd / (self.count as f64).sqrt()
+    }
+
     fn add(&mut self, real: f64) {
         self.count += 1;
         let before = self.mean;
@@ -240,15 +246,6 @@ impl Measured {
             .filter(|r| r.count > 1)
             .fold((0.0, 0usize), |(s, d), r| (s + r.squares, d + r.count - 1));
         (dof > 0).then(|| (squares / dof as f64).sqrt())
-    }
-
-    /// The point whose real mean is surest to be high: the highest lower
-    /// confidence bound `mean − noise_sd / √n` over its `n` measurements
-    /// (with `noise_sd` 0, the best plain mean); `None` before any.
-    pub fn surest(&self, noise_sd: f64) -> Option<usize> {
-        let bound = |r: &Repeats| r.mean - noise_sd / (r.count as f64).sqrt();
-        (0..self.points.len())
-            .max_by(|&a, &b| bound(&self.repeats[a]).total_cmp(&bound(&self.repeats[b])))
     }
 }
 
@@ -1011,27 +1008,18 @@ mod tests {
     }
 
     #[test]
-    fn the_surest_gait_must_beat_the_repeated_ones_by_a_standard_error() {
+    fn a_lower_bound_is_a_standard_error_below_the_mean() {
         let mut m = Measured::default();
-        assert_eq!(m.surest(1.0), None);
-        // 0.1 walked 10 three times; 0.2 once 11, 0.3 once 13.
-        for (x, real) in [
-            (0.1, 9.0),
-            (0.2, 11.0),
-            (0.1, 10.0),
-            (0.3, 13.0),
-            (0.1, 11.0),
-        ] {
+        for (x, real) in [(0.1, 9.0), (0.2, 13.0), (0.1, 10.0), (0.1, 11.0)] {
             m.record(&[x], real, 0.0);
         }
-        // Noise ignored: the best plain mean, however few its trials.
-        assert_eq!(m.surest(0.0), Some(2));
-        // sd 4: 10 - 4/√3 = 7.69 against 11 - 4 = 7 and 13 - 4 = 9.
-        assert_eq!(m.surest(4.0), Some(2));
-        // sd 6: 10 - 3.46 = 6.54 against 5 and 7: still 0.3 by a little.
-        assert_eq!(m.surest(6.0), Some(2));
-        // sd 8: 5.38 against 3 and 5: the gait measured three times.
-        assert_eq!(m.surest(8.0), Some(0));
+        let (thrice, once) = (m.repeats[0], m.repeats[1]);
+        assert_eq!(thrice.lower_bound(0.0), 10.0);
+        // sd 4: 10 - 4/√3 = 7.69 against 13 - 4 = 9: the single trial leads.
+        assert!((thrice.lower_bound(4.0) - (10.0 - 4.0 / 3f64.sqrt())).abs() < 1e-12);
+        assert_eq!(once.lower_bound(4.0), 9.0);
+        // sd 8: 5.38 against 5: the gait measured three times does.
+        assert!(thrice.lower_bound(8.0) > once.lower_bound(8.0));
     }
 
     #[test]

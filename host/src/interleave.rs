@@ -237,8 +237,9 @@ impl Choice for RepeatRule {
 pub enum BestFrom {
     /// The gaits measured on the robot, by a lower confidence bound of
     /// their real mean: `mean − sd / √n` over a gait's `n` trials, `sd` the
-    /// noise as [`InterleaveConfig::noise`] knows it (the plain mean when
-    /// it is ignored). A gait measured once must beat one measured three
+    /// noise the correction knows ([`CorrectionModel::noise_sd`]; the plain
+    /// mean when it takes trials as exact). A gait measured once must beat
+    /// one measured three
     /// times by a standard error, so a single lucky trial does not decide,
     /// and the simulation has no say. The smoothed mean of
     /// [`BestFrom::Measured`] leans on `F_S` for a gait measured once: on
@@ -355,8 +356,8 @@ pub struct IterationRecord {
 
 /// The result of a learning run.
 pub struct Outcome {
-    /// What the run returns: `argmax` of the learner's fitness over the
-    /// gaits [`InterleaveConfig::best_from`] names (`X*` of Table I; for
+    /// What the run returns, with its `F_C`: the gait
+    /// [`InterleaveConfig::best_from`] chooses (`X*` of Table I; for
     /// sim-only, by `F_S` over its final population; for real-only, by
     /// `F_R` over its last generation).
     pub returned: Best,
@@ -738,38 +739,7 @@ fn interleaved_in(
     }
 
     let fs = cached.expect("at least one round ran");
-    // A measured gait's worth: its smoothed real mean (its `F_C`) when the
-    // correction knows the noise, else the plain mean of its trials (its
-    // `F_C` is then its latest, often luckiest, trial).
-    let measured = model.measured();
-    let smooths = model.noise_sd().is_some();
-    let measured_gaits = measured.points.iter().enumerate().map(|(i, x)| Scored {
-        x: x.clone(),
-        fitness: if smooths {
-            model.corrected(x, measured.simulated[i])
-        } else {
-            measured.repeats[i].mean
-        },
-        fell: false,
-    });
-    let candidates: Vec<Scored> = match config.best_from {
-        // Chosen by its bound, returned with its `F_C` as the others are.
-        BestFrom::LowerBound => {
-            let surest = measured.surest(config.noise.sd(measured).unwrap_or(0.0));
-            let mut gaits = measured_gaits;
-            surest.and_then(|i| gaits.nth(i)).into_iter().collect()
-        }
-        BestFrom::Measured => measured_gaits.collect(),
-        BestFrom::Population => {
-            let mut candidates = corrected(&population, &fs, model.as_ref());
-            // With noise accounted for the measured gaits compete too.
-            if smooths {
-                candidates.extend(measured_gaits);
-            }
-            candidates
-        }
-    };
-    let returned = best_of(&candidates);
+    let returned = result(config.best_from, &population, &fs, model.as_ref());
     Ok(Outcome {
         returned,
         best_real,
@@ -781,6 +751,53 @@ fn interleaved_in(
         grounded: grounder.map(|g| g.environment()),
         grounding: fits,
     })
+}
+
+/// The run's result `X*` as `best_from` chooses it, from the final
+/// `population` (simulated as `fs`) and the gaits `model` has measured;
+/// returned with its `F_C`.
+fn result(
+    best_from: BestFrom,
+    population: &[Vec<f64>],
+    fs: &[Evaluation],
+    model: &dyn CorrectionModel,
+) -> Best {
+    // A measured gait's worth: its smoothed real mean (its `F_C`) when the
+    // correction knows the noise, else the plain mean of its trials (its
+    // `F_C` is then its latest, often luckiest, trial).
+    let measured = model.measured();
+    let noise_sd = model.noise_sd();
+    let worth = |i: usize| Scored {
+        x: measured.points[i].clone(),
+        fitness: if noise_sd.is_some() {
+            model.corrected(&measured.points[i], measured.simulated[i])
+        } else {
+            measured.repeats[i].mean
+        },
+        fell: false,
+    };
+    let measured_gaits = (0..measured.points.len()).map(worth);
+    match best_from {
+        BestFrom::LowerBound => {
+            let bounds: Vec<Scored> = (0..measured.points.len())
+                .map(|i| Scored {
+                    fitness: measured.repeats[i].lower_bound(noise_sd.unwrap_or(0.0)),
+                    ..worth(i)
+                })
+                .collect();
+            let surest = best_index(&bounds).expect("every round measures a gait");
+            best_of(&[worth(surest)])
+        }
+        BestFrom::Measured => best_of(&measured_gaits.collect::<Vec<_>>()),
+        BestFrom::Population => {
+            let mut candidates = corrected(population, fs, model);
+            // With noise accounted for the measured gaits compete too.
+            if noise_sd.is_some() {
+                candidates.extend(measured_gaits);
+            }
+            best_of(&candidates)
+        }
+    }
 }
 
 /// The seed index ([`Batch::seed_index`]) of the trials re-simulated after
@@ -1581,9 +1598,6 @@ mod tests {
         let own = trials.iter().find(|(x, _)| *x == best.x).unwrap();
         // (Welford's running mean against a plain sum: equal to rounding.)
         assert!((best.fitness - mean(&own.1)).abs() < 1e-12, "{best:?}");
-        // With the noise ignored the lower bound is that plain mean too.
-        let (_, surest) = run(BestFrom::LowerBound);
-        assert_eq!(surest.returned, out.returned);
         // Table I's choice here is a gait of the population that the robot
         // never ran. (On this smooth toy it walks further than the measured
         // one, 0.61 against 0.20: whether the simulation's word is worth
@@ -1591,6 +1605,34 @@ mod tests {
         // in docs/experiments/best-from/.)
         let (was_measured, table_i) = run(BestFrom::Population);
         assert!(!was_measured, "{:?}", table_i.returned);
+    }
+
+    #[test]
+    fn the_lower_bound_prefers_a_gait_measured_thrice_to_one_lucky_trial() {
+        // Gait a walked 6, 14 and 10 where the simulation said 10; gait b
+        // walked 11 once where it said 30. The noise from a's trials: sd 4.
+        let (a, b) = (vec![0.2], vec![0.8]);
+        let mut model = ModelKind::Interpolating.build(0.05, Noise::Estimated);
+        let points = [a.clone(), a.clone(), a.clone(), b.clone()];
+        model
+            .absorb(&points, &[6.0, 14.0, 10.0, 11.0], &[10.0, 10.0, 10.0, 30.0])
+            .unwrap();
+        assert!((model.noise_sd().unwrap() - 4.0).abs() < 1e-12);
+        // The smoothed mean leans on b's simulation...
+        let smoothed = result(BestFrom::Measured, &[], &[], model.as_ref());
+        assert_eq!(smoothed.x, b);
+        assert!(smoothed.fitness > 11.0, "{smoothed:?}");
+        // ...the bound does not: 10 - 4/√3 = 7.7 against 11 - 4 = 7. X* is
+        // returned with its F_C, as under the other rules.
+        let surest = result(BestFrom::LowerBound, &[], &[], model.as_ref());
+        assert_eq!(surest.x, a);
+        assert_eq!(surest.fitness, model.corrected(&a, 10.0));
+        // Told the trials are exact, it is the best plain mean: b's 11.
+        let mut exact = ModelKind::Interpolating.build(0.05, Noise::Ignored);
+        exact
+            .absorb(&points, &[6.0, 14.0, 10.0, 11.0], &[10.0, 10.0, 10.0, 30.0])
+            .unwrap();
+        assert_eq!(result(BestFrom::LowerBound, &[], &[], exact.as_ref()).x, b);
     }
 
     #[test]

@@ -1653,6 +1653,24 @@ fn summary(
         twice,
         noise
     );
+    let chosen = match BestFrom::from_name(&c.best_from) {
+        Some(BestFrom::LowerBound) => {
+            "the measured gait whose real mean less one standard error of the noise is highest"
+        }
+        Some(BestFrom::Measured) if outcome.correction.noise_sd().is_some() => {
+            "the measured gait with the best real mean as the correction smooths it"
+        }
+        Some(BestFrom::Measured) => "the measured gait with the best mean of its trials",
+        _ if outcome.correction.noise_sd().is_some() => {
+            "the best by corrected fitness of the final population and the measured gaits"
+        }
+        _ => "the final population's best by corrected fitness, as Table I",
+    };
+    let _ = writeln!(
+        s,
+        "\n`best.toml` (X*) is {chosen} (`best_from = \"{}\"`).",
+        c.best_from
+    );
     let r = learned.replayed;
     if r.simulated + r.real > 0 {
         let _ = writeln!(

@@ -1036,8 +1036,19 @@ mod tests {
         other.learner = other.learner.replace("\nh = 2\n", "\nh = 3\n");
         let error = merge(vec![first.clone(), other]).unwrap_err().to_string();
         assert!(error.contains("`h` = 2, not 3"), "{error}");
-        let mut older = second;
         let today = "\nbest_from = \"measured-lower-bound\"\n";
+        let mut smoothed = second.clone();
+        smoothed.learner = smoothed
+            .learner
+            .replace(today, "\nbest_from = \"measured\"\n");
+        let error = merge(vec![first.clone(), smoothed])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            error.contains("`best_from` = \"measured-lower-bound\", not \"measured\""),
+            "{error}"
+        );
+        let mut older = second;
         assert!(older.learner.contains(today));
         older.learner = older.learner.replace(today, "\n");
         let error = merge(vec![first, older]).unwrap_err().to_string();
