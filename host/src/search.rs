@@ -39,10 +39,10 @@ impl Choice for Search {
 }
 
 /// CMA-ES's initial step from the defaults, as a fraction of each
-/// parameter's range: the ceiling's ([`CeilingConfig::DEFAULT_SIGMA`], which
-/// documents the steps tried), since the gaits that stand are a narrow
-/// region around the default.
-pub const CMA_SIGMA: f64 = CeilingConfig::DEFAULT_SIGMA;
+/// parameter's range: the ceiling's first ([`CeilingConfig::DEFAULT_SIGMAS`],
+/// which documents the steps tried), since the gaits that stand are a
+/// narrow region around the default.
+pub const CMA_SIGMA: f64 = CeilingConfig::DEFAULT_SIGMAS[0];
 
 /// CMA-ES's start with `initialisation = "uniform"`: the centre of the cube
 /// and a step as wide as the uniform draw's spread (`1/√12`).

@@ -12,9 +12,16 @@
 //! - [`Optimiser::Ga`]: the paper's GA with every trial real (the real-only
 //!   baseline's operators), a weaker optimiser kept for comparison.
 //!
+//! CMA-ES runs one search per initial step in [`CeilingConfig::sigmas`]
+//! (by default two, 0.05 and 0.1 of each range): how far one search climbs
+//! on a chaotic robot depends on its step, and no one step is best on
+//! every robot (on worn-servos 0.05 reached 4631 mm where 0.08 reached
+//! 3172; on slippery-floor 0.1 reached 5352 where 0.05 reached 3755). The
+//! ceiling is the best of them, as a ceiling should be.
+//!
 //! A search's best single measurement on a noisy robot is the top of many
-//! draws of noise, so the search ends by judging means: the best
-//! `finalists` distinct gaits measured during the search (and, for CMA-ES,
+//! draws of noise, so the searches end by judging means: the best
+//! `finalists` distinct gaits measured during each search (and, for CMA-ES,
 //! its final mean, the strategy's own estimate of the optimum) are measured
 //! `finalist_trials` more times each, the one with the best mean is chosen,
 //! and that gait is measured on `final_trials` fresh trials, which are the
@@ -92,9 +99,9 @@ pub struct CeilingConfig {
     pub trials: usize,
     /// Individuals per generation.
     pub population: usize,
-    /// CMA-ES's initial step size, in the unit cube (a parameter's whole
-    /// range is 1).
-    pub sigma: f64,
+    /// CMA-ES's initial step sizes, in the unit cube (a parameter's whole
+    /// range is 1): one search of `trials` each (the GA runs one search).
+    pub sigmas: Vec<f64>,
     /// Distinct gaits re-measured at the end of the search.
     pub finalists: usize,
     /// Fresh trials per finalist.
@@ -106,27 +113,30 @@ pub struct CeilingConfig {
 impl CeilingConfig {
     /// Real trials of the search by default.
     pub const DEFAULT_TRIALS: usize = 2000;
-    /// CMA-ES's initial step by default (see [`CeilingConfig::new`]).
-    pub const DEFAULT_SIGMA: f64 = 0.05;
+    /// CMA-ES's initial steps by default (see [`CeilingConfig::new`]).
+    pub const DEFAULT_SIGMAS: [f64; 2] = [0.05, 0.1];
 
-    /// The defaults: CMA-ES, 2000 trials in generations of 20 (Hansen's
-    /// default for 19 parameters is 12; more samples average the trial
-    /// noise), initial step 0.05 of each range, the best 5 and the final
-    /// mean measured 8 more times each, the chosen one 20 times.
+    /// The defaults: CMA-ES, two searches of 2000 trials in generations of
+    /// 20 (Hansen's default for 19 parameters is 12; more samples average
+    /// the trial noise), from initial steps of 0.05 and 0.1 of each range,
+    /// the best 5 of each and each final mean measured 8 more times, the
+    /// chosen one 20 times.
     ///
-    /// The step: a stand-in robot's gaits that stand are a narrow region
+    /// The steps: a stand-in robot's gaits that stand are a narrow region
     /// around the default (of 800 gaits drawn within 15 % of each range of
     /// it, 50 did not fall in the learning simulation). On worn-servos,
     /// 2000 trials from the default reached 1371 ± 27 mm at sigma 0.2 (58 %
     /// of the search's trials fell and its mean ended among falls),
-    /// 3172 ± 893 mm at 0.08 (47 % fell) and 4631 ± 472 mm at 0.05 (40 %).
+    /// 3172 ± 893 mm at 0.08 (47 % fell) and 4631 ± 472 mm at 0.05 (40 %);
+    /// on slippery-floor 3754.7 ± 886.8 mm at 0.05 and 5352.2 ± 256.1 at
+    /// 0.1 (docs/experiments/ceiling-walk-slippery-floor-sigma-0.1).
     pub fn new(learner: RunConfig) -> Self {
         CeilingConfig {
             learner,
             optimiser: Optimiser::Cmaes,
             trials: Self::DEFAULT_TRIALS,
             population: 20,
-            sigma: Self::DEFAULT_SIGMA,
+            sigmas: Self::DEFAULT_SIGMAS.to_vec(),
             finalists: 5,
             finalist_trials: 8,
             final_trials: 20,
@@ -151,8 +161,15 @@ impl CeilingConfig {
                 ),
             );
         }
-        if !(self.sigma.is_finite() && self.sigma > 0.0 && self.sigma <= 1.0) {
-            return bad("sigma", format!("must be in (0, 1], found {}", self.sigma));
+        if self.sigmas.is_empty() {
+            return bad("sigma", "needs at least one step size".to_owned());
+        }
+        if let Some(s) = self
+            .sigmas
+            .iter()
+            .find(|s| !(s.is_finite() && **s > 0.0 && **s <= 1.0))
+        {
+            return bad("sigma", format!("must be in (0, 1], found {s}"));
         }
         if self.finalists == 0 || self.finalist_trials == 0 {
             return bad(
@@ -160,10 +177,16 @@ impl CeilingConfig {
                 "finalists and their trials must be at least 1".to_owned(),
             );
         }
-        if self.finalists > MAX_FINALISTS {
+        let centre = usize::from(self.optimiser == Optimiser::Cmaes);
+        if self.searches() * (self.finalists + centre) > MAX_FINALISTS {
             return bad(
                 "finalists",
-                format!("must be at most {MAX_FINALISTS}, found {}", self.finalists),
+                format!(
+                    "{} search(es) of {} finalist(s) each, {} at most in all",
+                    self.searches(),
+                    self.finalists + centre,
+                    MAX_FINALISTS
+                ),
             );
         }
         if self.final_trials < 2 {
@@ -179,13 +202,23 @@ impl CeilingConfig {
     /// also the final mean is measured once).
     pub fn real_trials(&self) -> usize {
         let centre = usize::from(self.optimiser == Optimiser::Cmaes);
-        self.generations() * self.population
-            + (self.finalists + centre) * self.finalist_trials
+        self.searches()
+            * (self.generations() * self.population
+                + (self.finalists + centre) * self.finalist_trials)
             + self.final_trials
     }
 
+    /// Generations of one search.
     fn generations(&self) -> usize {
         self.trials / self.population
+    }
+
+    /// The searches run: one per step for CMA-ES, one for the GA.
+    fn searches(&self) -> usize {
+        match self.optimiser {
+            Optimiser::Cmaes => self.sigmas.len(),
+            Optimiser::Ga => 1,
+        }
     }
 }
 
@@ -201,6 +234,8 @@ pub struct Finalist {
     pub fresh_mean: f64,
     /// Whether it is CMA-ES's final mean.
     pub centre: bool,
+    /// The search it came from (an index into [`Ceiling::searches`]).
+    pub search: usize,
 }
 
 /// One generation of the search, for judging how it went (did the step
@@ -217,6 +252,27 @@ pub struct Generation {
     pub sigma: Option<f64>,
 }
 
+/// One search of the ceiling, generation by generation.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SearchRun {
+    /// CMA-ES's initial step (the GA has none).
+    pub sigma: Option<f64>,
+    /// Its trials that fell.
+    pub falls: usize,
+    /// Its generations.
+    pub generations: Vec<Generation>,
+}
+
+impl SearchRun {
+    /// How the search is named in tables and legends.
+    fn name(&self) -> String {
+        self.sigma.map_or_else(
+            || "the search".to_owned(),
+            |s| format!("the search from step {s}"),
+        )
+    }
+}
+
 /// The ceiling found.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Ceiling {
@@ -224,12 +280,12 @@ pub struct Ceiling {
     pub real: String,
     /// The optimiser that searched.
     pub optimiser: Optimiser,
-    /// Trials spent by the search itself.
+    /// Trials spent by the searches themselves.
     pub search_trials: usize,
-    /// The search's trials that fell.
+    /// The searches' trials that fell.
     pub search_falls: usize,
-    /// The search, generation by generation.
-    pub generations: Vec<Generation>,
+    /// Each search (one per CMA-ES step).
+    pub searches: Vec<SearchRun>,
     /// The finalists, in the order they were measured.
     pub finalists: Vec<Finalist>,
     /// The chosen gait (in the unit cube).
@@ -245,13 +301,25 @@ impl Ceiling {
     pub fn table(&self, unit: &str) -> String {
         let (mean, sd) = self.result.real_mean_sd();
         let mut t = String::new();
+        let steps: Vec<String> = (self.searches.iter())
+            .filter_map(|s| s.sigma)
+            .map(|s| s.to_string())
+            .collect();
+        let several = self.searches.len() > 1;
         let _ = writeln!(
             t,
-            "robot `{}`; {} search of {} real trials ({} fell), then {} gaits re-measured\n",
+            "robot `{}`; {} {} of {} real trials{} ({} fell){}, then {} gaits re-measured\n",
             self.real,
             self.optimiser.title(),
+            if several { "searches" } else { "search" },
             self.search_trials,
+            if several { " in all" } else { "" },
             self.search_falls,
+            match steps.len() {
+                0 => String::new(),
+                1 => format!(" from initial step {}", steps[0]),
+                _ => format!(" from initial steps {}", steps.join(" and ")),
+            },
             self.finalists.len()
         );
         let _ = writeln!(t, "| measure | value |\n|---|---:|");
@@ -269,10 +337,14 @@ impl Ceiling {
             number(self.result.sim, 1)
         );
         for (k, f) in self.finalists.iter().enumerate() {
+            let from = match self.searches.get(f.search).and_then(|s| s.sigma) {
+                Some(step) if self.searches.len() > 1 => format!(" (step {step})"),
+                _ => String::new(),
+            };
             let what = if f.centre {
-                "the search's final mean".to_owned()
+                format!("the search's final mean{from}")
             } else {
-                format!("finalist {}", k + 1)
+                format!("finalist {}{from}", k + 1)
             };
             let _ = writeln!(
                 t,
@@ -289,41 +361,55 @@ impl Ceiling {
     /// The search, generation by generation: best and median fitness, the
     /// falls, and CMA-ES's step size.
     pub fn figure(&self, unit: &str) -> Figure {
-        let series = |name: &str, style, value: &dyn Fn(&Generation) -> Option<f64>| Series {
-            name: name.to_owned(),
-            points: (self.generations.iter().enumerate())
-                .filter_map(|(g, generation)| Some((g as f64, value(generation)?)))
-                .collect(),
-            style,
+        // Each search a line style; the names say which when there are more.
+        let lines = [Line::Solid, Line::Dashed, Line::Dotted];
+        let all = |name: &str, colour, value: &dyn Fn(&Generation) -> Option<f64>| {
+            (self.searches.iter().enumerate())
+                .map(|(k, search)| Series {
+                    name: if self.searches.len() > 1 {
+                        format!(
+                            "{name}, {}",
+                            search.name().trim_start_matches("the search ")
+                        )
+                    } else {
+                        name.to_owned()
+                    },
+                    points: (search.generations.iter().enumerate())
+                        .filter_map(|(g, generation)| Some((g as f64, value(generation)?)))
+                        .collect(),
+                    style: Style::new(colour, lines[k % lines.len()], Marker::None, 2),
+                })
+                .collect::<Vec<_>>()
         };
-        let solid = |colour| Style::new(colour, Line::Solid, Marker::None, 2);
+        let mut fitness = all("best that stood", plot::BLUE, &|g| Some(g.best));
+        fitness.extend(all("median (falls score 0)", plot::VERMILION, &|g| {
+            Some(g.median)
+        }));
         let mut panels = vec![
             Panel {
                 y_label: format!("fitness [{unit}]"),
-                series: vec![
-                    series("best that stood", solid(plot::BLUE), &|g| Some(g.best)),
-                    series("median (falls score 0)", solid(plot::VERMILION), &|g| {
-                        Some(g.median)
-                    }),
-                ],
+                series: fitness,
             },
             Panel {
                 y_label: "falls [trials]".to_owned(),
-                series: vec![series("falls", solid(plot::BLACK), &|g| {
-                    Some(g.falls as f64)
-                })],
+                series: all("falls", plot::BLACK, &|g| Some(g.falls as f64)),
             },
         ];
-        if self.generations.iter().any(|g| g.sigma.is_some()) {
+        if self.searches.iter().any(|s| s.sigma.is_some()) {
             panels.push(Panel {
                 y_label: "step size [fraction of range]".to_owned(),
-                series: vec![series("CMA-ES sigma", solid(plot::GREEN), &|g| g.sigma)],
+                series: all("CMA-ES sigma", plot::GREEN, &|g| g.sigma),
             });
         }
         let (mean, sd) = self.result.real_mean_sd();
         Figure {
             title: format!(
-                "Ceiling search on {} ({})",
+                "Ceiling {} on {} ({})",
+                if self.searches.len() > 1 {
+                    "searches"
+                } else {
+                    "search"
+                },
                 self.real,
                 self.optimiser.title()
             ),
@@ -339,12 +425,23 @@ impl Ceiling {
         }
     }
 
-    /// The generations as CSV.
+    /// The generations of every search as CSV, each row with its search's
+    /// initial step (empty for the GA).
     pub fn generations_csv(&self) -> String {
-        let mut csv = String::from("generation,falls,best,median,sigma\n");
-        for (g, r) in self.generations.iter().enumerate() {
-            let sigma = r.sigma.map_or(String::new(), |s| s.to_string());
-            let _ = writeln!(csv, "{g},{},{},{},{sigma}", r.falls, r.best, r.median);
+        let optional = |v: Option<f64>| v.map_or(String::new(), |s| s.to_string());
+        let mut csv = String::from("initial_sigma,generation,falls,best,median,sigma\n");
+        for search in &self.searches {
+            for (g, r) in search.generations.iter().enumerate() {
+                let _ = writeln!(
+                    csv,
+                    "{},{g},{},{},{},{}",
+                    optional(search.sigma),
+                    r.falls,
+                    r.best,
+                    r.median,
+                    optional(r.sigma)
+                );
+            }
         }
         csv
     }
@@ -358,7 +455,7 @@ fn number(value: f64, decimals: usize) -> String {
     }
 }
 
-/// Runs the search on `real`.
+/// Runs the searches on `real`.
 pub fn search(
     config: &CeilingConfig,
     space: &SearchSpace,
@@ -367,58 +464,42 @@ pub fn search(
 ) -> Result<Ceiling, HostError> {
     config.validate()?;
     let seed = config.learner.seed;
-    let Searched {
-        measured,
-        centre,
-        sigmas,
-    } = match config.optimiser {
-        Optimiser::Cmaes => cma_search(config, space, real, observer)?,
-        Optimiser::Ga => Searched {
-            measured: ga_search(config, space, real, observer)?,
-            centre: None,
-            sigmas: Vec::new(),
-        },
-    };
-    let search_falls = measured.iter().filter(|(_, e)| e.fell).count();
-    let generations = measured
-        .chunks(config.population)
-        .enumerate()
-        .map(|(g, trials)| summarise(trials, sigmas.get(g).copied()))
-        .collect();
-
-    // Every distinct gait that stood, best single trial first.
-    let mut candidates: Vec<(Vec<f64>, f64)> = Vec::new();
-    for (x, e) in measured.iter().filter(|(_, e)| !e.fell) {
-        match candidates.iter_mut().find(|(c, _)| c == x) {
-            Some(entry) => entry.1 = entry.1.max(e.fitness),
-            None => candidates.push((x.clone(), e.fitness)),
-        }
+    let mut searches = Vec::new();
+    let mut finalists: Vec<Finalist> = Vec::new();
+    let mut search_trials = 0;
+    for k in 0..config.searches() {
+        let Searched {
+            measured,
+            centre,
+            sigmas,
+        } = match config.optimiser {
+            Optimiser::Cmaes => cma_search(config, k, space, real, observer)?,
+            Optimiser::Ga => Searched {
+                measured: ga_search(config, space, real, observer)?,
+                centre: None,
+                sigmas: Vec::new(),
+            },
+        };
+        search_trials += measured.len();
+        finalists.extend(finalists_of(&measured, centre, config.finalists, k));
+        searches.push(SearchRun {
+            sigma: (config.optimiser == Optimiser::Cmaes).then(|| config.sigmas[k]),
+            falls: measured.iter().filter(|(_, e)| e.fell).count(),
+            generations: measured
+                .chunks(config.population)
+                .enumerate()
+                .map(|(g, trials)| summarise(trials, sigmas.get(g).copied()))
+                .collect(),
+        });
     }
-    candidates.sort_by(|a, b| b.1.total_cmp(&a.1));
-    candidates.truncate(config.finalists);
-    let mut finalists: Vec<Finalist> = candidates
-        .into_iter()
-        .map(|(x, best_single)| Finalist {
-            x,
-            best_single,
-            fresh_mean: f64::NAN,
-            centre: false,
-        })
-        .collect();
-    match centre {
-        Some(x) if !finalists.iter().any(|f| f.x == x) => finalists.push(Finalist {
-            x,
-            best_single: f64::NAN,
-            fresh_mean: f64::NAN,
-            centre: true,
-        }),
-        _ if finalists.is_empty() => finalists.push(Finalist {
+    if finalists.is_empty() {
+        finalists.push(Finalist {
             x: space.default_unit(),
             best_single: f64::NAN,
             fresh_mean: f64::NAN,
             centre: false,
-        }),
-        _ => {}
+            search: 0,
+        });
     }
 
     let mut fresh = |x: &[f64], which: u64, count: usize| -> Result<Vec<_>, HostError> {
@@ -442,9 +523,9 @@ pub fn search(
     Ok(Ceiling {
         real: real.label(),
         optimiser: config.optimiser,
-        search_trials: measured.len(),
-        search_falls,
-        generations,
+        search_trials,
+        search_falls: searches.iter().map(|s| s.falls).sum(),
+        searches,
         result: Remeasured {
             sim: chosen.best_single,
             real: trials.iter().map(|e| e.fitness).collect(),
@@ -453,6 +534,46 @@ pub fn search(
         chosen: chosen.x.clone(),
         finalists,
     })
+}
+
+/// A search's finalists: its best `count` distinct gaits that stood, by
+/// their best single trial, and its final mean (`centre`) unless it is one
+/// of them.
+fn finalists_of(
+    measured: &Measured,
+    centre: Option<Vec<f64>>,
+    count: usize,
+    search: usize,
+) -> Vec<Finalist> {
+    let mut candidates: Vec<(Vec<f64>, f64)> = Vec::new();
+    for (x, e) in measured.iter().filter(|(_, e)| !e.fell) {
+        match candidates.iter_mut().find(|(c, _)| c == x) {
+            Some(entry) => entry.1 = entry.1.max(e.fitness),
+            None => candidates.push((x.clone(), e.fitness)),
+        }
+    }
+    candidates.sort_by(|a, b| b.1.total_cmp(&a.1));
+    candidates.truncate(count);
+    let mut finalists: Vec<Finalist> = candidates
+        .into_iter()
+        .map(|(x, best_single)| Finalist {
+            x,
+            best_single,
+            fresh_mean: f64::NAN,
+            centre: false,
+            search,
+        })
+        .collect();
+    if let Some(x) = centre.filter(|x| !finalists.iter().any(|f| f.x == *x)) {
+        finalists.push(Finalist {
+            x,
+            best_single: f64::NAN,
+            fresh_mean: f64::NAN,
+            centre: true,
+            search,
+        });
+    }
+    finalists
 }
 
 /// Every trial of the search, with its point.
@@ -508,19 +629,23 @@ fn summarise(trials: &[(Vec<f64>, Evaluation)], sigma: Option<f64>) -> Generatio
     }
 }
 
-/// CMA-ES from the defaults; also returns its final mean and its step size
-/// after each generation.
+/// CMA-ES from the defaults with step `config.sigmas[k]`; also returns its
+/// final mean and its step size after each generation. Search `k` numbers
+/// its generations from `k` times a search's (its samples and trial seeds
+/// are its own; the first search is the single search of before).
 fn cma_search(
     config: &CeilingConfig,
+    k: usize,
     space: &SearchSpace,
     real: &mut dyn Evaluator,
     observer: &mut dyn Observer,
 ) -> Result<Searched, HostError> {
     let seed = config.learner.seed;
-    let mut cma = CmaEs::new(space.default_unit(), config.sigma, config.population)?;
+    let mut cma = CmaEs::new(space.default_unit(), config.sigmas[k], config.population)?;
     let mut measured = Vec::with_capacity(config.trials);
     let mut sigmas = Vec::with_capacity(config.generations());
-    for generation in 0..config.generations() {
+    let first = k * config.generations();
+    for generation in first..first + config.generations() {
         let points: Vec<Vec<f64>> = cma
             .ask(&mut generation_rng(seed, generation as u64))
             .iter()
@@ -569,7 +694,7 @@ pub fn write(
     let gait = param_file(behaviour, &ceiling.chosen)?.to_toml();
     let readme = format!(
         "# Ceiling\n\nMade by `{command}`.\n\n{table}\n\
-         The chosen gait is `ceiling.toml`; the search generation by generation is \
+         The chosen gait is `ceiling.toml`; each search generation by generation is in \
          `search.png` (data: `search.csv`). See host/src/experiment/ceiling.rs for \
          how the search and the re-measurement work.\n"
     );
@@ -625,12 +750,31 @@ mod tests {
             config.population = 10;
             config.final_trials = 3;
             let ceiling = search(&config, &space, &mut real, &mut NoObserver).unwrap();
-            assert_eq!(ceiling.search_trials, 400);
             assert_eq!(ceiling.result.real.len(), 3);
             assert_eq!(count.get(), config.real_trials(), "{optimiser:?}");
+            // CMA-ES searches from each of its two steps, the GA once;
+            // each search brings its 5 finalists and (CMA-ES) its mean.
+            let cmaes = optimiser == Optimiser::Cmaes;
+            let searches = if cmaes { 2 } else { 1 };
+            assert_eq!(ceiling.searches.len(), searches);
+            assert_eq!(ceiling.search_trials, 400 * searches);
             let centres = ceiling.finalists.iter().filter(|f| f.centre).count();
-            assert_eq!(centres, usize::from(optimiser == Optimiser::Cmaes));
-            assert_eq!(ceiling.finalists.len(), 5 + centres);
+            assert_eq!(centres, usize::from(cmaes) * searches);
+            assert_eq!(ceiling.finalists.len(), searches * 5 + centres);
+            for (k, search) in ceiling.searches.iter().enumerate() {
+                let from = ceiling.finalists.iter().filter(|f| f.search == k).count();
+                assert_eq!(from, 5 + usize::from(cmaes), "search {k}");
+                assert_eq!(search.sigma, cmaes.then(|| config.sigmas[k]));
+                assert_eq!(search.generations.len(), 40);
+            }
+            // The chosen gait is the finalist with the best fresh mean,
+            // whichever search found it.
+            let best = ceiling
+                .finalists
+                .iter()
+                .max_by(|a, b| a.fresh_mean.total_cmp(&b.fresh_mean))
+                .unwrap();
+            assert_eq!(ceiling.chosen, best.x);
             let (mean, _) = ceiling.result.real_mean_sd();
             assert!(
                 mean > default,
@@ -642,11 +786,15 @@ mod tests {
                 "{table}"
             );
             assert!(table.contains(optimiser.title()), "{table}");
-            assert_eq!(ceiling.generations.len(), 40);
             let figure = ceiling.figure("mm");
-            assert_eq!(figure.panels.len(), 2 + centres, "sigma only for CMA-ES");
+            assert_eq!(
+                figure.panels.len(),
+                2 + usize::from(cmaes),
+                "sigma only for CMA-ES"
+            );
+            assert_eq!(figure.panels[1].series.len(), searches, "a line each");
             plot::render(&figure, "search.png").unwrap();
-            assert_eq!(ceiling.generations_csv().lines().count(), 41);
+            assert_eq!(ceiling.generations_csv().lines().count(), 1 + 40 * searches);
             found.push(mean);
         }
         // 19 dimensions, 400 trials: CMA-ES closes 96 % of the gap from the
@@ -691,8 +839,15 @@ mod tests {
         config.finalists = MAX_FINALISTS + 1;
         let err = config.validate().unwrap_err().to_string();
         assert!(err.contains("finalists"), "{err}");
+        // Three searches of 5 finalists and a final mean: 18, 14 at most.
         config.finalists = 5;
-        config.sigma = 0.0;
+        config.sigmas = vec![0.05, 0.05, 0.05];
+        let err = config.validate().unwrap_err().to_string();
+        assert!(err.contains("3 search(es) of 6 finalist(s)"), "{err}");
+        config.sigmas = vec![0.05, 0.0];
+        let err = config.validate().unwrap_err().to_string();
+        assert!(err.contains("sigma") && err.contains("found 0"), "{err}");
+        config.sigmas.clear();
         let err = config.validate().unwrap_err().to_string();
         assert!(err.contains("sigma"), "{err}");
     }

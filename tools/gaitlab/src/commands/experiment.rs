@@ -92,16 +92,18 @@ pub struct CeilingArgs {
     /// Behaviour, configuration, robot and output folder.
     #[command(flatten)]
     pub on: StandInArgs,
-    /// Real trials the search spends (then 5 finalists and the search's
-    /// final mean x 8, and 20 final trials).
+    /// Real trials each search spends (then its 5 finalists and its final
+    /// mean x 8, and 20 final trials of the best).
     #[arg(long, default_value_t = CeilingConfig::DEFAULT_TRIALS)]
     pub trials: usize,
     /// The optimiser: CMA-ES, or the paper's GA with every trial real.
     #[arg(long, default_value = "cmaes", value_parser = args::optimiser())]
     pub optimiser: Optimiser,
-    /// CMA-ES's initial step size, as a fraction of each parameter's range.
-    #[arg(long, default_value_t = CeilingConfig::DEFAULT_SIGMA)]
-    pub sigma: f64,
+    /// CMA-ES's initial step size, as a fraction of each parameter's range;
+    /// repeatable, one search of --trials each, the ceiling the best of
+    /// them. [default: 0.05 and 0.1]
+    #[arg(long = "sigma", value_name = "SIGMA")]
+    pub sigmas: Vec<f64>,
 }
 
 /// Arguments of `gaitlab experiment fidelity`.
@@ -332,7 +334,11 @@ fn ceiling_experiment(args: &CeilingArgs) -> Result<()> {
     let config = CeilingConfig {
         trials: args.trials,
         optimiser: args.optimiser,
-        sigma: args.sigma,
+        sigmas: if args.sigmas.is_empty() {
+            CeilingConfig::DEFAULT_SIGMAS.to_vec()
+        } else {
+            args.sigmas.clone()
+        },
         ..CeilingConfig::new(learner_config(behaviour, &args.on)?)
     };
     config.validate()?;
