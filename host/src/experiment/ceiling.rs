@@ -264,12 +264,10 @@ pub struct SearchRun {
 }
 
 impl SearchRun {
-    /// How the search is named in tables and legends.
-    fn name(&self) -> String {
-        self.sigma.map_or_else(
-            || "the search".to_owned(),
-            |s| format!("the search from step {s}"),
-        )
+    /// Where the search started, for legends: `from step 0.05` (`None` for
+    /// the GA).
+    fn start(&self) -> Option<String> {
+        self.sigma.map(|s| format!("from step {s}"))
     }
 }
 
@@ -366,13 +364,9 @@ impl Ceiling {
         let all = |name: &str, colour, value: &dyn Fn(&Generation) -> Option<f64>| {
             (self.searches.iter().enumerate())
                 .map(|(k, search)| Series {
-                    name: if self.searches.len() > 1 {
-                        format!(
-                            "{name}, {}",
-                            search.name().trim_start_matches("the search ")
-                        )
-                    } else {
-                        name.to_owned()
+                    name: match search.start() {
+                        Some(from) if self.searches.len() > 1 => format!("{name}, {from}"),
+                        _ => name.to_owned(),
                     },
                     points: (search.generations.iter().enumerate())
                         .filter_map(|(g, generation)| Some((g as f64, value(generation)?)))
