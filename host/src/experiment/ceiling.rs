@@ -49,8 +49,8 @@ use crate::space::SearchSpace;
 /// finalist `k` the number `FRESH + k`, the chosen gait `FRESH + FINAL`.
 const FRESH: u64 = u64::MAX - 16;
 const FINAL: u64 = 15;
-/// The finalists that have a generation number of their own below `FINAL`
-/// (one place kept for CMA-ES's final mean).
+/// The most finalists of all searches together, final means included:
+/// each has a generation number of its own below `FINAL`.
 const MAX_FINALISTS: usize = FINAL as usize - 1;
 
 /// The optimiser of the ceiling's search.
@@ -178,14 +178,26 @@ impl CeilingConfig {
             );
         }
         let centre = usize::from(self.optimiser == Optimiser::Cmaes);
-        if self.searches() * (self.finalists + centre) > MAX_FINALISTS {
+        if self.finalists + centre > MAX_FINALISTS {
             return bad(
                 "finalists",
                 format!(
-                    "{} search(es) of {} finalist(s) each, {} at most in all",
+                    "must be at most {}, found {}",
+                    MAX_FINALISTS - centre,
+                    self.finalists
+                ),
+            );
+        }
+        let per_search = self.finalists + centre;
+        if self.searches() * per_search > MAX_FINALISTS {
+            return bad(
+                "sigma",
+                format!(
+                    "{} steps, {} searches of {per_search} finalists each, are more than the \
+                     {MAX_FINALISTS} finalists a ceiling measures: give at most {} steps",
                     self.searches(),
-                    self.finalists + centre,
-                    MAX_FINALISTS
+                    self.searches(),
+                    MAX_FINALISTS / per_search
                 ),
             );
         }
@@ -830,14 +842,17 @@ mod tests {
         let err = config.validate().unwrap_err().to_string();
         assert!(err.contains("trials"), "{err}");
         config.trials = 2000;
-        config.finalists = MAX_FINALISTS + 1;
+        config.finalists = MAX_FINALISTS;
         let err = config.validate().unwrap_err().to_string();
-        assert!(err.contains("finalists"), "{err}");
+        assert!(err.contains("`finalists`: must be at most 13"), "{err}");
         // Three searches of 5 finalists and a final mean: 18, 14 at most.
         config.finalists = 5;
         config.sigmas = vec![0.05, 0.05, 0.05];
         let err = config.validate().unwrap_err().to_string();
-        assert!(err.contains("3 search(es) of 6 finalist(s)"), "{err}");
+        assert!(
+            err.contains("sigma") && err.contains("at most 2 steps"),
+            "{err}"
+        );
         config.sigmas = vec![0.05, 0.0];
         let err = config.validate().unwrap_err().to_string();
         assert!(err.contains("sigma") && err.contains("found 0"), "{err}");
