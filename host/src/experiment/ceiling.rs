@@ -13,11 +13,12 @@
 //!   baseline's operators), a weaker optimiser kept for comparison.
 //!
 //! CMA-ES runs one search per initial step in [`CeilingConfig::sigmas`]
-//! (by default two, 0.05 and 0.1 of each range): how far one search climbs
-//! on a chaotic robot depends on its step, and no one step is best on
-//! every robot (on worn-servos 0.05 reached 4631 mm where 0.08 reached
-//! 3172; on slippery-floor 0.1 reached 5352 where 0.05 reached 3755). The
-//! ceiling is the best of them, as a ceiling should be.
+//! (by default two, 0.05 and 0.1 of each range), each with samples and
+//! trial seeds of its own: how far one search climbs on a chaotic robot is
+//! much its luck (heavy-battery's searches at step 0.05 with seeds 0, 1 and
+//! 2 ended at 6717, 3652 and 4377 mm; two at step 0.1 on slippery-floor at
+//! 5352 and at a best finalist of 2618, docs/experiments/ceiling-searches).
+//! The ceiling is the best of them, as a ceiling should be.
 //!
 //! A search's best single measurement on a noisy robot is the top of many
 //! draws of noise, so the searches end by judging means: the best
@@ -127,9 +128,9 @@ impl CeilingConfig {
     /// it, 50 did not fall in the learning simulation). On worn-servos,
     /// 2000 trials from the default reached 1371 ± 27 mm at sigma 0.2 (58 %
     /// of the search's trials fell and its mean ended among falls),
-    /// 3172 ± 893 mm at 0.08 (47 % fell) and 4631 ± 472 mm at 0.05 (40 %);
-    /// on slippery-floor 3754.7 ± 886.8 mm at 0.05 and 5352.2 ± 256.1 at
-    /// 0.1 (docs/experiments/ceiling-walk-slippery-floor-sigma-0.1).
+    /// 3172 ± 893 mm at 0.08 (47 % fell) and 4631 ± 472 mm at 0.05 (40 %).
+    /// A search's luck weighs as much as its step (the module's doc), so a
+    /// second search pays either way; at 0.1 it ranges wider.
     pub fn new(learner: RunConfig) -> Self {
         CeilingConfig {
             learner,
