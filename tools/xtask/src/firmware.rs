@@ -273,7 +273,18 @@ pub fn link(root: &Path, scale: Scale) -> Result<()> {
 /// ([`hil::check`]).
 fn link_checks(stream: UnixStream, scale: Scale) -> Result<LinkFigures> {
     stream.set_read_timeout(Some(Duration::from_millis(20)))?;
-    let mut client = Client::new(stream).with_telemetry_every(1);
+    // The emulated UART drains the kilobytes of noise and damaged frames
+    // these checks send at its own pace: on a loaded machine the answer
+    // behind them took longer than the 5 tries of 250 ms a robot gets
+    // (twice in the runs of 2026-12-20). The checks are of what the
+    // firmware answers, not how fast.
+    let patient = onboard_protocol::host::Timeouts {
+        reply: Duration::from_secs(2),
+        ..onboard_protocol::host::Timeouts::DEFAULT
+    };
+    let mut client = Client::new(stream)
+        .with_timeouts(patient)
+        .with_telemetry_every(1);
     let info = client.info().context("handshake with the firmware")?;
     let mut sets = 0;
     let mut uploaded = Vec::new();
