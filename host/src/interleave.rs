@@ -781,8 +781,9 @@ fn result(
         BestFrom::LowerBound => {
             let bounds: Vec<Scored> = (0..measured.points.len())
                 .map(|i| Scored {
+                    x: measured.points[i].clone(),
                     fitness: measured.repeats[i].lower_bound(noise_sd.unwrap_or(0.0)),
-                    ..worth(i)
+                    fell: false,
                 })
                 .collect();
             let surest = best_index(&bounds).expect("every round measures a gait");

@@ -34,7 +34,7 @@ use std::path::{Path, PathBuf};
 use fuzzy_nostd::Behaviour;
 use serde::Serialize;
 
-use super::fidelity::Remeasured;
+use super::fidelity::FreshTrials;
 use super::plot::{self, Figure, Line, Marker, Panel, Series, Style};
 use super::write_text;
 use crate::HostError;
@@ -178,18 +178,17 @@ impl CeilingConfig {
                 "finalists and their trials must be at least 1".to_owned(),
             );
         }
-        let centre = usize::from(self.optimiser == Optimiser::Cmaes);
-        if self.finalists + centre > MAX_FINALISTS {
+        let per_search = self.finalists_per_search();
+        if per_search > MAX_FINALISTS {
             return bad(
                 "finalists",
                 format!(
                     "must be at most {}, found {}",
-                    MAX_FINALISTS - centre,
+                    MAX_FINALISTS - (per_search - self.finalists),
                     self.finalists
                 ),
             );
         }
-        let per_search = self.finalists + centre;
         if self.searches() * per_search > MAX_FINALISTS {
             return bad(
                 "sigma",
@@ -214,11 +213,16 @@ impl CeilingConfig {
     /// Real trials the whole experiment spends (at most: a finalist that is
     /// also the final mean is measured once).
     pub fn real_trials(&self) -> usize {
-        let centre = usize::from(self.optimiser == Optimiser::Cmaes);
         self.searches()
             * (self.generations() * self.population
-                + (self.finalists + centre) * self.finalist_trials)
+                + self.finalists_per_search() * self.finalist_trials)
             + self.final_trials
+    }
+
+    /// The finalists each search hands to the fresh trials: its best
+    /// distinct gaits, and CMA-ES's final mean.
+    fn finalists_per_search(&self) -> usize {
+        self.finalists + usize::from(self.optimiser == Optimiser::Cmaes)
     }
 
     /// Generations of one search.
@@ -304,7 +308,7 @@ pub struct Ceiling {
     /// The chosen gait on its final fresh trials (`sim` is its best single
     /// measurement in the search, NaN for the final mean: this experiment
     /// has no simulation).
-    pub result: Remeasured,
+    pub result: FreshTrials,
 }
 
 impl Ceiling {
@@ -533,7 +537,7 @@ pub fn search(
         search_trials,
         search_falls: searches.iter().map(|s| s.falls).sum(),
         searches,
-        result: Remeasured {
+        result: FreshTrials {
             sim: chosen.best_single,
             real: trials.iter().map(|e| e.fitness).collect(),
             falls: trials.iter().filter(|e| e.fell).count(),

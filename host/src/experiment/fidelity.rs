@@ -106,7 +106,7 @@ const REMEASURED_SIM: u64 = u64::MAX / 2;
 
 /// One gait re-measured on fresh trials in each world.
 #[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Remeasured {
+pub struct FreshTrials {
     /// `F_S`: the mean of as many fresh simulated trials as real ones (all
     /// alike in a deterministic simulation; in a randomised one each is
     /// another robot of the class, and one trial is as noisy as a real
@@ -118,7 +118,7 @@ pub struct Remeasured {
     pub falls: usize,
 }
 
-impl Remeasured {
+impl FreshTrials {
     /// Mean and sample standard deviation of the real trials.
     pub fn real_mean_sd(&self) -> (f64, f64) {
         mean_sd(&self.real)
@@ -155,11 +155,11 @@ pub struct Fidelity {
     /// `(F_S, F_R)` of every drawn gait, one trial each.
     pub drawn: Vec<(f64, f64)>,
     /// The default gait.
-    pub default: Remeasured,
+    pub default: FreshTrials,
     /// The sim-only optimum.
-    pub sim_only: Remeasured,
+    pub sim_only: FreshTrials,
     /// The first `remeasured` drawn gaits, re-measured.
-    pub sampled: Vec<Remeasured>,
+    pub sampled: Vec<FreshTrials>,
 }
 
 impl Fidelity {
@@ -175,7 +175,7 @@ impl Fidelity {
         let mut cvs: Vec<f64> = self
             .sampled
             .iter()
-            .map(Remeasured::cv)
+            .map(FreshTrials::cv)
             .filter(|c| c.is_finite())
             .collect();
         cvs.sort_by(f64::total_cmp);
@@ -314,7 +314,7 @@ pub fn measure(
     let f_r = once(real, Stream::Real, &drawn)?;
 
     let optimum = sim_only(&learner, space.default_unit(), sim, real, &mut NoObserver)?;
-    let mut remeasure = |x: &[f64], which: u64| -> Result<Remeasured, HostError> {
+    let mut remeasure = |x: &[f64], which: u64| -> Result<FreshTrials, HostError> {
         // `repeats` fresh trials of `x`, their seeds on `(stream, word)`.
         let fresh = |stream, word| -> Vec<Candidate<'_>> {
             (0..config.repeats as u64)
@@ -330,7 +330,7 @@ pub fn measure(
             .map(|e| e.fitness)
             .collect();
         let trials: Vec<Evaluation> = real.evaluate(&fresh(Stream::Real, 1 + which))?;
-        Ok(Remeasured {
+        Ok(FreshTrials {
             sim: mean_sd(&simulated).0,
             real: trials.iter().map(|e| e.fitness).collect(),
             falls: trials.iter().filter(|e| e.fell).count(),
