@@ -59,7 +59,7 @@ fn main() {
         let mut fitness = Vec::new();
         let mut falls = 0;
         let mut goals = 0;
-        let mut worst_lift = f32::INFINITY;
+        let mut cycle_lifts: Vec<f32> = Vec::new();
         let start = std::time::Instant::now();
         for seed in 0..n {
             let mut trace = Trace::default();
@@ -73,7 +73,21 @@ fn main() {
                 }
             }
             if let Gait::Walk(params) = &gait {
-                worst_lift = worst_lift.min(worst_cycle_lift(&sim, &trace, params.frequency));
+                let lifts = cycle_lifts_of(&sim, &trace, params.frequency);
+                if std::env::var_os("SHOW_LIFT").is_some() {
+                    let low: Vec<String> = (lifts.iter().enumerate())
+                        .filter(|(_, l)| **l < LIFT_CLEAR)
+                        .map(|(k, l)| {
+                            format!("cycle {} foot {}: {:.1} mm", k / 2 + 1, k % 2, l * 1e3)
+                        })
+                        .collect();
+                    println!(
+                        "  seed {seed}: {} of {} foot-cycles under 5 mm {low:?}",
+                        low.len(),
+                        lifts.len()
+                    );
+                }
+                cycle_lifts.extend(lifts);
             }
         }
         let ms = start.elapsed().as_secs_f64() * 1e3 / n as f64;
@@ -83,8 +97,11 @@ fn main() {
         let dof = sim.degrees_of_freedom(behaviour, &environment);
         match behaviour {
             Behaviour::Walk => println!(
-                "{world:<16} {mean:8.1} ± {sd:6.1} mm  falls {falls}/{n}  worst cycle lift {:5.1} mm  ({ms:.0} ms/trial, {dof} DOF)",
-                worst_lift * 1e3,
+                "{world:<16} {mean:8.1} ± {sd:6.1} mm  falls {falls}/{n}  worst cycle lift {:5.1} mm, {} of {} foot-cycles under {:.0} mm  ({ms:.0} ms/trial, {dof} DOF)",
+                cycle_lifts.iter().copied().fold(f32::INFINITY, f32::min) * 1e3,
+                cycle_lifts.iter().filter(|l| **l < LIFT_CLEAR).count(),
+                cycle_lifts.len(),
+                LIFT_CLEAR * 1e3,
             ),
             Behaviour::Kick => println!(
                 "{world:<16} goals {goals}/{n}  falls {falls}/{n}  {mean:7.1} ± {sd:6.1} ms  ({ms:.0} ms/trial, {dof} DOF)"
@@ -93,9 +110,13 @@ fn main() {
     }
 }
 
-/// The smallest, over both feet and every whole step cycle after the first,
-/// of the highest lift of that foot's lowest corner within the cycle, in m.
-fn worst_cycle_lift(sim: &Simulator, trace: &Trace, frequency: f32) -> f32 {
+/// The lift a step must reach to clear the floor (issue 12's bar), in m.
+const LIFT_CLEAR: f32 = 0.005;
+
+/// For every whole step cycle after the first and each foot (cycle by
+/// cycle, left foot first), the highest lift of that foot's lowest corner
+/// within the cycle, in m.
+fn cycle_lifts_of(sim: &Simulator, trace: &Trace, frequency: f32) -> Vec<f32> {
     let period = 1.0 / frequency;
     let heights: Vec<(f32, [f32; 2])> = trace
         .rows
@@ -103,16 +124,16 @@ fn worst_cycle_lift(sim: &Simulator, trace: &Trace, frequency: f32) -> f32 {
         .map(|row| (row.time_s, sim.model().sole_heights(row)))
         .collect();
     let Some(&(end, _)) = heights.last() else {
-        return 0.0;
+        return Vec::new();
     };
-    let mut worst = f32::INFINITY;
-    let highest = heights
-        .iter()
-        .map(|(_, h)| h[0].max(h[1]))
-        .fold(0.0, f32::max);
     if std::env::var_os("SHOW_LIFT").is_some() {
+        let highest = heights
+            .iter()
+            .map(|(_, h)| h[0].max(h[1]))
+            .fold(0.0, f32::max);
         println!("  highest lift over the trial: {:.1} mm", highest * 1e3);
     }
+    let mut lifts = Vec::new();
     let mut cycle = 1;
     while (cycle + 1) as f32 * period <= end {
         let (from, to) = (cycle as f32 * period, (cycle + 1) as f32 * period);
@@ -122,9 +143,9 @@ fn worst_cycle_lift(sim: &Simulator, trace: &Trace, frequency: f32) -> f32 {
                 .filter(|(t, _)| *t >= from && *t < to)
                 .map(|(_, h)| h[foot])
                 .fold(f32::NEG_INFINITY, f32::max);
-            worst = worst.min(best);
+            lifts.push(best);
         }
         cycle += 1;
     }
-    worst
+    lifts
 }
