@@ -52,8 +52,9 @@
 //! Seeds ([`crate::seed::trial_seed`]): a simulated trial of individual `k`
 //! of generation `g` has `(run, Simulated, g, k)`; the `k`-th real trial of
 //! round `r` has `(run, Real, r, k)`; the real-only baseline's trials have
-//! `(run, Real, g, k)` and the sim-only baseline's final real trial
-//! `(run, Real, u64::MAX, 0)`. The GA's generator for generation `g` is
+//! `(run, Real, g, k)`, the sim-only baseline's re-simulations of its
+//! finalists `(run, Simulated, u64::MAX, k)` (the same `k` robots for each)
+//! and its final real trial `(run, Real, u64::MAX, 0)`. The GA's generator for generation `g` is
 //! [`generation_rng`]`(run, g)`. Nothing depends on thread or arrival order.
 
 use serde::{Deserialize, Serialize};
@@ -358,8 +359,8 @@ pub struct IterationRecord {
 pub struct Outcome {
     /// What the run returns, with its `F_C`: the gait
     /// [`InterleaveConfig::best_from`] chooses (`X*` of Table I; for
-    /// sim-only, by `F_S` over its final population; for real-only, by
-    /// `F_R` over its last generation).
+    /// sim-only, by `F_S` over its final population, re-simulated
+    /// ([`sim_only`]); for real-only, by `F_R` over its last generation).
     pub returned: Best,
     /// The best individual measured for real during the run (for sim-only:
     /// the returned one, measured once at the end).
@@ -1056,9 +1057,46 @@ pub fn real_only(
     })
 }
 
+/// How many more simulated trials each finalist of the sim-only baseline
+/// gets before it chooses (unless `best_from = "population"`). In a
+/// randomised simulation every trial is another robot of the class, so the
+/// best single `F_S` of a generation is its luckiest draw (the sim-only
+/// optimum of docs/experiments/fidelity-walk-P-randomised/, chosen so, fell
+/// on 10 of 10 heavy-battery trials): a user without a robot would simulate
+/// the candidates again and take the best mean, and so does this baseline.
+/// Ten trials put a gait's mean within about a third of the class's spread.
+pub const SIM_ONLY_RESIMULATIONS: usize = 10;
+
+/// The seed word of the sim-only finalists' re-simulations: every finalist
+/// runs on the same [`SIM_ONLY_RESIMULATIONS`] robots (common random
+/// numbers), so that their means differ by the gaits, not by the draws.
+const SIM_ONLY_FINALS: u64 = u64::MAX;
+
+/// The trials each sim-only finalist is simulated again under `config`
+/// ([`SIM_ONLY_RESIMULATIONS`], or none under Table I's
+/// `best_from = "population"`).
+pub fn sim_only_resimulations(config: &InterleaveConfig) -> usize {
+    match config.best_from {
+        BestFrom::Population => 0,
+        BestFrom::Measured | BestFrom::LowerBound => SIM_ONLY_RESIMULATIONS,
+    }
+}
+
+/// The simulated trials [`sim_only`] runs under `config`: its generations,
+/// then its finalists' re-simulations.
+pub fn sim_only_trials(config: &InterleaveConfig) -> usize {
+    let finalists = config.ga.population + usize::from(config.search == Search::Cmaes);
+    (config.simulated_generations() + 1) * config.ga.population
+        + finalists * sim_only_resimulations(config)
+}
+
 /// The sim-only baseline: the same optimiser for as many generations as the
 /// interleaved run breeds (`rounds * h + 1` evaluated), on the simulation
-/// alone; its best by `F_S` is then measured once for real.
+/// alone. It returns its final generation's best by `F_S` under Table I's
+/// `best_from = "population"`; otherwise its final generation and CMA-ES's
+/// mean are each simulated [`SIM_ONLY_RESIMULATIONS`] more times and the
+/// best mean is returned, as [`BestFrom`] chooses among repeated real
+/// trials. The returned gait is then measured once for real.
 pub fn sim_only(
     config: &InterleaveConfig,
     start: Vec<f64>,
@@ -1077,7 +1115,21 @@ pub fn sim_only(
         Role::Simulated,
         observer,
     )?;
-    let returned = best_of(&last);
+    let resimulations = sim_only_resimulations(config);
+    let returned = if resimulations == 0 {
+        best_of(&last)
+    } else {
+        let mut finalists: Vec<Vec<f64>> = last.into_iter().map(|s| s.x).collect();
+        finalists.extend(breeder.centre());
+        let at = Batch {
+            role: Role::Simulated,
+            run_seed: config.seed,
+            iteration: generations,
+            generation: generations,
+            seed_index: SIM_ONLY_FINALS,
+        };
+        best_mean(&finalists, resimulations, at, sim, observer)?
+    };
     let at = Batch {
         role: Role::Real,
         run_seed: config.seed,
@@ -1093,7 +1145,7 @@ pub fn sim_only(
     Ok(Outcome {
         returned,
         best_real,
-        sim_trials: generations * config.ga.population,
+        sim_trials: sim_only_trials(config),
         real_trials: 1,
         history,
         divergence: None,
@@ -1101,6 +1153,26 @@ pub fn sim_only(
         grounding: Vec::new(),
         grounded: None,
     })
+}
+
+/// Of `finalists`, the one with the best mean over `trials` trials each,
+/// with that mean (the first among equals). Every finalist's trials are one
+/// batch at `at`, so trial `k` has the same seed for each of them.
+fn best_mean(
+    finalists: &[Vec<f64>],
+    trials: usize,
+    at: Batch,
+    evaluator: &mut dyn Evaluator,
+    observer: &mut dyn Observer,
+) -> Result<Best, HostError> {
+    let mut best: Option<Best> = None;
+    for x in finalists {
+        let copies = vec![x.as_slice(); trials];
+        let results = evaluate_population(evaluator, observer, at, &copies)?;
+        let mean = results.iter().map(|e| e.fitness).sum::<f64>() / trials as f64;
+        improve(&mut best, x, mean);
+    }
+    Ok(best.expect("a generation is never empty"))
 }
 
 #[cfg(test)]
@@ -1352,6 +1424,91 @@ mod tests {
         .unwrap();
         assert!(s.best_real.unwrap().fitness < best.fitness);
         assert_eq!(s.real_trials, 1);
+    }
+
+    /// A simulation whose every trial is another robot: `f_s` plus a
+    /// draw of up to ±15 from the trial's seed.
+    struct NoisySim;
+
+    impl Evaluator for NoisySim {
+        fn label(&self) -> String {
+            "noisy F_S".to_owned()
+        }
+
+        fn evaluate(&mut self, batch: &[Candidate<'_>]) -> Result<Vec<Evaluation>, HostError> {
+            Ok(batch
+                .iter()
+                .map(|c| Evaluation {
+                    fitness: f_s(&space().to_values(c.x)) + (c.seed % 301) as f64 / 10.0 - 15.0,
+                    fell: false,
+                    record: Default::default(),
+                })
+                .collect())
+        }
+    }
+
+    /// Every simulated trial sim-only ran: its point and seed and fitness.
+    #[derive(Default)]
+    struct SimTrials(Vec<(Vec<f64>, u64, f64)>);
+
+    impl Observer for SimTrials {
+        fn evaluated(&mut self, events: &[EvaluationEvent<'_>]) -> Result<(), HostError> {
+            for e in events.iter().filter(|e| e.role == Role::Simulated) {
+                self.0.push((e.x.to_vec(), e.seed, e.evaluation.fitness));
+            }
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn sim_only_returns_the_best_mean_of_its_finalists_on_common_robots() {
+        for search in [Search::Ga, Search::Cmaes] {
+            let mut c = config(ModelKind::Interpolating);
+            c.search = search;
+            c.best_from = BestFrom::LowerBound;
+            let mut real = FnEvaluator::new("F_R", space(), f_r);
+            let mut trials = SimTrials::default();
+            let start = space().default_unit();
+            let out = sim_only(&c, start, &mut NoisySim, &mut real, &mut trials).unwrap();
+            assert_eq!(out.sim_trials, sim_only_trials(&c), "{search:?}");
+            assert_eq!(trials.0.len(), out.sim_trials, "{search:?}");
+            // The finalists: the last generation, and CMA-ES's mean.
+            let finalists = c.ga.population + usize::from(search == Search::Cmaes);
+            let bred = trials.0.len() - finalists * SIM_ONLY_RESIMULATIONS;
+            let groups: Vec<_> = trials.0[bred..].chunks(SIM_ONLY_RESIMULATIONS).collect();
+            assert_eq!(groups.len(), finalists);
+            let seeds = |g: &[(Vec<f64>, u64, f64)]| g.iter().map(|t| t.1).collect::<Vec<_>>();
+            let mean = |g: &[(Vec<f64>, u64, f64)]| {
+                g.iter().map(|t| t.2).sum::<f64>() / SIM_ONLY_RESIMULATIONS as f64
+            };
+            for g in &groups {
+                assert!(g.iter().all(|t| t.0 == g[0].0), "one finalist per group");
+                assert_eq!(
+                    seeds(g),
+                    seeds(groups[0]),
+                    "the same robots for each finalist"
+                );
+            }
+            let best = groups
+                .iter()
+                .max_by(|a, b| mean(a).total_cmp(&mean(b)))
+                .unwrap();
+            assert_eq!(out.returned.x, best[0].0, "{search:?}");
+            assert_eq!(out.returned.fitness, mean(best), "{search:?}");
+
+            // Table I's rule: the luckiest trial of the last generation.
+            c.best_from = BestFrom::Population;
+            let mut trials = SimTrials::default();
+            let start = space().default_unit();
+            let out = sim_only(&c, start, &mut NoisySim, &mut real, &mut trials).unwrap();
+            assert_eq!(
+                trials.0.len(),
+                (c.simulated_generations() + 1) * c.ga.population
+            );
+            let last = &trials.0[trials.0.len() - c.ga.population..];
+            let luckiest = last.iter().map(|t| t.2).fold(f64::NEG_INFINITY, f64::max);
+            assert_eq!(out.returned.fitness, luckiest, "{search:?}");
+        }
     }
 
     #[test]

@@ -107,6 +107,16 @@ impl Breeder {
             }
         }
     }
+
+    /// Where the optimiser believes the optimum is, in the unit cube:
+    /// CMA-ES's mean (the centre its latest generation was drawn around);
+    /// the GA keeps no such point.
+    pub fn centre(&self) -> Option<Vec<f64>> {
+        match self {
+            Breeder::Ga(_) => None,
+            Breeder::Cmaes(cma) => Some(fold_into_unit(&cma.mean())),
+        }
+    }
 }
 
 fn ask(cma: &mut CmaEs, rng: &mut ChaCha8Rng) -> Vec<Vec<f64>> {

@@ -158,6 +158,16 @@ pub struct MethodResult {
     /// `search`); absent in a comparison made before it could be another.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub optimiser: Option<Search>,
+    /// The simulated trials each of a sim-only row's finalists was given
+    /// before it chose ([`interleave::sim_only`]); 0 when it chose by one
+    /// trial each, as Table I and every comparison made before 2026-12-20's
+    /// re-simulation did.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub resimulations: usize,
+}
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
 }
 
 impl MethodResult {
@@ -177,6 +187,7 @@ impl MethodResult {
             real_trials: 0,
             sim_trials: 0,
             optimiser: None,
+            resimulations: 0,
         }
     }
 

@@ -7,7 +7,8 @@
 //!   (does the simulation order gaits as the robot does?);
 //! - `F_R / F_S` of the default gait and of the sim-only optimum (the best
 //!   gait of the learner's search, GA or CMA-ES, run on the simulation
-//!   alone with the learner's budget):
+//!   alone with the learner's budget, its finalists simulated again as
+//!   [`crate::interleave::sim_only`] does):
 //!   how much of what the simulation promises the robot delivers, and how
 //!   much a simulation-only learner overfits;
 //! - the re-measurement coefficient of variation (sd / mean of repeated
@@ -28,7 +29,7 @@ use serde::Serialize;
 use super::{mean_sd, write_text};
 use crate::HostError;
 use crate::evaluator::{Candidate, Evaluation, Evaluator};
-use crate::interleave::{NoObserver, sim_only};
+use crate::interleave::{NoObserver, sim_only, sim_only_trials};
 use crate::run::RunConfig;
 use crate::search::Breeder;
 use crate::seed::{Stream, mix, trial_seed};
@@ -87,7 +88,7 @@ impl FidelityConfig {
     /// Simulated and real trials the experiment spends.
     pub fn trials(&self, space: &SearchSpace) -> Result<(usize, usize), HostError> {
         let c = self.learner.interleave_config(space)?;
-        let sim_only = (c.simulated_generations() + 1) * c.ga.population;
+        let sim_only = sim_only_trials(&c);
         // The default, the sim-only optimum and the sampled gaits each get
         // `repeats` simulated and `repeats` real trials; sim-only measures
         // its optimum once for real itself.

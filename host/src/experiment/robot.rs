@@ -31,7 +31,9 @@ use super::write_text;
 use crate::HostError;
 use crate::correction::ModelKind;
 use crate::evaluator::{Candidate, Evaluator};
-use crate::interleave::{EvaluationEvent, Observer, Outcome, Role};
+use crate::interleave::{
+    EvaluationEvent, Observer, Outcome, Role, sim_only_resimulations, sim_only_trials,
+};
 use crate::run::RunConfig;
 use crate::search::Search;
 use crate::seed::{Stream, trial_seed};
@@ -176,9 +178,9 @@ impl RobotConfig {
     pub fn trials_per_seed(&self) -> Result<(usize, usize), HostError> {
         let space = SearchSpace::from_schema(&self.behaviour.schema());
         let c = self.learner.interleave_config(&space)?;
-        // Interleaved runs and sim-only breed the same generations; the
-        // interleaved runs and real-only spend the real budget, sim-only one
-        // trial.
+        // Interleaved runs and sim-only breed the same generations, and
+        // sim-only simulates its finalists again; the interleaved runs and
+        // real-only spend the real budget, sim-only one trial.
         let sim_run = (c.simulated_generations() + 1) * c.ga.population;
         let models = self.models.len();
         let runs = models + 2;
@@ -189,7 +191,7 @@ impl RobotConfig {
             .sum();
         let grounded = self.models.iter().filter(|m| m.grounds()).count();
         Ok((
-            (models + 1) * sim_run + runs + grounded * regrounded,
+            models * sim_run + sim_only_trials(&c) + runs + grounded * regrounded,
             // Each run's X* once and REPEATS times, its best measured gait
             // REPEATS times; the default gait REPEATS times.
             (models + 1) * c.real_budget()
@@ -400,11 +402,16 @@ pub fn compare(
     let space = SearchSpace::from_schema(&config.behaviour.schema());
     let methods = Method::all(&config.models);
     let search = config.learner.search().unwrap_or(Search::Ga);
+    let resimulations = sim_only_resimulations(&config.learner.interleave_config(&space)?);
     let mut results: Vec<MethodResult> = methods
         .iter()
-        .map(|&m| MethodResult {
-            optimiser: (m == Method::SimOnly && search != Search::Ga).then_some(search),
-            ..MethodResult::new(m)
+        .map(|&m| match m {
+            Method::SimOnly => MethodResult {
+                optimiser: (search != Search::Ga).then_some(search),
+                resimulations,
+                ..MethodResult::new(m)
+            },
+            _ => MethodResult::new(m),
         })
         .collect();
     let mut default_again = Vec::new();
@@ -660,8 +667,15 @@ pub fn merge(mut parts: Vec<RobotComparison>) -> Result<RobotComparison, HostErr
                     .to_owned(),
             })
         };
+        // A sim-only row that re-simulated its finalists is another method
+        // than one that chose by single trials.
         let methods = |c: &RobotComparison| {
-            let names: Vec<String> = c.methods.iter().map(|m| m.name()).collect();
+            let names: Vec<String> = (c.methods.iter())
+                .map(|m| match m.resimulations {
+                    0 => m.name(),
+                    n => format!("{} (finalists simulated {n} more times)", m.name()),
+                })
+                .collect();
             names.join(", ")
         };
         // The learners compared key by key (a key's documentation may have
@@ -750,6 +764,18 @@ fn write_folder(
     files.push(write_text(dir, "comparison.json", &json)?);
     let seeds = comparison.methods.first().map_or(0, |m| m.seeds.len());
     let drawn_by = drawn_by.map_or(String::new(), |c| format!(" Figures drawn by `{c}`."));
+    let sim_only_choice = match comparison
+        .methods
+        .iter()
+        .find(|m| m.method == Method::SimOnly)
+    {
+        Some(m) if m.resimulations > 0 => format!(
+            " and returns, of its last generation (and CMA-ES's mean), the gait with the best \
+             mean over {} more simulated trials on the same robots, not its luckiest trial",
+            m.resimulations
+        ),
+        _ => String::new(),
+    };
     let readme = format!(
         "# Robot experiment (paper, section V): {behaviour}\n\n\
          {MADE_BY}{command}`.{drawn_by}\n\n\
@@ -762,7 +788,7 @@ fn write_folder(
          trials flatters, this is what the gait gives.\n\n\
          {table}\n\
          The real-only row is the paper's GA; the sim-only row breeds as the interleaved \
-         learners do (their `search`: the GA, or CMA-ES as its name says).\n\n\
+         learners do (their `search`: the GA, or CMA-ES as its name says){sim_only_choice}.\n\n\
          The paper (one run): interleaved 512 mm, real-only 130 mm (speed-up 3.94), \
          sim-only 668 mm in simulation and 488 mm for real (gap 180 mm).\n\n\
          Best F_R measured within the budget, per seed:\n\n{per_seed}\n\
@@ -791,7 +817,7 @@ fn write_folder(
 mod tests {
     use super::*;
     use crate::evaluator::FnEvaluator;
-    use crate::interleave::NoObserver;
+    use crate::interleave::{NoObserver, SIM_ONLY_RESIMULATIONS};
 
     /// A small experiment on plain functions of the walking parameters:
     /// reality prefers the defaults shifted, the simulation the opposite.
@@ -1046,6 +1072,20 @@ mod tests {
             .to_string();
         assert!(
             error.contains("`best_from` = \"measured-lower-bound\", not \"measured\""),
+            "{error}"
+        );
+        // A part whose sim-only row chose by single trials (made before its
+        // finalists were simulated again) is refused.
+        let mut single_trials = second.clone();
+        let sim_only = single_trials.methods.last_mut().unwrap();
+        assert_eq!(sim_only.method, Method::SimOnly);
+        assert_eq!(sim_only.resimulations, SIM_ONLY_RESIMULATIONS);
+        sim_only.resimulations = 0;
+        let error = merge(vec![first.clone(), single_trials])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            error.contains("methods") && error.contains("simulated 10 more times"),
             "{error}"
         );
         let mut older = second;
