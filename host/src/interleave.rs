@@ -54,8 +54,9 @@
 //! round `r` has `(run, Real, r, k)`; the real-only baseline's trials have
 //! `(run, Real, g, k)`, the sim-only baseline's re-simulations of its
 //! finalists `(run, Simulated, u64::MAX, k)` (the same `k` robots for each)
-//! and its final real trial `(run, Real, u64::MAX, 0)`. The GA's generator for generation `g` is
-//! [`generation_rng`]`(run, g)`. Nothing depends on thread or arrival order.
+//! and its final real trial `(run, Real, u64::MAX, 0)`. The GA's generator
+//! for generation `g` is [`generation_rng`]`(run, g)`. Nothing depends on
+//! thread or arrival order.
 
 use serde::{Deserialize, Serialize};
 
@@ -1064,7 +1065,8 @@ pub fn real_only(
 /// optimum of docs/experiments/fidelity-walk-P-randomised/, chosen so, fell
 /// on 10 of 10 heavy-battery trials): a user without a robot would simulate
 /// the candidates again and take the best mean, and so does this baseline.
-/// Ten trials put a gait's mean within about a third of the class's spread.
+/// Ten trials put a gait's mean within about a third of the class's spread
+/// (its standard error).
 pub const SIM_ONLY_RESIMULATIONS: usize = 10;
 
 /// The seed word of the sim-only finalists' re-simulations: every finalist
