@@ -1072,6 +1072,9 @@ pub const SIM_ONLY_RESIMULATIONS: usize = 10;
 /// The seed word of the sim-only finalists' re-simulations: every finalist
 /// runs on the same [`SIM_ONLY_RESIMULATIONS`] robots (common random
 /// numbers), so that their means differ by the gaits, not by the draws.
+/// These are the only simulated trials that share seeds on purpose; the
+/// sim-only baseline runs in experiments, never in a journaled `learn`
+/// (whose replay finds a trial by its seed).
 const SIM_ONLY_FINALS: u64 = u64::MAX;
 
 /// The trials each sim-only finalist is simulated again under `config`
@@ -1118,6 +1121,7 @@ pub fn sim_only(
         observer,
     )?;
     let resimulations = sim_only_resimulations(config);
+    let mut sim_trials = generations * config.ga.population;
     let returned = if resimulations == 0 {
         best_of(&last)
     } else {
@@ -1130,6 +1134,7 @@ pub fn sim_only(
             generation: generations,
             seed_index: SIM_ONLY_FINALS,
         };
+        sim_trials += finalists.len() * resimulations;
         best_mean(&finalists, resimulations, at, sim, observer)?
     };
     let at = Batch {
@@ -1147,7 +1152,7 @@ pub fn sim_only(
     Ok(Outcome {
         returned,
         best_real,
-        sim_trials: sim_only_trials(config),
+        sim_trials,
         real_trials: 1,
         history,
         divergence: None,
@@ -1158,8 +1163,10 @@ pub fn sim_only(
 }
 
 /// Of `finalists`, the one with the best mean over `trials` trials each,
-/// with that mean (the first among equals). Every finalist's trials are one
-/// batch at `at`, so trial `k` has the same seed for each of them.
+/// with that mean (a fall scores 0, as in every mean of repeated trials;
+/// a non-finite mean ranks last; the first among equals). Every finalist's
+/// trials are one batch at `at`, so trial `k` has the same seed for each of
+/// them.
 fn best_mean(
     finalists: &[Vec<f64>],
     trials: usize,
@@ -1172,7 +1179,15 @@ fn best_mean(
         let copies = vec![x.as_slice(); trials];
         let results = evaluate_population(evaluator, observer, at, &copies)?;
         let mean = results.iter().map(|e| e.fitness).sum::<f64>() / trials as f64;
-        improve(&mut best, x, mean);
+        improve(
+            &mut best,
+            x,
+            if mean.is_finite() {
+                mean
+            } else {
+                f64::NEG_INFINITY
+            },
+        );
     }
     Ok(best.expect("a generation is never empty"))
 }

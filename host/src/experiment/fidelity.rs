@@ -29,7 +29,7 @@ use serde::Serialize;
 use super::{mean_sd, write_text};
 use crate::HostError;
 use crate::evaluator::{Candidate, Evaluation, Evaluator};
-use crate::interleave::{NoObserver, sim_only, sim_only_trials};
+use crate::interleave::{NoObserver, sim_only, sim_only_resimulations, sim_only_trials};
 use crate::run::RunConfig;
 use crate::search::Breeder;
 use crate::seed::{Stream, mix, trial_seed};
@@ -159,6 +159,9 @@ pub struct Fidelity {
     pub default: FreshTrials,
     /// The sim-only optimum.
     pub sim_only: FreshTrials,
+    /// The simulated trials each sim-only finalist was given before it was
+    /// chosen ([`crate::interleave::sim_only`]; 0: by one trial each).
+    pub sim_only_resimulations: usize,
     /// The first `remeasured` drawn gaits, re-measured.
     pub sampled: Vec<FreshTrials>,
 }
@@ -224,6 +227,14 @@ impl Fidelity {
             let _ = writeln!(t, "| {name}: F_R / F_S | {} |", fmt_ratio(m.ratio()));
             let _ = writeln!(t, "| {name}: re-measurement CV | {} |", fmt_ratio(m.cv()));
         }
+        let _ = writeln!(
+            t,
+            "| sim-only optimum: chosen by | {} |",
+            match self.sim_only_resimulations {
+                0 => "its best single simulated trial".to_owned(),
+                n => format!("the best mean of its finalists over {n} more simulated trials"),
+            }
+        );
         let _ = writeln!(
             t,
             "| median re-measurement CV of {} drawn gaits | {} |",
@@ -353,6 +364,7 @@ pub fn measure(
             .collect(),
         default,
         sim_only,
+        sim_only_resimulations: sim_only_resimulations(&learner),
         sampled,
     })
 }

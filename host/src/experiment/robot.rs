@@ -10,7 +10,9 @@
 //! so here `(4 · 5 + 1) · 20 = 420` simulated trials are run, the last
 //! population's scores being reused); real-only, 4 generations of 10, every
 //! trial real; sim-only, 21 simulated generations of 20, its best by `F_S`
-//! then measured once for real.
+//! (the best mean of its last generation simulated again, unless
+//! `best_from = "population"`: [`crate::interleave::sim_only`]) then
+//! measured once for real.
 //!
 //! After every run the returned `X*` is measured once more, for real and in
 //! simulation (outside the budget, seeds of their own), which gives the
@@ -41,7 +43,8 @@ use crate::space::SearchSpace;
 
 /// The seed word of the extra trials that measure a run's gaits after it
 /// (counting down from here; the learner's own batches use generation and
-/// round numbers, and sim-only's final real trial `u64::MAX`).
+/// round numbers, and sim-only's re-simulations and final real trial
+/// `u64::MAX`).
 const RETURNED: u64 = u64::MAX - 1;
 
 /// How many times the best gait measured within the budget is measured
@@ -770,8 +773,13 @@ fn write_folder(
         .find(|m| m.method == Method::SimOnly)
     {
         Some(m) if m.resimulations > 0 => format!(
-            " and returns, of its last generation (and CMA-ES's mean), the gait with the best \
-             mean over {} more simulated trials on the same robots, not its luckiest trial",
+            " and returns, of its last generation{}, the gait with the best mean over {} more \
+             simulated trials on the same robots, not its luckiest trial",
+            if m.optimiser == Some(Search::Cmaes) {
+                " and CMA-ES's mean"
+            } else {
+                ""
+            },
             m.resimulations
         ),
         _ => String::new(),
