@@ -112,6 +112,13 @@ pub struct InterleaveConfig {
     pub repeats: usize,
     /// Which measured gaits a round's repeats re-measure.
     pub repeat_rule: RepeatRule,
+    /// More simulated trials of every gait of the population before a
+    /// round's real picks, whose `F_S` is then the mean of all its trials
+    /// (falls scoring 0). In a randomised simulation one trial is one robot
+    /// of the class: picked by it, the real trials go to the gaits that
+    /// drew a kind robot, and the correction learns `F_R − F_S` from an
+    /// `F_S` as noisy as the robot. 0: one trial each (Table I).
+    pub pick_resimulations: usize,
     /// What the correction knows of the real trials' noise (the
     /// interpolating models smooth with it; the kernel sums ignore it).
     pub noise: Noise,
@@ -161,6 +168,15 @@ impl InterleaveConfig {
                 ),
             );
         }
+        if self.pick_resimulations > MAX_PICK_RESIMULATIONS {
+            return bad(
+                "pick_resimulations",
+                format!(
+                    "must be at most {MAX_PICK_RESIMULATIONS} more simulated trials per gait, found {}",
+                    self.pick_resimulations
+                ),
+            );
+        }
         if self.repeats >= self.real_count {
             return bad(
                 "repeats",
@@ -193,6 +209,7 @@ impl InterleaveConfig {
             search: Search::Ga,
             distinct_radius: 0.0,
             repeats: 0,
+            pick_resimulations: 0,
             noise: Noise::Ignored,
             best_from: BestFrom::Population,
             ..self
@@ -209,7 +226,27 @@ impl InterleaveConfig {
     pub fn simulated_generations(&self) -> usize {
         self.rounds * self.h - if self.real_first { self.h } else { 0 }
     }
+
+    /// Simulated trials an interleaved run spends: one per individual of
+    /// each generation bred and of the final population, and
+    /// [`InterleaveConfig::pick_resimulations`] more of every individual
+    /// before each round's picks (a grounded run simulates more: its fits,
+    /// and its population again after each).
+    pub fn simulated_trials(&self) -> usize {
+        let population = self.ga.population;
+        (self.simulated_generations() + 1) * population
+            + self.rounds * population * self.pick_resimulations
+    }
 }
+
+/// The most [`InterleaveConfig::pick_resimulations`] may ask for.
+pub const MAX_PICK_RESIMULATIONS: usize = 50;
+
+/// The seed word of round `r`'s re-simulations before its picks is
+/// `PICK_SEEDS - r`: far from every generation's and grounding's, and each
+/// trial of the round's batch has a seed of its own (a journaled `learn`
+/// replays a trial by its seed).
+const PICK_SEEDS: u64 = u64::MAX / 4;
 
 /// Which measured gaits a round's repeats re-measure
 /// ([`InterleaveConfig::repeats`]).
@@ -644,7 +681,7 @@ fn interleaved_in(
         }
 
         // The real evaluation of the new population's best by F_C.
-        let fs = simulate(
+        let mut fs = simulate(
             sim,
             &population,
             generation,
@@ -652,6 +689,24 @@ fn interleaved_in(
             &mut sim_trials,
             observer,
         )?;
+        if config.pick_resimulations > 0 {
+            let at = Batch {
+                role: Role::Simulated,
+                run_seed: seed,
+                iteration,
+                generation,
+                seed_index: PICK_SEEDS - round as u64,
+            };
+            let more = config.pick_resimulations;
+            let copies: Vec<&[f64]> = (population.iter())
+                .flat_map(|x| std::iter::repeat_n(x.as_slice(), more))
+                .collect();
+            let again = evaluate_population(sim, observer, at, &copies)?;
+            sim_trials += again.len();
+            for (first, again) in fs.iter_mut().zip(again.chunks(more)) {
+                *first = mean_of(first, again);
+            }
+        }
         let scored = corrected(&population, &fs, model.as_ref());
         let at = Batch {
             role: Role::Real,
@@ -1162,6 +1217,19 @@ pub fn sim_only(
     })
 }
 
+/// One evaluation standing for `first` and `again`, trials of one gait:
+/// their mean fitness (a fall scores 0), fallen only if every one fell,
+/// and `first`'s record (the telemetry of one trial; a mean has none).
+fn mean_of(first: &Evaluation, again: &[Evaluation]) -> Evaluation {
+    let trials = 1 + again.len();
+    let total = first.fitness + again.iter().map(|e| e.fitness).sum::<f64>();
+    Evaluation {
+        fitness: total / trials as f64,
+        fell: first.fell && again.iter().all(|e| e.fell),
+        record: first.record.clone(),
+    }
+}
+
 /// Of `finalists`, the one with the best mean over `trials` trials each,
 /// with that mean (a fall scores 0, as in every mean of repeated trials;
 /// a non-finite mean ranks last; the first among equals). Every finalist's
@@ -1220,6 +1288,7 @@ mod tests {
             distinct_radius: 0.0,
             repeats: 0,
             repeat_rule: RepeatRule::Leader,
+            pick_resimulations: 0,
             noise: Noise::Ignored,
             best_from: BestFrom::Population,
             grounding: Default::default(),
@@ -1526,6 +1595,74 @@ mod tests {
             let luckiest = last.iter().map(|t| t.2).fold(f64::NEG_INFINITY, f64::max);
             assert_eq!(out.returned.fitness, luckiest, "{search:?}");
         }
+    }
+
+    /// Every trial a run showed its observer.
+    #[derive(Default)]
+    struct Trials(Vec<(Role, usize, Vec<f64>, u64, f64)>);
+
+    impl Observer for Trials {
+        fn evaluated(&mut self, events: &[EvaluationEvent<'_>]) -> Result<(), HostError> {
+            for e in events {
+                let fitness = e.evaluation.fitness;
+                self.0
+                    .push((e.role, e.generation, e.x.to_vec(), e.seed, fitness));
+            }
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn resimulated_picks_are_the_best_means_and_every_trial_has_its_own_seed() {
+        let mut c = config(ModelKind::Interpolating);
+        c.search = Search::Cmaes;
+        c.pick_resimulations = 3;
+        let mut real = FnEvaluator::new("F_R", space(), f_r);
+        let mut trials = Trials::default();
+        let start = space().default_unit();
+        let out = interleaved(&c, start, &mut NoisySim, &mut real, &mut trials).unwrap();
+        let simulated: Vec<_> = trials.0.iter().filter(|t| t.0 == Role::Simulated).collect();
+        assert_eq!(out.sim_trials, c.simulated_trials());
+        assert_eq!(simulated.len(), c.simulated_trials());
+        let mut seeds: Vec<u64> = simulated.iter().map(|t| t.3).collect();
+        seeds.sort_unstable();
+        seeds.dedup();
+        assert_eq!(
+            seeds.len(),
+            simulated.len(),
+            "a journal finds a trial by its seed"
+        );
+
+        // Round 0 measures nothing before its picks (ΔF = 0): they are the
+        // best real_count of generation h by the mean of its 1 + 3 trials.
+        let mut means: Vec<(Vec<f64>, f64)> = Vec::new();
+        for t in simulated.iter().filter(|t| t.1 == c.h) {
+            match means.iter_mut().find(|(x, _)| *x == t.2) {
+                Some((_, total)) => *total += t.4,
+                None => means.push((t.2.clone(), t.4)),
+            }
+        }
+        assert_eq!(means.len(), c.ga.population);
+        means.sort_by(|a, b| b.1.total_cmp(&a.1));
+        let mut best: Vec<Vec<f64>> = means.into_iter().take(c.real_count).map(|m| m.0).collect();
+        let mut picked: Vec<Vec<f64>> = (trials.0.iter())
+            .filter(|t| t.0 == Role::Real)
+            .take(c.real_count)
+            .map(|t| t.2.clone())
+            .collect();
+        best.sort_by(|a, b| a[0].total_cmp(&b[0]));
+        picked.sort_by(|a, b| a[0].total_cmp(&b[0]));
+        assert_eq!(picked, best);
+
+        // Table I's row simulates each gait once.
+        let c = c.table_i();
+        let mut trials = Trials::default();
+        let start = space().default_unit();
+        let out = interleaved(&c, start, &mut NoisySim, &mut real, &mut trials).unwrap();
+        assert_eq!(
+            out.sim_trials,
+            (c.simulated_generations() + 1) * c.ga.population
+        );
     }
 
     #[test]

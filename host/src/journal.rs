@@ -354,6 +354,7 @@ mod tests {
             distinct_radius: 0.05,
             repeats: 2,
             repeat_rule: RepeatRule::Leader,
+            pick_resimulations: 0,
             noise: Noise::Estimated,
             best_from: BestFrom::Measured,
             grounding: Default::default(),

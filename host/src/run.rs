@@ -199,6 +199,9 @@ pub struct RunConfig {
     /// Which gaits the repeats re-measure: `leader` (each the gait ahead
     /// after the trials before it) or `ranking` (the best means, one each).
     pub repeat_rule: String,
+    /// More simulated trials of each gait of the population before a
+    /// round's real picks (0: one each, Table I).
+    pub pick_resimulations: usize,
     /// The real trials' noise as the correction knows it: `"estimated"`
     /// (from the repeats), `"ignored"` or a standard deviation.
     pub noise: NoiseKey,
@@ -273,6 +276,7 @@ impl Default for RunConfig {
             distinct_radius: 0.08,
             repeat_share: 0.2,
             repeat_rule: RepeatRule::default().name().to_owned(),
+            pick_resimulations: 0,
             noise: NoiseKey::Name("estimated".to_owned()),
             best_from: BestFrom::default().name().to_owned(),
             grounding_evaluations: GroundingConfig::default().evaluations,
@@ -395,6 +399,10 @@ impl RunConfig {
         if !recorded("best_from") {
             config.best_from = BestFrom::Population.name().to_owned();
         }
+        if !recorded("pick_resimulations") {
+            // Made before a round's picks could be simulated again.
+            config.pick_resimulations = 0;
+        }
         Ok(config)
     }
 
@@ -477,6 +485,7 @@ impl RunConfig {
             search: Search::Ga.name().to_owned(),
             distinct_radius: 0.0,
             repeat_share: 0.0,
+            pick_resimulations: 0,
             noise: NoiseKey::Name("ignored".to_owned()),
             best_from: BestFrom::Population.name().to_owned(),
             ..self.clone()
@@ -562,6 +571,7 @@ impl RunConfig {
             distinct_radius: self.distinct_radius,
             repeats: self.repeats(),
             repeat_rule: choice("repeat_rule", &self.repeat_rule)?,
+            pick_resimulations: self.pick_resimulations,
             noise: self.noise.noise().ok_or(HostError::InvalidConfig {
                 key: "noise",
                 message: "expected \"estimated\", \"ignored\" or a standard deviation (a number)"
@@ -695,7 +705,7 @@ impl RunConfig {
                       each real evaluation: see grounding_evaluations), \
                       \"sequential\" (the paper's kernels added one at a time) or \"paper\" \
                       (Table I literally: its GA, real picks and result, so search, \
-                      distinct_radius, repeat_share, noise and best_from are Table I's \
+                      distinct_radius, repeat_share, pick_resimulations, noise and best_from are Table I's \
                       whatever this file says; diverges \
                       on a converged population, which the summary reports).",
             },
@@ -805,6 +815,17 @@ impl RunConfig {
                       hands the next repeat on; racing, as best-arm identification does) \
                       or \"ranking\" (the best means in order, one repeat each, chosen \
                       together).",
+            },
+            Key {
+                name: "pick_resimulations",
+                value: self.pick_resimulations.to_string(),
+                doc: "More simulated trials of every gait of the population before each \
+                      round's real picks, each gait's F_S then the mean of its trials (a fall \
+                      scoring 0). In a randomised simulation one trial is one robot of the \
+                      class: picked by it, the real trials go to the gaits that drew a kind \
+                      robot, and the correction learns F_R - F_S from a noisy F_S. Costs \
+                      rounds x population x this many simulated trials. 0: one trial each \
+                      (Table I). At most 50.",
             },
             Key {
                 name: "noise",

@@ -91,6 +91,7 @@ fn interleaving_runs_on_the_simulation() {
         distinct_radius: 0.0,
         repeats: 0,
         repeat_rule: RepeatRule::default(),
+        pick_resimulations: 0,
         noise: Noise::Ignored,
         best_from: BestFrom::Population,
         grounding: Default::default(),

@@ -194,6 +194,7 @@ impl OneDConfig {
             distinct_radius: 0.0,
             repeats: 0,
             repeat_rule: RepeatRule::default(),
+            pick_resimulations: 0,
             noise: Noise::Ignored,
             best_from: BestFrom::Population,
             grounding: Default::default(),

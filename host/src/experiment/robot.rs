@@ -181,10 +181,17 @@ impl RobotConfig {
     pub fn trials_per_seed(&self) -> Result<(usize, usize), HostError> {
         let space = SearchSpace::from_schema(&self.behaviour.schema());
         let c = self.learner.interleave_config(&space)?;
-        // Interleaved runs and sim-only breed the same generations, and
-        // sim-only simulates its finalists again; the interleaved runs and
-        // real-only spend the real budget, sim-only one trial.
-        let sim_run = (c.simulated_generations() + 1) * c.ga.population;
+        // Interleaved runs and sim-only breed the same generations; the
+        // interleaved runs simulate their populations again before their
+        // picks (Table I's row does not), sim-only its finalists; the
+        // interleaved runs and real-only spend the real budget, sim-only one
+        // trial.
+        let interleaved: usize = (self.models.iter())
+            .map(|&m| match m {
+                ModelKind::Paper => c.clone().table_i().simulated_trials(),
+                _ => c.simulated_trials(),
+            })
+            .sum();
         let models = self.models.len();
         let runs = models + 2;
         // A grounded run simulates its population and measured gaits again
@@ -194,7 +201,7 @@ impl RobotConfig {
             .sum();
         let grounded = self.models.iter().filter(|m| m.grounds()).count();
         Ok((
-            models * sim_run + sim_only_trials(&c) + runs + grounded * regrounded,
+            interleaved + sim_only_trials(&c) + runs + grounded * regrounded,
             // Each run's X* once and REPEATS times, its best measured gait
             // REPEATS times; the default gait REPEATS times.
             (models + 1) * c.real_budget()
