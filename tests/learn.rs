@@ -318,7 +318,10 @@ fn a_grounded_run_writes_its_fitted_simulation_and_resumes_exactly() {
 #[test]
 fn a_killed_run_resumes_to_the_uninterrupted_result() {
     let root = scratch("resume");
-    let config = write(&root.join("tiny.toml"), TINY);
+    // Its picks simulated again too: those trials are replayed from the
+    // journal as well.
+    let tiny = format!("{TINY}pick_resimulations = 2\n");
+    let config = write(&root.join("tiny.toml"), &tiny);
     let (whole, killed) = (root.join("whole"), root.join("killed"));
     let args = |dir: &Path| learn_walk(&config, dir);
     ok(&args(&whole));
@@ -335,7 +338,7 @@ fn a_killed_run_resumes_to_the_uninterrupted_result() {
         "9".as_ref(),
     ]);
     assert!(error.contains("`seed`"), "{error}");
-    let other = write(&root.join("other.toml"), &format!("{TINY}sigma = 0.5\n"));
+    let other = write(&root.join("other.toml"), &format!("{tiny}sigma = 0.5\n"));
     let error = fails(&[
         "learn".as_ref(),
         "walk".as_ref(),

@@ -1924,6 +1924,8 @@ mod tests {
             ("remeasure = 101\n", "remeasure"),
             ("repeat_share = 1.0\n", "repeat_share"),
             ("distinct_radius = -0.1\n", "distinct_radius"),
+            ("pick_resimulations = 51\n", "pick_resimulations"),
+            ("pick_resimulations = -1\n", "pick_resimulations"),
             ("noise = \"loud\"\n", "noise"),
             ("repeat_rule = \"random\"\n", "repeat_rule"),
             ("best_from = \"luckiest\"\n", "best_from"),
