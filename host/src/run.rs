@@ -824,8 +824,11 @@ impl RunConfig {
                       scoring 0). In a randomised simulation one trial is one robot of the \
                       class: picked by it, the real trials go to the gaits that drew a kind \
                       robot, and the correction learns F_R - F_S from a noisy F_S. Costs \
-                      rounds x population x this many simulated trials. 0: one trial each \
-                      (Table I). At most 50.",
+                      rounds x population x this many simulated trials. 0 (the default): one \
+                      trial each, as Table I; 4 made best.toml walk 0.80-0.84 as far on the \
+                      three stand-ins (docs/experiments/pick-resimulations/): picked by the \
+                      class's mean, the real trials go to gaits no robot dislikes, which walk \
+                      less far on the robot at hand. At most 50.",
             },
             Key {
                 name: "noise",
