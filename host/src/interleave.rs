@@ -117,7 +117,11 @@ pub struct InterleaveConfig {
     /// (falls scoring 0). In a randomised simulation one trial is one robot
     /// of the class: picked by it, the real trials go to the gaits that
     /// drew a kind robot, and the correction learns `F_R − F_S` from an
-    /// `F_S` as noisy as the robot. 0: one trial each (Table I).
+    /// `F_S` as noisy as the robot. 0: one trial each (Table I, and the
+    /// default: with 4, `best.toml` walked 0.80–0.84 as far on the
+    /// stand-ins, docs/experiments/pick-resimulations/; the one trial's
+    /// spread sends real trials to gaits some robot of the class likes,
+    /// among which the real trials find the robot's).
     pub pick_resimulations: usize,
     /// What the correction knows of the real trials' noise (the
     /// interpolating models smooth with it; the kernel sums ignore it).
