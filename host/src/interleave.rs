@@ -237,9 +237,14 @@ impl InterleaveConfig {
     /// before each round's picks (a grounded run simulates more: its fits,
     /// and its population again after each).
     pub fn simulated_trials(&self) -> usize {
-        let population = self.ga.population;
-        (self.simulated_generations() + 1) * population
-            + self.rounds * population * self.pick_resimulations
+        self.bred_trials() + self.rounds * self.ga.population * self.pick_resimulations
+    }
+
+    /// Simulated trials of the generations bred and of the final
+    /// population, one per individual: what the interleaved runs and the
+    /// sim-only baseline share.
+    fn bred_trials(&self) -> usize {
+        (self.simulated_generations() + 1) * self.ga.population
     }
 }
 
@@ -1150,8 +1155,7 @@ pub fn sim_only_resimulations(config: &InterleaveConfig) -> usize {
 /// then its finalists' re-simulations.
 pub fn sim_only_trials(config: &InterleaveConfig) -> usize {
     let finalists = config.ga.population + usize::from(config.search == Search::Cmaes);
-    (config.simulated_generations() + 1) * config.ga.population
-        + finalists * sim_only_resimulations(config)
+    config.bred_trials() + finalists * sim_only_resimulations(config)
 }
 
 /// The sim-only baseline: the same optimiser for as many generations as the
@@ -1251,15 +1255,12 @@ fn best_mean(
         let copies = vec![x.as_slice(); trials];
         let results = evaluate_population(evaluator, observer, at, &copies)?;
         let mean = results.iter().map(|e| e.fitness).sum::<f64>() / trials as f64;
-        improve(
-            &mut best,
-            x,
-            if mean.is_finite() {
-                mean
-            } else {
-                f64::NEG_INFINITY
-            },
-        );
+        let score = if mean.is_finite() {
+            mean
+        } else {
+            f64::NEG_INFINITY
+        };
+        improve(&mut best, x, score);
     }
     Ok(best.expect("a generation is never empty"))
 }
@@ -1516,40 +1517,6 @@ mod tests {
         assert_eq!(s.real_trials, 1);
     }
 
-    /// A simulation whose every trial is another robot: `f_s` plus a
-    /// draw of up to ±15 from the trial's seed.
-    struct NoisySim;
-
-    impl Evaluator for NoisySim {
-        fn label(&self) -> String {
-            "noisy F_S".to_owned()
-        }
-
-        fn evaluate(&mut self, batch: &[Candidate<'_>]) -> Result<Vec<Evaluation>, HostError> {
-            Ok(batch
-                .iter()
-                .map(|c| Evaluation {
-                    fitness: f_s(&space().to_values(c.x)) + (c.seed % 301) as f64 / 10.0 - 15.0,
-                    fell: false,
-                    record: Default::default(),
-                })
-                .collect())
-        }
-    }
-
-    /// Every simulated trial sim-only ran: its point and seed and fitness.
-    #[derive(Default)]
-    struct SimTrials(Vec<(Vec<f64>, u64, f64)>);
-
-    impl Observer for SimTrials {
-        fn evaluated(&mut self, events: &[EvaluationEvent<'_>]) -> Result<(), HostError> {
-            for e in events.iter().filter(|e| e.role == Role::Simulated) {
-                self.0.push((e.x.to_vec(), e.seed, e.evaluation.fitness));
-            }
-            Ok(())
-        }
-    }
-
     #[test]
     fn sim_only_returns_the_best_mean_of_its_finalists_on_common_robots() {
         for search in [Search::Ga, Search::Cmaes] {
@@ -1557,22 +1524,23 @@ mod tests {
             c.search = search;
             c.best_from = BestFrom::LowerBound;
             let mut real = FnEvaluator::new("F_R", space(), f_r);
-            let mut trials = SimTrials::default();
+            let mut trials = Trials::default();
             let start = space().default_unit();
-            let out = sim_only(&c, start, &mut NoisySim, &mut real, &mut trials).unwrap();
+            let out = sim_only(&c, start, &mut Noisy::sim(), &mut real, &mut trials).unwrap();
+            let simulated = trials.simulated();
             assert_eq!(out.sim_trials, sim_only_trials(&c), "{search:?}");
-            assert_eq!(trials.0.len(), out.sim_trials, "{search:?}");
+            assert_eq!(simulated.len(), out.sim_trials, "{search:?}");
             // The finalists: the last generation, and CMA-ES's mean.
             let finalists = c.ga.population + usize::from(search == Search::Cmaes);
-            let bred = trials.0.len() - finalists * SIM_ONLY_RESIMULATIONS;
-            let groups: Vec<_> = trials.0[bred..].chunks(SIM_ONLY_RESIMULATIONS).collect();
+            let bred = simulated.len() - finalists * SIM_ONLY_RESIMULATIONS;
+            let groups: Vec<_> = simulated[bred..].chunks(SIM_ONLY_RESIMULATIONS).collect();
             assert_eq!(groups.len(), finalists);
-            let seeds = |g: &[(Vec<f64>, u64, f64)]| g.iter().map(|t| t.1).collect::<Vec<_>>();
-            let mean = |g: &[(Vec<f64>, u64, f64)]| {
-                g.iter().map(|t| t.2).sum::<f64>() / SIM_ONLY_RESIMULATIONS as f64
+            let seeds = |g: &[&Trial]| g.iter().map(|t| t.seed).collect::<Vec<_>>();
+            let mean = |g: &[&Trial]| {
+                g.iter().map(|t| t.fitness).sum::<f64>() / SIM_ONLY_RESIMULATIONS as f64
             };
             for g in &groups {
-                assert!(g.iter().all(|t| t.0 == g[0].0), "one finalist per group");
+                assert!(g.iter().all(|t| t.x == g[0].x), "one finalist per group");
                 assert_eq!(
                     seeds(g),
                     seeds(groups[0]),
@@ -1583,35 +1551,56 @@ mod tests {
                 .iter()
                 .max_by(|a, b| mean(a).total_cmp(&mean(b)))
                 .unwrap();
-            assert_eq!(out.returned.x, best[0].0, "{search:?}");
+            assert_eq!(out.returned.x, best[0].x, "{search:?}");
             assert_eq!(out.returned.fitness, mean(best), "{search:?}");
 
             // Table I's rule: the luckiest trial of the last generation.
             c.best_from = BestFrom::Population;
-            let mut trials = SimTrials::default();
+            let mut trials = Trials::default();
             let start = space().default_unit();
-            let out = sim_only(&c, start, &mut NoisySim, &mut real, &mut trials).unwrap();
+            let out = sim_only(&c, start, &mut Noisy::sim(), &mut real, &mut trials).unwrap();
+            let simulated = trials.simulated();
             assert_eq!(
-                trials.0.len(),
+                simulated.len(),
                 (c.simulated_generations() + 1) * c.ga.population
             );
-            let last = &trials.0[trials.0.len() - c.ga.population..];
-            let luckiest = last.iter().map(|t| t.2).fold(f64::NEG_INFINITY, f64::max);
+            let last = &simulated[simulated.len() - c.ga.population..];
+            let luckiest = (last.iter().map(|t| t.fitness)).fold(f64::NEG_INFINITY, f64::max);
             assert_eq!(out.returned.fitness, luckiest, "{search:?}");
         }
     }
 
-    /// Every trial a run showed its observer.
+    /// One trial a run showed its observer.
+    struct Trial {
+        role: Role,
+        generation: usize,
+        x: Vec<f64>,
+        seed: u64,
+        fitness: f64,
+    }
+
+    /// Every trial a run showed its observer, in order.
     #[derive(Default)]
-    struct Trials(Vec<(Role, usize, Vec<f64>, u64, f64)>);
+    struct Trials(Vec<Trial>);
+
+    impl Trials {
+        fn simulated(&self) -> Vec<&Trial> {
+            self.0
+                .iter()
+                .filter(|t| t.role == Role::Simulated)
+                .collect()
+        }
+    }
 
     impl Observer for Trials {
         fn evaluated(&mut self, events: &[EvaluationEvent<'_>]) -> Result<(), HostError> {
-            for e in events {
-                let fitness = e.evaluation.fitness;
-                self.0
-                    .push((e.role, e.generation, e.x.to_vec(), e.seed, fitness));
-            }
+            self.0.extend(events.iter().map(|e| Trial {
+                role: e.role,
+                generation: e.generation,
+                x: e.x.to_vec(),
+                seed: e.seed,
+                fitness: e.evaluation.fitness,
+            }));
             Ok(())
         }
     }
@@ -1624,11 +1613,11 @@ mod tests {
         let mut real = FnEvaluator::new("F_R", space(), f_r);
         let mut trials = Trials::default();
         let start = space().default_unit();
-        let out = interleaved(&c, start, &mut NoisySim, &mut real, &mut trials).unwrap();
-        let simulated: Vec<_> = trials.0.iter().filter(|t| t.0 == Role::Simulated).collect();
+        let out = interleaved(&c, start, &mut Noisy::sim(), &mut real, &mut trials).unwrap();
+        let simulated = trials.simulated();
         assert_eq!(out.sim_trials, c.simulated_trials());
         assert_eq!(simulated.len(), c.simulated_trials());
-        let mut seeds: Vec<u64> = simulated.iter().map(|t| t.3).collect();
+        let mut seeds: Vec<u64> = simulated.iter().map(|t| t.seed).collect();
         seeds.sort_unstable();
         seeds.dedup();
         assert_eq!(
@@ -1640,19 +1629,19 @@ mod tests {
         // Round 0 measures nothing before its picks (ΔF = 0): they are the
         // best real_count of generation h by the mean of its 1 + 3 trials.
         let mut means: Vec<(Vec<f64>, f64)> = Vec::new();
-        for t in simulated.iter().filter(|t| t.1 == c.h) {
-            match means.iter_mut().find(|(x, _)| *x == t.2) {
-                Some((_, total)) => *total += t.4,
-                None => means.push((t.2.clone(), t.4)),
+        for t in simulated.iter().filter(|t| t.generation == c.h) {
+            match means.iter_mut().find(|(x, _)| *x == t.x) {
+                Some((_, total)) => *total += t.fitness,
+                None => means.push((t.x.clone(), t.fitness)),
             }
         }
         assert_eq!(means.len(), c.ga.population);
         means.sort_by(|a, b| b.1.total_cmp(&a.1));
         let mut best: Vec<Vec<f64>> = means.into_iter().take(c.real_count).map(|m| m.0).collect();
         let mut picked: Vec<Vec<f64>> = (trials.0.iter())
-            .filter(|t| t.0 == Role::Real)
+            .filter(|t| t.role == Role::Real)
             .take(c.real_count)
-            .map(|t| t.2.clone())
+            .map(|t| t.x.clone())
             .collect();
         best.sort_by(|a, b| a[0].total_cmp(&b[0]));
         picked.sort_by(|a, b| a[0].total_cmp(&b[0]));
@@ -1662,7 +1651,7 @@ mod tests {
         let c = c.table_i();
         let mut trials = Trials::default();
         let start = space().default_unit();
-        let out = interleaved(&c, start, &mut NoisySim, &mut real, &mut trials).unwrap();
+        let out = interleaved(&c, start, &mut Noisy::sim(), &mut real, &mut trials).unwrap();
         assert_eq!(
             out.sim_trials,
             (c.simulated_generations() + 1) * c.ga.population
@@ -1698,13 +1687,35 @@ mod tests {
         }
     }
 
-    /// `f_r` plus a noise of ±1 drawn from the trial's seed: a repeated gait
-    /// measures differently, as on a robot.
-    struct NoisyReal;
+    /// `f` plus a noise of ±`amplitude` drawn from the trial's seed: a
+    /// repeated gait measures differently, as on a robot (or, in a
+    /// randomised simulation, on another robot of the class).
+    struct Noisy {
+        f: fn(&[f64]) -> f64,
+        amplitude: f64,
+    }
 
-    impl Evaluator for NoisyReal {
+    impl Noisy {
+        /// `f_r` on a robot whose trials differ by up to ±1.
+        fn real() -> Self {
+            Noisy {
+                f: f_r,
+                amplitude: 1.0,
+            }
+        }
+
+        /// `f_s` in a simulation whose every trial is another robot, ±15.
+        fn sim() -> Self {
+            Noisy {
+                f: f_s,
+                amplitude: 15.0,
+            }
+        }
+    }
+
+    impl Evaluator for Noisy {
         fn label(&self) -> String {
-            "noisy F_R".to_owned()
+            format!("noisy (±{})", self.amplitude)
         }
 
         fn evaluate(&mut self, batch: &[Candidate<'_>]) -> Result<Vec<Evaluation>, HostError> {
@@ -1714,7 +1725,7 @@ mod tests {
                     let draw = (c.seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) >> 11) as f64;
                     let noise = 2.0 * draw / (1u64 << 53) as f64 - 1.0;
                     Evaluation {
-                        fitness: f_r(&space().to_values(c.x)) + noise,
+                        fitness: (self.f)(&space().to_values(c.x)) + self.amplitude * noise,
                         fell: false,
                         record: Default::default(),
                     }
@@ -1761,7 +1772,7 @@ mod tests {
             &c,
             space().default_unit(),
             &mut sim,
-            &mut NoisyReal,
+            &mut Noisy::real(),
             &mut NoObserver,
         )
         .unwrap();
