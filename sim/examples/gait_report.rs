@@ -12,7 +12,7 @@
 //! `gaitlab` command line holds the user-facing trials.
 
 use fuzzy_nostd::Behaviour;
-use gaitlab_sim::{Environment, Gait, Simulator, Trace};
+use gaitlab_sim::{Environment, Gait, STEP_CLEARANCE_M, Simulator, Trace};
 
 fn main() {
     let sim = Simulator::robovie_m().expect("the shipped robot loads");
@@ -73,10 +73,16 @@ fn main() {
                 }
             }
             if let Gait::Walk(params) = &gait {
-                let lifts = cycle_lifts_of(&sim, &trace, params.frequency);
+                let lifts = sim.model().cycle_lifts(&trace, params.frequency);
+                if std::env::var_os("SHOW_LIFT").is_some() {
+                    let highest = (trace.rows.iter())
+                        .flat_map(|row| sim.model().sole_heights(row))
+                        .fold(0.0, f32::max);
+                    println!("  highest lift over the trial: {:.1} mm", highest * 1e3);
+                }
                 if std::env::var_os("SHOW_LIFT").is_some() {
                     let low: Vec<String> = (lifts.iter().enumerate())
-                        .filter(|(_, l)| **l < LIFT_CLEAR)
+                        .filter(|(_, l)| **l < STEP_CLEARANCE_M)
                         .map(|(k, l)| {
                             format!("cycle {} foot {}: {:.1} mm", k / 2 + 1, k % 2, l * 1e3)
                         })
@@ -99,53 +105,16 @@ fn main() {
             Behaviour::Walk => println!(
                 "{world:<16} {mean:8.1} ± {sd:6.1} mm  falls {falls}/{n}  worst cycle lift {:5.1} mm, {} of {} foot-cycles under {:.0} mm  ({ms:.0} ms/trial, {dof} DOF)",
                 cycle_lifts.iter().copied().fold(f32::INFINITY, f32::min) * 1e3,
-                cycle_lifts.iter().filter(|l| **l < LIFT_CLEAR).count(),
+                cycle_lifts
+                    .iter()
+                    .filter(|l| **l < STEP_CLEARANCE_M)
+                    .count(),
                 cycle_lifts.len(),
-                LIFT_CLEAR * 1e3,
+                STEP_CLEARANCE_M * 1e3,
             ),
             Behaviour::Kick => println!(
                 "{world:<16} goals {goals}/{n}  falls {falls}/{n}  {mean:7.1} ± {sd:6.1} ms  ({ms:.0} ms/trial, {dof} DOF)"
             ),
         }
     }
-}
-
-/// The lift a step must reach to clear the floor (issue 12's bar), in m.
-const LIFT_CLEAR: f32 = 0.005;
-
-/// For every whole step cycle after the first and each foot (cycle by
-/// cycle, left foot first), the highest lift of that foot's lowest corner
-/// within the cycle, in m.
-fn cycle_lifts_of(sim: &Simulator, trace: &Trace, frequency: f32) -> Vec<f32> {
-    let period = 1.0 / frequency;
-    let heights: Vec<(f32, [f32; 2])> = trace
-        .rows
-        .iter()
-        .map(|row| (row.time_s, sim.model().sole_heights(row)))
-        .collect();
-    let Some(&(end, _)) = heights.last() else {
-        return Vec::new();
-    };
-    if std::env::var_os("SHOW_LIFT").is_some() {
-        let highest = heights
-            .iter()
-            .map(|(_, h)| h[0].max(h[1]))
-            .fold(0.0, f32::max);
-        println!("  highest lift over the trial: {:.1} mm", highest * 1e3);
-    }
-    let mut lifts = Vec::new();
-    let mut cycle = 1;
-    while (cycle + 1) as f32 * period <= end {
-        let (from, to) = (cycle as f32 * period, (cycle + 1) as f32 * period);
-        for foot in 0..2 {
-            let best = heights
-                .iter()
-                .filter(|(t, _)| *t >= from && *t < to)
-                .map(|(_, h)| h[foot])
-                .fold(f32::NEG_INFINITY, f32::max);
-            lifts.push(best);
-        }
-        cycle += 1;
-    }
-    lifts
 }

@@ -12,7 +12,7 @@
 //! ```
 
 use fuzzy_nostd::Behaviour;
-use gaitlab_sim::{Environment, Gait, Simulator, Trace};
+use gaitlab_sim::{Environment, Gait, STEP_CLEARANCE_M, Simulator, Trace};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
@@ -75,13 +75,44 @@ fn main() {
     )
     .expect("the lab's noise");
     worlds.extend((0..lab_trials).map(|seed| (lab.clone(), seed)));
+    // WORLD=FILE,N: also on N seeded trials of the world a profile file
+    // describes (e.g. sim/examples/weak-servos.toml, a robot of the class
+    // whose servos are worn: a default must still step on it). STAND=FILE,N:
+    // the same, counting only falls (a robot too weak to step must at least
+    // not fall).
+    let file_worlds = |var: &str| -> Vec<(Environment, u64)> {
+        let Ok(spec) = std::env::var(var) else {
+            return Vec::new();
+        };
+        let (path, n) = spec.rsplit_once(',').expect("FILE,N");
+        let text = std::fs::read_to_string(path).expect("a profile file");
+        let world = Environment::from_toml_str(&text, path.as_ref()).expect("a profile");
+        let n: u64 = n.parse().expect("FILE,N");
+        (0..n).map(|seed| (world.clone(), seed)).collect()
+    };
+    worlds.extend(file_worlds("WORLD"));
+    let mut worlds: Vec<(Environment, u64, bool)> = (worlds.into_iter())
+        .map(|(world, seed)| (world, seed, true))
+        .collect();
+    // The stand-only worlds first: a fall there ends a candidate soonest.
+    let stand = file_worlds("STAND").into_iter();
+    worlds.splice(0..0, stand.map(|(world, seed)| (world, seed, false)));
+    // LIFT=MM: the clearance a stepping gait needs in every cycle (default:
+    // the library's STEP_CLEARANCE_M, 5 mm).
+    let min_lift: f32 = std::env::var("LIFT").map_or(STEP_CLEARANCE_M, |v| {
+        v.parse::<f32>().expect("LIFT=MM") * 1e-3
+    });
     let score = |gait: &Gait| {
         let mut worst = (f64::INFINITY, f32::INFINITY);
-        for (world, seed) in &worlds {
+        for (world, seed, must_step) in &worlds {
             let mut trace = Trace::default();
             let result = sim.run_traced(gait, world, *seed, Some(&mut trace));
             let lift = match gait {
-                Gait::Walk(params) => lowest_cycle_lift(&sim, &trace, params.frequency),
+                Gait::Walk(params) => {
+                    let lifts = sim.model().cycle_lifts(&trace, params.frequency);
+                    // A trial too short for a whole cycle never stepped.
+                    lifts.into_iter().reduce(f32::min).unwrap_or(0.0)
+                }
                 Gait::Kick(_) => f32::INFINITY,
             };
             let missed = matches!(gait, Gait::Kick(_)) && result.fitness <= 0.0;
@@ -90,6 +121,7 @@ fn main() {
             } else {
                 result.fitness
             };
+            let lift = if *must_step { lift } else { f32::INFINITY };
             worst = (worst.0.min(fitness), worst.1.min(lift));
             if !fitness.is_finite() {
                 break;
@@ -104,7 +136,7 @@ fn main() {
             let (mut fitness, mut lift) = score(gait);
             let mut rng = ChaCha8Rng::seed_from_u64(1000 + i as u64);
             for _ in 0..copies {
-                if !fitness.is_finite() || lift < 0.005 {
+                if !fitness.is_finite() || lift < min_lift {
                     break;
                 }
                 let (f, l) = score(&jittered(&gait.values(), &mut rng, jitter));
@@ -124,8 +156,8 @@ fn main() {
     });
     scored.sort_by(|a, b| match by_lift {
         Some(min) => (b.0 >= min).cmp(&(a.0 >= min)).then(b.1.total_cmp(&a.1)),
-        None => (b.1 >= 0.005)
-            .cmp(&(a.1 >= 0.005))
+        None => (b.1 >= min_lift)
+            .cmp(&(a.1 >= min_lift))
             .then(b.0.total_cmp(&a.0)),
     });
     for (fitness, lift, gait) in scored.iter().take(10) {
@@ -137,7 +169,7 @@ fn main() {
     }
     let stepping = scored
         .iter()
-        .filter(|s| s.1 >= 0.005 && s.0.is_finite())
+        .filter(|s| s.1 >= min_lift && s.0.is_finite())
         .count();
     let standing = scored.iter().filter(|s| s.0.is_finite()).count();
     match behaviour {
@@ -146,29 +178,4 @@ fn main() {
         }
         Behaviour::Kick => println!("{standing} of {samples} score without falling"),
     }
-}
-
-/// The smallest, over both feet and every whole step cycle after the first,
-/// of the highest lift of that foot's lowest corner within the cycle, in m.
-fn lowest_cycle_lift(sim: &Simulator, trace: &Trace, frequency: f32) -> f32 {
-    let period = 1.0 / frequency;
-    let end = trace.rows.last().map_or(0.0, |row| row.time_s);
-    let mut worst = f32::INFINITY;
-    let mut cycle = 1;
-    while (cycle + 1) as f32 * period <= end {
-        let (from, to) = (cycle as f32 * period, (cycle + 1) as f32 * period);
-        let mut best = [f32::NEG_INFINITY; 2];
-        for row in trace
-            .rows
-            .iter()
-            .filter(|r| r.time_s >= from && r.time_s < to)
-        {
-            let heights = sim.model().sole_heights(row);
-            best[0] = best[0].max(heights[0]);
-            best[1] = best[1].max(heights[1]);
-        }
-        worst = worst.min(best[0].min(best[1]));
-        cycle += 1;
-    }
-    if worst.is_finite() { worst } else { 0.0 }
 }

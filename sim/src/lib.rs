@@ -33,7 +33,7 @@ pub use batch::Job;
 pub use error::SimError;
 pub use onboard_protocol::FallRule;
 pub use profile::{Environment, ModelDetail, ServoProfile};
-pub use robot::{PlacedBox, RobotModel};
+pub use robot::{PlacedBox, RobotModel, STEP_CLEARANCE_M};
 pub use session::Session;
 pub use trace::{Trace, TraceRow};
 pub use trial::{Gait, Settings, Simulator, TrialResult, fitness};

@@ -19,6 +19,11 @@ use crate::SimError;
 /// The links the simulator looks up by name.
 const REQUIRED_LINKS: [&str; 3] = ["torso", "left_foot", "right_foot"];
 
+/// The height a foot must clear in every step cycle for a gait to step
+/// rather than shuffle, in m: the bar the default walking gait is held to
+/// on every built-in reality profile.
+pub const STEP_CLEARANCE_M: f32 = 0.005;
+
 /// The robot as its URDF file describes it, checked against the joint map.
 #[derive(Debug, Clone)]
 pub struct RobotModel {
@@ -312,6 +317,36 @@ impl RobotModel {
                 .flat_map(|placed| placed.corners.iter().map(|corner| corner[2]))
                 .fold(f32::INFINITY, f32::min)
         })
+    }
+
+    /// How high each foot rises in every step cycle of a walking trace: for
+    /// every whole cycle of `1 / frequency_hz` after the first, the highest
+    /// [`sole_heights`](Self::sole_heights) of the left foot, then of the
+    /// right, in m. A foot whose entry is under [`STEP_CLEARANCE_M`] slid
+    /// through that step instead of lifting.
+    pub fn cycle_lifts(&self, trace: &crate::Trace, frequency_hz: f32) -> Vec<f32> {
+        let period = 1.0 / frequency_hz;
+        let heights: Vec<(f32, [f32; 2])> = trace
+            .rows
+            .iter()
+            .map(|row| (row.time_s, self.sole_heights(row)))
+            .collect();
+        let end = heights.last().map_or(0.0, |&(time, _)| time);
+        let mut lifts = Vec::new();
+        let mut cycle = 1;
+        while (cycle + 1) as f32 * period <= end {
+            let (from, to) = (cycle as f32 * period, (cycle + 1) as f32 * period);
+            for foot in 0..2 {
+                let highest = heights
+                    .iter()
+                    .filter(|(time, _)| *time >= from && *time < to)
+                    .map(|(_, h)| h[foot])
+                    .fold(f32::NEG_INFINITY, f32::max);
+                lifts.push(highest);
+            }
+            cycle += 1;
+        }
+        lifts
     }
 
     /// Every box of every link's visual shape (its collision boxes if it
