@@ -54,15 +54,31 @@
 //!
 //! Every other joint holds the upright standing pose (0).
 //!
-//! The defaults were chosen on the simulation alone: the best of
-//! `FULL=1 LAB=2 ROBUST=3,0.02 gait_search 800 5 0.1` run at commit e885246,
-//! whose walking defaults were the search's centre (sim/examples: 29 of
-//! 800 gaits within 10 % of the previous default stepped without a fall in
-//! the learning simulation, on the full 22-joint robot and on 2 trials of
-//! it with a lab's trial noise, and kept doing so with every parameter
-//! moved by 2 % of its range, about a hobby servo's zero-offset error),
-//! rounded to 0.01. The previous default walked 168 mm in the learning
-//! simulation but only 77 mm on the full robot.
+//! The defaults were chosen on the simulation alone, never on a reality
+//! profile, to step on worn hardware (sim/examples, 2026-12-23):
+//! `FULL=1 LAB=2 WORLD=sim/examples/weak-servos.toml,4 ROBUST=3,0.02
+//! gait_search 400 13 0.03 swing_knee=1.0`, centred on the previous
+//! default with its knee lift raised from 0.81 to 1.0. Its worlds: the
+//! learning simulation, the full 22-joint robot, 2 trials of it with a
+//! lab's trial noise, and 4 of the full robot with every servo knob one
+//! class spread weak (a quarter less torque, +10 ms, +0.015 rad of play,
+//! +0.005 rad of deadband); in each, no fall and each foot 5 mm up in every
+//! step cycle, also with every parameter moved by 2 % of its range (a hobby
+//! servo's zero-offset error). 25 of 400 gaits passed; of its 10 best by
+//! worst-case distance, the first to pass again with twice the trials and 8
+//! moved copies (`LAB=4 WORLD=...,8 ROBUST=8,0.02`), rounded to 0.01 and
+//! checked once more, is this one. It walks 264 mm in the learning
+//! simulation, 272 mm on the full robot, 348 ± 41 mm on the weak one, and
+//! lifts its feet at least 7.8 mm there.
+//!
+//! The price, measured: a gait that lifts its foot stands on one leg, and
+//! on servos weaker still it falls. With a third less torque and a PWM
+//! frame more lag (docs/experiments/held-out/older-servos.toml) it falls in
+//! 4 of 10 trials, where the previous default (knee 0.81), which lifted its
+//! feet only 2-3 mm on weak servos and slid them, never fell; none of 600
+//! gaits around this one both steps on the weak robot and stands on one
+//! 1.5 class spreads weak. The previous default walked 452 mm in the
+//! learning simulation.
 
 use crate::Error;
 use crate::controller::{
@@ -78,41 +94,41 @@ parameter_set! {
         /// Amplitude A of the torso oscillator
         amplitude: "rad" in [0.02, 0.35], default 0.14, step 0.01;
         /// Frequency omega of the torso oscillator
-        frequency: "Hz" in [0.2, 2.5], default 0.93, step 0.05;
+        frequency: "Hz" in [0.2, 2.5], default 0.89, step 0.05;
         /// Half width of the body_center triangle
-        center_width: "rad" in [0.005, 0.3], default 0.04, step 0.01;
+        center_width: "rad" in [0.005, 0.3], default 0.05, step 0.01;
         /// Angle where body_left and body_right start rising
         side_start: "rad" in [0.0, 0.25], default 0.01, step 0.01;
         /// Width of the ramp of body_left and body_right
-        side_ramp: "rad" in [0.005, 0.3], default 0.07, step 0.01;
+        side_ramp: "rad" in [0.005, 0.3], default 0.08, step 0.01;
         /// Lateral sway of both legs (hip and ankle roll) per radian of J_b (deviation 1)
-        sway: "rad/rad" in [0.0, 2.0], default 1.34, step 0.05;
+        sway: "rad/rad" in [0.0, 2.0], default 1.38, step 0.05;
         /// Gain k of the gain model
-        gain: "1/s" in [0.5, 40.0], default 5.0, step 0.5;
+        gain: "1/s" in [0.5, 40.0], default 4.26, step 0.5;
         /// Hip pitch of the standing pose
-        stand_hip: "rad" in [-0.3, 0.3], default -0.06, step 0.01;
+        stand_hip: "rad" in [-0.3, 0.3], default -0.07, step 0.01;
         /// Ankle pitch of the standing pose
-        stand_ankle: "rad" in [-0.3, 0.3], default -0.06, step 0.01;
+        stand_ankle: "rad" in [-0.3, 0.3], default -0.05, step 0.01;
         /// Knee pitch of the standing pose and of the supporting leg (deviation 2)
-        stand_knee: "rad" in [-0.05, 0.6], default 0.06, step 0.02;
+        stand_knee: "rad" in [-0.05, 0.6], default 0.05, step 0.02;
         /// Waist pitch of the standing pose
-        stand_torso: "rad" in [-0.2, 0.6], default 0.08, step 0.01;
+        stand_torso: "rad" in [-0.2, 0.6], default 0.09, step 0.01;
         /// Hip pitch of the swinging (stepping) leg
-        swing_hip: "rad" in [-0.2, 0.6], default 0.24, step 0.01;
+        swing_hip: "rad" in [-0.2, 0.6], default 0.25, step 0.01;
         /// Hip pitch of the supporting leg
-        support_hip: "rad" in [-0.4, 0.2], default -0.02, step 0.01;
+        support_hip: "rad" in [-0.4, 0.2], default -0.03, step 0.01;
         /// Ankle pitch of the swinging leg
         swing_ankle: "rad" in [-0.4, 0.4], default -0.14, step 0.01;
         /// Ankle pitch of the supporting leg
         support_ankle: "rad" in [-0.4, 0.4], default 0.04, step 0.01;
         /// Knee pitch of the swinging leg, which lifts its foot (deviation 2)
-        swing_knee: "rad" in [-0.05, 1.2], default 0.81, step 0.02;
+        swing_knee: "rad" in [-0.05, 1.2], default 1.02, step 0.02;
         /// Gain of the knees, which must lift and set down a foot within a step (deviation 2)
-        lift_gain: "1/s" in [0.5, 60.0], default 31.5, step 0.5;
+        lift_gain: "1/s" in [0.5, 60.0], default 31.81, step 0.5;
         /// Waist pitch while stepping
-        step_torso: "rad" in [-0.2, 0.6], default 0.13, step 0.01;
+        step_torso: "rad" in [-0.2, 0.6], default 0.15, step 0.01;
         /// Shoulder pitch of the arm that swings forward
-        swing_arm: "rad" in [-0.8, 0.8], default 0.18, step 0.02;
+        swing_arm: "rad" in [-0.8, 0.8], default 0.22, step 0.02;
     }
 }
 

@@ -1298,7 +1298,7 @@ pub(crate) mod tests {
             .map(|k| RealTrial::of(&xs[k], &evaluations[(k + 1) % xs.len()]))
             .collect();
         let config = |scales| GroundingConfig {
-            evaluations: 48,
+            evaluations: 96,
             seconds: 3.0,
             trials: 4,
             scales,
@@ -1314,14 +1314,16 @@ pub(crate) mod tests {
         let swapped_trials = swapped;
         let (honest, swapped) = (fit(&honest), fit(&swapped_trials));
         let (r_honest, r_swapped) = (honest.misfit_ratio.unwrap(), swapped.misfit_ratio.unwrap());
-        // Measured: 1.00 (a perfect fit exists) against 13.4.
+        // Measured: 1.49 (a perfect fit exists; 96 evaluations reach near
+        // it from the default gait of the stepping redesign, 48 reach 2.33)
+        // against 11.7.
         assert!(
             r_honest < 2.0 && r_swapped > 3.0 * r_honest,
             "misfit ratio: honest {r_honest}, swapped {r_swapped}"
         );
         // With the scales estimated, the fit of trials it cannot reproduce
-        // stays nearer the priors (measured: a prior term of 2.4 against
-        // 7.9).
+        // stays nearer the priors (measured: a prior term of 1.8 against
+        // 6.2).
         let (_, assumed) = fitted(&swapped_trials, MisfitScales::Assumed);
         let (_, estimated) = fitted(&swapped_trials, MisfitScales::Estimated);
         assert!(

@@ -1400,8 +1400,15 @@ mod tests {
             (grounded.name.as_str(), grounded.model),
             ("grounded", nominal.model)
         );
-        // The population and the 2 measured gaits were simulated again.
-        assert_eq!(out.sim_trials, (c.rounds * c.h + 1) * 4 + 4 + 2);
+        // The population and the distinct gaits measured before the fit
+        // (round 0's two picks, one if they were copies) were simulated again.
+        let round_0 = &out.history.iter().find(|r| !r.real.is_empty()).unwrap().real;
+        let mut measured: Vec<&[f64]> = round_0.iter().map(|p| p.x.as_slice()).collect();
+        measured.dedup();
+        assert_eq!(
+            out.sim_trials,
+            (c.rounds * c.h + 1) * 4 + 4 + measured.len()
+        );
         assert_eq!(
             sim.environment(),
             &nominal,

@@ -154,11 +154,10 @@ fn main() {
         let min = v.strip_prefix("lift,").expect("RANK=lift,MIN");
         min.parse().expect("MIN")
     });
+    let steps = |s: &(f64, f32, Gait)| s.1 >= min_lift && s.0.is_finite();
     scored.sort_by(|a, b| match by_lift {
         Some(min) => (b.0 >= min).cmp(&(a.0 >= min)).then(b.1.total_cmp(&a.1)),
-        None => (b.1 >= min_lift)
-            .cmp(&(a.1 >= min_lift))
-            .then(b.0.total_cmp(&a.0)),
+        None => steps(b).cmp(&steps(a)).then(b.0.total_cmp(&a.0)),
     });
     for (fitness, lift, gait) in scored.iter().take(10) {
         println!(
@@ -167,10 +166,7 @@ fn main() {
             gait.values()
         );
     }
-    let stepping = scored
-        .iter()
-        .filter(|s| s.1 >= min_lift && s.0.is_finite())
-        .count();
+    let stepping = scored.iter().filter(|s| steps(s)).count();
     let standing = scored.iter().filter(|s| s.0.is_finite()).count();
     match behaviour {
         Behaviour::Walk => {

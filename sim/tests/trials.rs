@@ -4,7 +4,8 @@ use std::path::Path;
 
 use fuzzy_nostd::{Behaviour, KickParams, WalkParams};
 use gaitlab_sim::{
-    Environment, FallRule, Gait, Job, Settings, SimError, Simulator, Trace, fitness,
+    Environment, FallRule, Gait, Job, STEP_CLEARANCE_M, Settings, SimError, Simulator, Trace,
+    fitness,
 };
 use onboard_protocol::FallDetector;
 
@@ -73,6 +74,47 @@ fn the_default_gait_walks_without_falling_and_a_wild_one_falls() {
     assert!(fallen.fell(), "{fallen:?}");
     assert!(fallen.duration_s < 20.0, "a fall ends the trial");
     assert_eq!(fallen.fitness, 0.0);
+}
+
+/// Issue 12's bar for the default walking gait, on every built-in reality
+/// profile: over trials 0-9 it never falls, walks at least 100 mm in 20 s
+/// on average, and lifts each foot at least `STEP_CLEARANCE_M` in every step
+/// cycle (it steps; it does not shuffle on its soles).
+#[test]
+fn the_default_gait_steps_on_every_built_in_profile() {
+    let sim = simulator();
+    let gait = Gait::Walk(WalkParams::DEFAULT);
+    for (name, _) in gaitlab_sim::profile::BUILT_IN_PROFILES {
+        let profile = Environment::named(name).expect("a built-in profile");
+        let mut distances = Vec::new();
+        for seed in 0..10 {
+            let mut trace = Trace::default();
+            let trial = sim.run_traced(&gait, &profile, seed, Some(&mut trace));
+            assert!(!trial.fell(), "{name} seed {seed}: {trial:?}");
+            let frequency = WalkParams::DEFAULT.frequency;
+            let lifts = sim.model().cycle_lifts(&trace, frequency);
+            // Every whole cycle after the first, both feet (the last may end
+            // a tick after the trial).
+            let cycles = (trial.duration_s * frequency).floor() as usize - 2;
+            assert!(
+                lifts.len() >= 2 * cycles,
+                "{name} seed {seed}: {} foot-cycles",
+                lifts.len()
+            );
+            let lowest = lifts.iter().copied().fold(f32::INFINITY, f32::min);
+            assert!(
+                lowest >= STEP_CLEARANCE_M,
+                "{name} seed {seed}: a foot rose only {:.1} mm in some step cycle",
+                lowest * 1e3
+            );
+            distances.push(trial.fitness);
+        }
+        let mean = distances.iter().sum::<f64>() / distances.len() as f64;
+        assert!(
+            mean >= 100.0,
+            "{name}: {mean:.1} mm in 20 s ({distances:?})"
+        );
+    }
 }
 
 /// The firmware's golden generator (seeded random parameter sets), from
