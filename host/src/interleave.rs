@@ -1402,7 +1402,12 @@ mod tests {
         );
         // The population and the distinct gaits measured before the fit
         // (round 0's two picks, one if they were copies) were simulated again.
-        let round_0 = &out.history.iter().find(|r| !r.real.is_empty()).unwrap().real;
+        let round_0 = &out
+            .history
+            .iter()
+            .find(|r| !r.real.is_empty())
+            .unwrap()
+            .real;
         let mut measured: Vec<&[f64]> = round_0.iter().map(|p| p.x.as_slice()).collect();
         measured.dedup();
         assert_eq!(
