@@ -24,9 +24,12 @@
 //! draws of noise, so the searches end by judging means: the best
 //! `finalists` distinct gaits measured during each search (and, for CMA-ES,
 //! its final mean, the strategy's own estimate of the optimum) are measured
-//! `finalist_trials` more times each, the one with the best mean is chosen,
-//! and that gait is measured on `final_trials` fresh trials, which are the
-//! ceiling reported (mean ± sd, falls, coefficient of variation).
+//! `finalist_trials` more times each, the one whose mean less one standard
+//! error is highest is chosen (the learner's rule for `best.toml`, so that
+//! a gait that falls in one trial of eight is not the ceiling for its seven
+//! lucky ones), and that gait is measured on `final_trials` fresh trials,
+//! which are the ceiling reported (mean ± sd, falls, coefficient of
+//! variation).
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -247,12 +250,26 @@ pub struct Finalist {
     /// Its best single trial in the search (NaN for the final mean, which
     /// the search never measured).
     pub best_single: f64,
-    /// The mean of its fresh trials.
-    pub fresh_mean: f64,
+    /// Its fresh trials' fitness (empty until measured).
+    pub fresh: Vec<f64>,
     /// Whether it is CMA-ES's final mean.
     pub centre: bool,
     /// The search it came from (an index into [`Ceiling::searches`]).
     pub search: usize,
+}
+
+impl Finalist {
+    /// Mean and sample standard deviation of its fresh trials.
+    pub fn fresh_mean_sd(&self) -> (f64, f64) {
+        super::mean_sd(&self.fresh)
+    }
+
+    /// What it is chosen by: the mean of its fresh trials less one standard
+    /// error (NaN before they are measured).
+    pub fn lower_bound(&self) -> f64 {
+        let (mean, sd) = self.fresh_mean_sd();
+        mean - sd / (self.fresh.len() as f64).sqrt()
+    }
 }
 
 /// One generation of the search, for judging how it went (did the step
@@ -361,11 +378,13 @@ impl Ceiling {
             } else {
                 format!("finalist {}{from}", k + 1)
             };
+            let (mean, sd) = f.fresh_mean_sd();
             let _ = writeln!(
                 t,
-                "| {what}: best single trial / mean of fresh trials [{unit}] | {} / {:.1} |",
+                "| {what}: best single trial / mean ± sd of {} fresh trials (less one standard error) [{unit}] | {} / {mean:.1} ± {sd:.1} ({:.1}) |",
+                f.fresh.len(),
                 number(f.best_single, 1),
-                f.fresh_mean
+                f.lower_bound()
             );
         }
         t
@@ -507,7 +526,7 @@ pub fn search(
         finalists.push(Finalist {
             x: space.default_unit(),
             best_single: f64::NAN,
-            fresh_mean: f64::NAN,
+            fresh: Vec::new(),
             centre: false,
             search: 0,
         });
@@ -524,11 +543,11 @@ pub fn search(
     };
     for (k, finalist) in finalists.iter_mut().enumerate() {
         let trials = fresh(&finalist.x, k as u64, config.finalist_trials)?;
-        finalist.fresh_mean = trials.iter().map(|e| e.fitness).sum::<f64>() / trials.len() as f64;
+        finalist.fresh = trials.iter().map(|e| e.fitness).collect();
     }
     let chosen = finalists
         .iter()
-        .max_by(|a, b| a.fresh_mean.total_cmp(&b.fresh_mean))
+        .max_by(|a, b| a.lower_bound().total_cmp(&b.lower_bound()))
         .expect("there is always a finalist");
     let trials = fresh(&chosen.x, FINAL, config.final_trials)?;
     Ok(Ceiling {
@@ -570,7 +589,7 @@ fn finalists_of(
         .map(|(x, best_single)| Finalist {
             x,
             best_single,
-            fresh_mean: f64::NAN,
+            fresh: Vec::new(),
             centre: false,
             search,
         })
@@ -579,7 +598,7 @@ fn finalists_of(
         finalists.push(Finalist {
             x,
             best_single: f64::NAN,
-            fresh_mean: f64::NAN,
+            fresh: Vec::new(),
             centre: true,
             search,
         });
@@ -778,13 +797,14 @@ mod tests {
                 assert_eq!(search.sigma, cmaes.then(|| config.sigmas[k]));
                 assert_eq!(search.generations.len(), 40);
             }
-            // The chosen gait is the finalist with the best fresh mean,
-            // whichever search found it.
+            // The chosen gait is the finalist with the best fresh mean less
+            // one standard error, whichever search found it.
             let best = ceiling
                 .finalists
                 .iter()
-                .max_by(|a, b| a.fresh_mean.total_cmp(&b.fresh_mean))
+                .max_by(|a, b| a.lower_bound().total_cmp(&b.lower_bound()))
                 .unwrap();
+            assert!(ceiling.finalists.iter().all(|f| f.fresh.len() == 8));
             assert_eq!(ceiling.chosen, best.x);
             let (mean, _) = ceiling.result.real_mean_sd();
             assert!(
@@ -818,6 +838,30 @@ mod tests {
             found[0],
             found[1]
         );
+    }
+
+    #[test]
+    fn a_finalist_that_falls_once_loses_to_a_steadier_one_with_a_lower_mean() {
+        let finalist = |fresh: Vec<f64>| Finalist {
+            x: vec![0.5],
+            best_single: 120.0,
+            fresh,
+            centre: false,
+            search: 0,
+        };
+        // Seven trials of 100 mm and a fall (0): mean 87.5, sd 35.4, less
+        // its standard error 75.0. Eight of 79-81: mean 80, less 0.4.
+        let lucky = finalist([vec![100.0; 7], vec![0.0]].concat());
+        let steady = finalist(vec![79.0, 81.0, 80.0, 80.0, 79.0, 81.0, 80.0, 80.0]);
+        assert!(lucky.fresh_mean_sd().0 > steady.fresh_mean_sd().0);
+        assert!(
+            (lucky.lower_bound() - 75.0).abs() < 1e-9,
+            "{}",
+            lucky.lower_bound()
+        );
+        assert!(steady.lower_bound() > lucky.lower_bound());
+        // One trial has no spread to subtract.
+        assert_eq!(finalist(vec![42.0]).lower_bound(), 42.0);
     }
 
     #[test]

@@ -93,7 +93,8 @@ pub struct CeilingArgs {
     #[command(flatten)]
     pub on: StandInArgs,
     /// Real trials each search spends (then its 5 finalists and its final
-    /// mean x 8, and 20 final trials of the best).
+    /// mean x 8, and 20 final trials of the best of them by mean less one
+    /// standard error).
     #[arg(long, default_value_t = CeilingConfig::DEFAULT_TRIALS)]
     pub trials: usize,
     /// The optimiser: CMA-ES, or the paper's GA with every trial real.
