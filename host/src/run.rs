@@ -630,13 +630,21 @@ impl RunConfig {
     }
 
     /// The first key (in file order) whose value differs between a run's
-    /// recorded configuration `self` and `requested`, with both values.
+    /// recorded configuration `self` and `requested`, with both values (an
+    /// optional key one of them lacks reads `(not recorded)`).
     pub fn mismatch(&self, requested: &RunConfig) -> Option<(&'static str, String, String)> {
+        let shown = |value: String| {
+            if value.is_empty() {
+                "(not recorded)".to_owned()
+            } else {
+                value
+            }
+        };
         self.keys()
             .into_iter()
             .zip(requested.keys())
             .find(|(a, b)| a.value != b.value)
-            .map(|(a, b)| (a.name, a.value, b.value))
+            .map(|(a, b)| (a.name, shown(a.value), shown(b.value)))
     }
 
     fn keys(&self) -> Vec<Key> {

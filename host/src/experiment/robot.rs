@@ -452,7 +452,9 @@ pub fn compare(
         behaviour: config.behaviour.name().to_owned(),
         simulation: sim.label(),
         real: real.label(),
-        learner: config.learner.to_toml(),
+        // With its behaviour and schema: a part made with another default
+        // gait or other bounds is another experiment, and merge says so.
+        learner: (config.learner.clone().for_behaviour(config.behaviour)?).to_toml(),
         methods: results,
         default_again,
         ceiling: config.ceiling.clone(),
@@ -1103,6 +1105,32 @@ mod tests {
             error.contains("methods") && error.contains("simulated 10 more times"),
             "{error}"
         );
+        // A part made with another parameter schema (another default gait,
+        // other bounds), or before the schema was recorded, is refused.
+        let schema = format!(
+            "\nschema = \"{}\"\n",
+            crate::run::schema_id(Behaviour::Walk)
+        );
+        assert!(second.learner.contains(&schema), "{}", second.learner);
+        for (recorded, shown) in [
+            (
+                "\nschema = \"0x0000000000000001\"\n",
+                "\"0x0000000000000001\"",
+            ),
+            ("\n", "(not recorded)"),
+        ] {
+            let mut other_gait = second.clone();
+            other_gait.learner = other_gait.learner.replace(&schema, recorded);
+            let error = merge(vec![first.clone(), other_gait])
+                .unwrap_err()
+                .to_string();
+            assert!(
+                error.contains("`schema` = \"0x") && error.ends_with(&format!(
+                    "not {shown}: merge only the parts of one experiment, split by --first-seed/--seeds"
+                )),
+                "{error}"
+            );
+        }
         let mut older = second;
         assert!(older.learner.contains(today));
         older.learner = older.learner.replace(today, "\n");
