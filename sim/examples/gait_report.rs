@@ -79,8 +79,6 @@ fn main() {
                         .flat_map(|row| sim.model().sole_heights(row))
                         .fold(0.0, f32::max);
                     println!("  highest lift over the trial: {:.1} mm", highest * 1e3);
-                }
-                if std::env::var_os("SHOW_LIFT").is_some() {
                     let low: Vec<String> = (lifts.iter().enumerate())
                         .filter(|(_, l)| **l < STEP_CLEARANCE_M)
                         .map(|(k, l)| {

@@ -60,12 +60,13 @@ fn main() {
     // of the full model with a lab's trial-to-trial noise (servo strength
     // with the battery's charge, placement by hand, dust on the floor), the
     // same noise every reality profile draws, without any profile's
-    // systematic change.
-    let mut worlds = vec![(nominal, 0)];
+    // systematic change. Each world: (environment, trial seed, whether the
+    // gait must step there or only stand).
+    let mut worlds = vec![(nominal, 0, true)];
     if std::env::var_os("FULL").is_some() {
         let full = Environment::from_toml_str("model = \"full\"", "full".as_ref())
             .expect("the full model");
-        worlds.push((full, 0));
+        worlds.push((full, 0, true));
     }
     let lab_trials: u64 = std::env::var("LAB").map_or(0, |n| n.parse().expect("LAB=N"));
     let lab = Environment::from_toml_str(
@@ -74,13 +75,13 @@ fn main() {
         "lab".as_ref(),
     )
     .expect("the lab's noise");
-    worlds.extend((0..lab_trials).map(|seed| (lab.clone(), seed)));
+    worlds.extend((0..lab_trials).map(|seed| (lab.clone(), seed, true)));
     // WORLD=FILE,N: also on N seeded trials of the world a profile file
     // describes (e.g. sim/examples/weak-servos.toml, a robot of the class
     // whose servos are worn: a default must still step on it). STAND=FILE,N:
     // the same, counting only falls (a robot too weak to step must at least
     // not fall).
-    let file_worlds = |var: &str| -> Vec<(Environment, u64)> {
+    let file_worlds = |var: &str, must_step: bool| -> Vec<(Environment, u64, bool)> {
         let Ok(spec) = std::env::var(var) else {
             return Vec::new();
         };
@@ -88,15 +89,13 @@ fn main() {
         let text = std::fs::read_to_string(path).expect("a profile file");
         let world = Environment::from_toml_str(&text, path.as_ref()).expect("a profile");
         let n: u64 = n.parse().expect("FILE,N");
-        (0..n).map(|seed| (world.clone(), seed)).collect()
+        (0..n)
+            .map(|seed| (world.clone(), seed, must_step))
+            .collect()
     };
-    worlds.extend(file_worlds("WORLD"));
-    let mut worlds: Vec<(Environment, u64, bool)> = (worlds.into_iter())
-        .map(|(world, seed)| (world, seed, true))
-        .collect();
+    worlds.extend(file_worlds("WORLD", true));
     // The stand-only worlds first: a fall there ends a candidate soonest.
-    let stand = file_worlds("STAND").into_iter();
-    worlds.splice(0..0, stand.map(|(world, seed)| (world, seed, false)));
+    worlds.splice(0..0, file_worlds("STAND", false));
     // LIFT=MM: the clearance a stepping gait needs in every cycle (default:
     // the library's STEP_CLEARANCE_M, 5 mm).
     let min_lift: f32 = std::env::var("LIFT").map_or(STEP_CLEARANCE_M, |v| {
@@ -108,12 +107,12 @@ fn main() {
             let mut trace = Trace::default();
             let result = sim.run_traced(gait, world, *seed, Some(&mut trace));
             let lift = match gait {
-                Gait::Walk(params) => {
+                Gait::Walk(params) if *must_step => {
                     let lifts = sim.model().cycle_lifts(&trace, params.frequency);
                     // A trial too short for a whole cycle never stepped.
                     lifts.into_iter().reduce(f32::min).unwrap_or(0.0)
                 }
-                Gait::Kick(_) => f32::INFINITY,
+                _ => f32::INFINITY,
             };
             let missed = matches!(gait, Gait::Kick(_)) && result.fitness <= 0.0;
             let fitness = if result.fell() || missed {
@@ -121,7 +120,6 @@ fn main() {
             } else {
                 result.fitness
             };
-            let lift = if *must_step { lift } else { f32::INFINITY };
             worst = (worst.0.min(fitness), worst.1.min(lift));
             if !fitness.is_finite() {
                 break;

@@ -84,6 +84,7 @@ fn the_default_gait_walks_without_falling_and_a_wild_one_falls() {
 fn the_default_gait_steps_on_every_built_in_profile() {
     let sim = simulator();
     let gait = Gait::Walk(WalkParams::DEFAULT);
+    let frequency = WalkParams::DEFAULT.frequency;
     for (name, _) in gaitlab_sim::profile::BUILT_IN_PROFILES {
         let profile = Environment::named(name).expect("a built-in profile");
         let mut distances = Vec::new();
@@ -91,7 +92,6 @@ fn the_default_gait_steps_on_every_built_in_profile() {
             let mut trace = Trace::default();
             let trial = sim.run_traced(&gait, &profile, seed, Some(&mut trace));
             assert!(!trial.fell(), "{name} seed {seed}: {trial:?}");
-            let frequency = WalkParams::DEFAULT.frequency;
             let lifts = sim.model().cycle_lifts(&trace, frequency);
             // Every whole cycle after the first, both feet (the last may end
             // a tick after the trial).

@@ -804,7 +804,8 @@ mod tests {
                 .iter()
                 .max_by(|a, b| a.lower_bound().total_cmp(&b.lower_bound()))
                 .unwrap();
-            assert!(ceiling.finalists.iter().all(|f| f.fresh.len() == 8));
+            let measured = |f: &Finalist| f.fresh.len() == config.finalist_trials;
+            assert!(ceiling.finalists.iter().all(measured));
             assert_eq!(ceiling.chosen, best.x);
             let (mean, _) = ceiling.result.real_mean_sd();
             assert!(
