@@ -306,9 +306,12 @@ impl Environment {
         ];
         for (field, value, minimum) in checks {
             if !(value.is_finite() && value >= minimum) {
-                return Err(invalid(format!(
-                    "`{field}` = {value}: expected a finite number of at least {minimum}"
-                )));
+                let expected = if minimum > 0.0 {
+                    "a finite number above 0"
+                } else {
+                    "a finite number of at least 0"
+                };
+                return Err(invalid(format!("`{field}` = {value}: expected {expected}")));
             }
         }
         for (link, scale) in &e.body.mass_scale {

@@ -266,7 +266,7 @@ impl Simulator {
         for (table, scales) in scaled {
             if let Some(link) = scales.keys().find(|link| !self.model.has_link(link)) {
                 return Err(SimError::Profile {
-                    path: format!("reality profile `{}`", environment.name).into(),
+                    path: environment.name.clone().into(),
                     message: format!(
                         "`{table}.mass_scale.{link}`: the robot `{}` has no link `{link}`",
                         self.model.name()

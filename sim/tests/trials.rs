@@ -309,11 +309,17 @@ fn built_in_profiles_load_and_bad_ones_are_refused_clearly() {
     let m = Environment::from_toml_str(negative, source)
         .unwrap_err()
         .to_string();
-    assert!(m.contains("`servo.strength` = -1"), "{m}");
+    assert!(
+        m.contains("`servo.strength` = -1: expected a finite number above 0"),
+        "{m}"
+    );
     let unknown_link = "model = \"full\"\n[body.mass_scale]\nhead = 1.2\n";
     let profile = Environment::from_toml_str(unknown_link, source).unwrap();
     let m = simulator().check(&profile).unwrap_err().to_string();
-    assert!(m.contains("has no link `head`"), "{m}");
+    assert!(
+        m.starts_with("profile bad: `body.mass_scale.head`") && m.contains("has no link `head`"),
+        "{m}"
+    );
     let wrong_type = "model = \"full\"\n[sensor]\ntracker_mm = \"five\"\n";
     let m = Environment::from_toml_str(wrong_type, source)
         .unwrap_err()
