@@ -135,6 +135,29 @@ impl CmaEs {
         self.scales.max() / self.scales.min()
     }
 
+    /// Moves the distribution's centre to `mean`, keeping its shape (the
+    /// covariance) and its step size, and clears the two evolution paths:
+    /// the jump is no step the strategy took, and paths holding it would
+    /// stretch the covariance and the step along it. For a caller that
+    /// knows a better centre than the strategy's own (a gait measured on
+    /// the robot); call it between a `tell` and the next `ask`.
+    pub fn recentre(&mut self, mean: &[f64]) -> Result<(), HostError> {
+        if mean.len() != self.mean.len() || mean.iter().any(|m| !m.is_finite()) {
+            return Err(HostError::InvalidConfig {
+                key: "mean",
+                message: format!(
+                    "a new centre needs {} finite coordinates, found {:?}",
+                    self.mean.len(),
+                    mean
+                ),
+            });
+        }
+        self.mean = DVector::from_column_slice(mean);
+        self.path_c.fill(0.0);
+        self.path_sigma.fill(0.0);
+        Ok(())
+    }
+
     /// Draws this generation's `lambda` samples from `rng`. A second `ask`
     /// before `tell` draws them again.
     pub fn ask(&mut self, rng: &mut impl Rng) -> Vec<Vec<f64>> {
@@ -340,6 +363,42 @@ mod tests {
         assert!(cma.tell(&[0, 0, 1]).is_err(), "a repeated index");
         assert!(cma.tell(&[0, 1, 9]).is_err(), "an index out of range");
         assert!(cma.tell(&[5, 4, 3]).is_ok());
+    }
+
+    #[test]
+    fn a_recentred_strategy_samples_around_its_new_centre_and_still_converges() {
+        let sphere = |x: &[f64]| x.iter().map(|v| v * v).sum::<f64>();
+        let (_, mut cma) = minimise(sphere, vec![3.0; 4], 1.0, 30);
+        let (sigma, shape) = (cma.sigma(), cma.axis_ratio());
+        cma.recentre(&[2.0; 4]).unwrap();
+        assert_eq!(cma.mean(), vec![2.0; 4]);
+        assert_eq!((cma.sigma(), cma.axis_ratio()), (sigma, shape));
+        let samples = cma.ask(&mut generation_rng(7, 100));
+        for axis in 0..4 {
+            let centre = samples.iter().map(|x| x[axis]).sum::<f64>() / samples.len() as f64;
+            assert!(
+                (centre - 2.0).abs() < 3.0 * sigma * shape,
+                "{centre} (sigma {sigma})"
+            );
+        }
+        let mut best = f64::INFINITY;
+        for g in 0..300 {
+            let xs = if g == 0 {
+                samples.clone()
+            } else {
+                cma.ask(&mut generation_rng(7, 101 + g))
+            };
+            let values: Vec<f64> = xs.iter().map(|x| sphere(x)).collect();
+            let mut order: Vec<usize> = (0..xs.len()).collect();
+            order.sort_by(|&a, &b| values[a].total_cmp(&values[b]));
+            best = best.min(values[order[0]]);
+            cma.tell(&order).unwrap();
+        }
+        assert!(best < 1e-10, "after the move, best {best}");
+
+        let err = |r: Result<(), HostError>| r.unwrap_err().to_string();
+        assert!(err(cma.recentre(&[0.5; 3])).contains("4 finite coordinates"));
+        assert!(err(cma.recentre(&[0.5, f64::NAN, 0.5, 0.5])).contains("finite"));
     }
 
     #[test]

@@ -26,6 +26,12 @@
 //! told [`Noise::Estimated`] smooths with
 //! ([`crate::correction::Measured::noise_sd`]).
 //!
+//! With [`Recentre::BestMeasured`] (a third departure, off by default),
+//! CMA-ES's mean moves after each real evaluation to the measured gait
+//! that would be the result then, so that the next generations search
+//! around the robot's best gait so far rather than wherever `F_C` drew
+//! them.
+//!
 //! With [`ModelKind::Grounded`], step 2 ends (in every round but the last)
 //! with a fit of the simulation's physics to the real trials so far
 //! ([`crate::grounding`]): the next generations run on the fit, the
@@ -123,6 +129,9 @@ pub struct InterleaveConfig {
     /// spread sends real trials to gaits some robot of the class likes,
     /// among which the real trials find the robot's).
     pub pick_resimulations: usize,
+    /// Where CMA-ES searches after each real evaluation: around its own
+    /// mean, or around the gait the robot has shown best.
+    pub recentre: Recentre,
     /// What the correction knows of the real trials' noise (the
     /// interpolating models smooth with it; the kernel sums ignore it).
     pub noise: Noise,
@@ -191,6 +200,15 @@ impl InterleaveConfig {
                 ),
             );
         }
+        if self.recentre != Recentre::Never && self.search != Search::Cmaes {
+            return bad(
+                "recentre",
+                format!(
+                    "`{}` moves CMA-ES's mean, and the GA has none: give search = \"cmaes\" or recentre = \"never\"",
+                    self.recentre.name()
+                ),
+            );
+        }
         // Checked whatever the model: a key out of its range is refused
         // even where it would go unused.
         self.grounding.validate()?;
@@ -214,6 +232,7 @@ impl InterleaveConfig {
             distinct_radius: 0.0,
             repeats: 0,
             pick_resimulations: 0,
+            recentre: Recentre::Never,
             noise: Noise::Ignored,
             best_from: BestFrom::Population,
             ..self
@@ -277,6 +296,31 @@ impl Choice for RepeatRule {
     const ALL: &'static [(&'static str, RepeatRule)] = &[
         ("leader", RepeatRule::Leader),
         ("ranking", RepeatRule::Ranking),
+    ];
+}
+
+/// Where CMA-ES searches after a real evaluation
+/// ([`InterleaveConfig::recentre`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Recentre {
+    /// Around its own mean, wherever `F_C` drew it (Table I's GA has no
+    /// centre at all): the real trials act only through `ΔF`.
+    #[default]
+    Never,
+    /// Around the measured gait the result would be now (the best lower
+    /// bound of its real mean, [`BestFrom::LowerBound`]'s rule), keeping the
+    /// distribution's shape and step: the next generations refine the
+    /// robot's best gait so far, as a trust region is centred on the best
+    /// observation (TuRBO, Eriksson et al. 2019), rather than the
+    /// simulation's optimum, whose `ΔF` is only as good as the kernels
+    /// reach.
+    BestMeasured,
+}
+
+impl Choice for Recentre {
+    const ALL: &'static [(&'static str, Recentre)] = &[
+        ("never", Recentre::Never),
+        ("best-measured", Recentre::BestMeasured),
     ];
 }
 
@@ -635,6 +679,8 @@ fn interleaved_in(
     let mut generation = 0usize;
     let mut iteration = 0usize;
     let mut cached: Option<Vec<Evaluation>> = None;
+    // Where the next generation is drawn, when a real evaluation moved it.
+    let mut centre: Option<Vec<f64>> = None;
     let mut history = Vec::new();
     let mut best_real: Option<Best> = None;
     let mut divergence = None;
@@ -684,8 +730,12 @@ fn interleaved_in(
                 health: None,
             });
             generation += 1;
-            population =
-                breeder.next(&scored, &fs, &mut generation_rng(seed, generation as u64))?;
+            population = breeder.next_around(
+                &scored,
+                &fs,
+                centre.take().as_deref(),
+                &mut generation_rng(seed, generation as u64),
+            )?;
             iteration += 1;
         }
 
@@ -800,6 +850,9 @@ fn interleaved_in(
             }
             _ => fs,
         };
+        if config.recentre == Recentre::BestMeasured {
+            centre = surest(model.as_ref()).map(|i| model.measured().points[i].clone());
+        }
         iteration += 1;
         cached = Some(fs);
     }
@@ -845,14 +898,7 @@ fn result(
     let measured_gaits = (0..measured.points.len()).map(worth);
     match best_from {
         BestFrom::LowerBound => {
-            let bounds: Vec<Scored> = (0..measured.points.len())
-                .map(|i| Scored {
-                    x: measured.points[i].clone(),
-                    fitness: measured.repeats[i].lower_bound(noise_sd.unwrap_or(0.0)),
-                    fell: false,
-                })
-                .collect();
-            let surest = best_index(&bounds).expect("every round measures a gait");
+            let surest = surest(model).expect("every round measures a gait");
             best_of(&[worth(surest)])
         }
         BestFrom::Measured => best_of(&measured_gaits.collect::<Vec<_>>()),
@@ -865,6 +911,22 @@ fn result(
             best_of(&candidates)
         }
     }
+}
+
+/// The measured gait (its index in [`CorrectionModel::measured`]) whose
+/// real mean less one standard error of the noise the correction knows is
+/// highest; `None` before anything was measured.
+fn surest(model: &dyn CorrectionModel) -> Option<usize> {
+    let measured = model.measured();
+    let noise_sd = model.noise_sd().unwrap_or(0.0);
+    let bounds: Vec<Scored> = (0..measured.points.len())
+        .map(|i| Scored {
+            x: measured.points[i].clone(),
+            fitness: measured.repeats[i].lower_bound(noise_sd),
+            fell: false,
+        })
+        .collect();
+    best_index(&bounds)
 }
 
 /// The seed index ([`Batch::seed_index`]) of the trials re-simulated after
@@ -1294,6 +1356,7 @@ mod tests {
             repeats: 0,
             repeat_rule: RepeatRule::Leader,
             pick_resimulations: 0,
+            recentre: Recentre::Never,
             noise: Noise::Ignored,
             best_from: BestFrom::Population,
             grounding: Default::default(),
@@ -1529,6 +1592,82 @@ mod tests {
         assert_eq!(s.real_trials, 1);
     }
 
+    /// Every batch an observer saw: its role, points and fitness values.
+    #[derive(Default)]
+    struct Batches(Vec<(Role, Vec<Vec<f64>>, Vec<f64>)>);
+
+    impl Observer for Batches {
+        fn evaluated(&mut self, events: &[EvaluationEvent<'_>]) -> Result<(), HostError> {
+            self.0.push((
+                events[0].role,
+                events.iter().map(|e| e.x.to_vec()).collect(),
+                events.iter().map(|e| e.evaluation.fitness).collect(),
+            ));
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn a_recentred_search_breeds_around_the_best_measured_gait() {
+        // The first population measured (its best 5 by F_S), then one
+        // generation bred. Two robots, each scoring every gait far below
+        // any F_S: the measured gaits rank last by F_C either way, so CMA-ES
+        // learns the same from both; only which measured gait is best
+        // differs (the rightmost on one robot, the leftmost on the other).
+        let bred = |recentre, f_r: fn(&[f64]) -> f64| {
+            let mut c = config(ModelKind::Interpolating);
+            c.search = Search::Cmaes;
+            c.ga.population = 40;
+            c.ga.initialisation = Initialisation::AroundDefaults;
+            c.real_first = true;
+            c.h = 1;
+            c.rounds = 2;
+            c.recentre = recentre;
+            let mut seen = Batches::default();
+            let mut sim = FnEvaluator::new("F_S", space(), f_s);
+            let mut real = FnEvaluator::new("F_R", space(), f_r);
+            let start = space().default_unit();
+            interleaved(&c, start, &mut sim, &mut real, &mut seen).unwrap();
+            let first_real = seen.0.iter().position(|b| b.0 == Role::Real).unwrap();
+            let (_, picks, fr) = &seen.0[first_real];
+            let best = (0..fr.len())
+                .max_by(|&a, &b| fr[a].total_cmp(&fr[b]))
+                .unwrap();
+            // The picks' scores are reused: the next batch is the generation
+            // bred after the real evaluation.
+            let (role, bred, _) = &seen.0[first_real + 1];
+            assert_eq!(*role, Role::Simulated);
+            let bred: Vec<f64> = bred.iter().map(|x| x[0]).collect();
+            (bred, picks[best][0])
+        };
+        fn right_robot(v: &[f64]) -> f64 {
+            v[0] - 1e3
+        }
+        fn left_robot(v: &[f64]) -> f64 {
+            -v[0] - 1e3
+        }
+
+        let (own_a, _) = bred(Recentre::Never, right_robot);
+        let (own_b, _) = bred(Recentre::Never, left_robot);
+        assert_eq!(
+            own_a, own_b,
+            "left alone, the search cannot tell the robots apart"
+        );
+
+        let (a, rightmost) = bred(Recentre::BestMeasured, right_robot);
+        let (b, leftmost) = bred(Recentre::BestMeasured, left_robot);
+        assert!(rightmost > leftmost + 0.01, "{rightmost} {leftmost}");
+        // The same draws from the same shape, displaced by exactly the
+        // distance between the two best measured gaits.
+        for (x_a, x_b) in a.iter().zip(&b) {
+            assert!(
+                ((x_a - x_b) - (rightmost - leftmost)).abs() < 1e-9,
+                "{x_a} - {x_b} against {rightmost} - {leftmost}"
+            );
+        }
+        assert_ne!(a, own_a, "recentred, the generation moved");
+    }
+
     #[test]
     fn sim_only_returns_the_best_mean_of_its_finalists_on_common_robots() {
         for search in [Search::Ga, Search::Cmaes] {
@@ -1691,6 +1830,8 @@ mod tests {
             ("sigma", |c| c.sigma = 0.0),
             ("real_count", |c| c.real_count = 11),
             ("rounds", |c| c.rounds = 0),
+            // The GA (this config's search) has no centre to move.
+            ("recentre", |c| c.recentre = Recentre::BestMeasured),
         ] {
             let mut c = config(ModelKind::Paper);
             change(&mut c);

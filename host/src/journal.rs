@@ -323,7 +323,9 @@ mod tests {
     use crate::correction::{ModelKind, Noise};
     use crate::evaluator::FnEvaluator;
     use crate::ga::{GaConfig, Initialisation};
-    use crate::interleave::{BestFrom, InterleaveConfig, Outcome, RepeatRule, interleaved};
+    use crate::interleave::{
+        BestFrom, InterleaveConfig, Outcome, Recentre, RepeatRule, interleaved,
+    };
     use crate::search::Search;
     use crate::space::SearchSpace;
 
@@ -355,6 +357,7 @@ mod tests {
             repeats: 2,
             repeat_rule: RepeatRule::Leader,
             pick_resimulations: 0,
+            recentre: Recentre::Never,
             noise: Noise::Estimated,
             best_from: BestFrom::Measured,
             grounding: Default::default(),

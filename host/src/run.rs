@@ -46,8 +46,8 @@ use crate::experiment::plot::{self, Figure, Line, Marker, Panel, Series, Style};
 use crate::ga::GaConfig;
 use crate::grounding::GroundingConfig;
 use crate::interleave::{
-    Batch, BestFrom, EvaluationEvent, InterleaveConfig, Observer, Outcome, RepeatRule, Role,
-    evaluate_population, interleaved,
+    Batch, BestFrom, EvaluationEvent, InterleaveConfig, Observer, Outcome, Recentre, RepeatRule,
+    Role, evaluate_population, interleaved,
 };
 use crate::journal::{Entry, Journal, Replay};
 use crate::measure::MeasureSpec;
@@ -202,6 +202,9 @@ pub struct RunConfig {
     /// More simulated trials of each gait of the population before a
     /// round's real picks (0: one each, Table I).
     pub pick_resimulations: usize,
+    /// Where CMA-ES searches after each real evaluation: `never` moved
+    /// (its own mean) or `best-measured` (the gait measured best).
+    pub recentre: String,
     /// The real trials' noise as the correction knows it: `"estimated"`
     /// (from the repeats), `"ignored"` or a standard deviation.
     pub noise: NoiseKey,
@@ -277,6 +280,7 @@ impl Default for RunConfig {
             repeat_share: 0.2,
             repeat_rule: RepeatRule::default().name().to_owned(),
             pick_resimulations: 0,
+            recentre: Recentre::default().name().to_owned(),
             noise: NoiseKey::Name("estimated".to_owned()),
             best_from: BestFrom::default().name().to_owned(),
             grounding_evaluations: GroundingConfig::default().evaluations,
@@ -403,6 +407,10 @@ impl RunConfig {
             // Made before a round's picks could be simulated again.
             config.pick_resimulations = 0;
         }
+        if !recorded("recentre") {
+            // Made before CMA-ES could be moved to the best measured gait.
+            config.recentre = Recentre::Never.name().to_owned();
+        }
         Ok(config)
     }
 
@@ -486,6 +494,7 @@ impl RunConfig {
             distinct_radius: 0.0,
             repeat_share: 0.0,
             pick_resimulations: 0,
+            recentre: Recentre::Never.name().to_owned(),
             noise: NoiseKey::Name("ignored".to_owned()),
             best_from: BestFrom::Population.name().to_owned(),
             ..self.clone()
@@ -572,6 +581,7 @@ impl RunConfig {
             repeats: self.repeats(),
             repeat_rule: choice("repeat_rule", &self.repeat_rule)?,
             pick_resimulations: self.pick_resimulations,
+            recentre: choice("recentre", &self.recentre)?,
             noise: self.noise.noise().ok_or(HostError::InvalidConfig {
                 key: "noise",
                 message: "expected \"estimated\", \"ignored\" or a standard deviation (a number)"
@@ -713,7 +723,7 @@ impl RunConfig {
                       each real evaluation: see grounding_evaluations), \
                       \"sequential\" (the paper's kernels added one at a time) or \"paper\" \
                       (Table I literally: its GA, real picks and result, so search, \
-                      distinct_radius, repeat_share, pick_resimulations, noise and best_from are Table I's \
+                      distinct_radius, repeat_share, pick_resimulations, recentre, noise and best_from are Table I's \
                       whatever this file says; diverges \
                       on a converged population, which the summary reports).",
             },
@@ -837,6 +847,17 @@ impl RunConfig {
                       three stand-ins (docs/experiments/pick-resimulations/): picked by the \
                       class's mean, the real trials go to gaits no robot dislikes, which walk \
                       less far on the robot at hand. At most 50.",
+            },
+            Key {
+                name: "recentre",
+                value: quoted(&self.recentre),
+                doc: "Where CMA-ES searches after each real evaluation: \"never\" (around \
+                      its own mean, wherever F_C drew it; the real trials act through the \
+                      correction alone) or \"best-measured\" (its mean moves to the gait \
+                      that best_from's lower bound ranks first among those measured, its \
+                      shape and step kept: the next generations refine the robot's best gait \
+                      so far, as a trust region is centred on the best observation). Needs \
+                      search = \"cmaes\".",
             },
             Key {
                 name: "noise",
@@ -1645,8 +1666,11 @@ fn summary(
         context.evaluators.0,
         context.evaluators.1,
         c.seed,
-        match c.search() {
-            Some(Search::Cmaes) => "CMA-ES breeding",
+        match (c.search(), Recentre::from_name(&c.recentre)) {
+            (Some(Search::Cmaes), Some(Recentre::BestMeasured)) => {
+                "CMA-ES breeding, moved to the best measured gait after each real evaluation"
+            }
+            (Some(Search::Cmaes), _) => "CMA-ES breeding",
             _ => "the paper's GA breeding",
         },
         c.population,
@@ -1919,6 +1943,28 @@ mod tests {
     }
 
     #[test]
+    fn a_recorded_config_without_a_newer_key_runs_as_it_was_made() {
+        // An empty record: a run made before every optional key.
+        let old = RunConfig::parse_recorded("", "config.toml").unwrap();
+        assert_eq!(old.remeasure, 0);
+        assert_eq!(old.search, "ga");
+        assert_eq!((old.distinct_radius, old.repeat_share), (0.0, 0.0));
+        assert_eq!(old.noise, NoiseKey::Name("ignored".to_owned()));
+        assert_eq!(old.repeat_rule, "ranking");
+        assert_eq!(old.best_from, "population");
+        assert_eq!(old.pick_resimulations, 0);
+        assert_eq!(old.recentre, "never");
+        // A key it recorded is read as written.
+        let recorded = "search = \"cmaes\"\nrecentre = \"best-measured\"\n";
+        let new = RunConfig::parse_recorded(recorded, "config.toml").unwrap();
+        assert_eq!(new.recentre, "best-measured");
+        assert_eq!(
+            new.pick_resimulations,
+            RunConfig::default().pick_resimulations
+        );
+    }
+
+    #[test]
     fn bad_files_name_the_key() {
         for (text, key) in [
             ("hh = 3\n", "hh"),
@@ -1940,6 +1986,11 @@ mod tests {
             ("noise = \"loud\"\n", "noise"),
             ("repeat_rule = \"random\"\n", "repeat_rule"),
             ("best_from = \"luckiest\"\n", "best_from"),
+            ("recentre = \"sometimes\"\n", "recentre"),
+            (
+                "search = \"ga\"\nrecentre = \"best-measured\"\n",
+                "recentre",
+            ),
             ("grounding_scales = \"loud\"\n", "grounding_scales"),
             ("noise = -3.0\n", "noise"),
             ("measure = \"bogus\"\n", "measure"),

@@ -95,7 +95,26 @@ impl Breeder {
         simulated: &[Evaluation],
         rng: &mut ChaCha8Rng,
     ) -> Result<Vec<Vec<f64>>, HostError> {
+        self.next_around(scored, simulated, None, rng)
+    }
+
+    /// [`Breeder::next`], drawn around `centre` (a point of the unit cube)
+    /// when one is given: CMA-ES learns from `scored` as usual, then moves
+    /// its mean there ([`CmaEs::recentre`]) before it samples. The GA keeps
+    /// no centre to move and refuses one (key `recentre`).
+    pub fn next_around(
+        &mut self,
+        scored: &[Scored],
+        simulated: &[Evaluation],
+        centre: Option<&[f64]>,
+        rng: &mut ChaCha8Rng,
+    ) -> Result<Vec<Vec<f64>>, HostError> {
         match self {
+            Breeder::Ga(_) if centre.is_some() => Err(HostError::InvalidConfig {
+                key: "recentre",
+                message: "the GA has no centre to move: recentre needs search = \"cmaes\""
+                    .to_owned(),
+            }),
             Breeder::Ga(ga) => Ok(ga.next_generation(scored, rng)),
             Breeder::Cmaes(cma) => {
                 // Ranked by F_C; a fall's time is its simulated trial's.
@@ -103,6 +122,9 @@ impl Breeder {
                     let fell_at_s = simulated.get(i).and_then(|e| e.record.fell_at_s);
                     (scored[i].fitness, scored[i].fell, fell_at_s)
                 }))?;
+                if let Some(centre) = centre {
+                    cma.recentre(centre)?;
+                }
                 Ok(ask(cma, rng))
             }
         }

@@ -7,7 +7,9 @@ use fuzzy_nostd::Behaviour;
 use gaitlab_host::correction::{ModelKind, Noise};
 use gaitlab_host::evaluator::{Candidate, Evaluator, SimEvaluator};
 use gaitlab_host::ga::GaConfig;
-use gaitlab_host::interleave::{BestFrom, InterleaveConfig, NoObserver, RepeatRule, interleaved};
+use gaitlab_host::interleave::{
+    BestFrom, InterleaveConfig, NoObserver, Recentre, RepeatRule, interleaved,
+};
 use gaitlab_host::search::Search;
 use gaitlab_host::seed::{Stream, trial_seed};
 use gaitlab_host::space::SearchSpace;
@@ -92,6 +94,7 @@ fn interleaving_runs_on_the_simulation() {
         repeats: 0,
         repeat_rule: RepeatRule::default(),
         pick_resimulations: 0,
+        recentre: Recentre::Never,
         noise: Noise::Ignored,
         best_from: BestFrom::Population,
         grounding: Default::default(),

@@ -47,7 +47,7 @@ use crate::HostError;
 use crate::correction::{ModelKind, Noise};
 use crate::evaluator::FnEvaluator;
 use crate::ga::{GaConfig, Initialisation};
-use crate::interleave::{BestFrom, InterleaveConfig, NoObserver, Outcome, RepeatRule};
+use crate::interleave::{BestFrom, InterleaveConfig, NoObserver, Outcome, Recentre, RepeatRule};
 use crate::search::Search;
 use crate::space::SearchSpace;
 
@@ -195,6 +195,7 @@ impl OneDConfig {
             repeats: 0,
             repeat_rule: RepeatRule::default(),
             pick_resimulations: 0,
+            recentre: Recentre::Never,
             noise: Noise::Ignored,
             best_from: BestFrom::Population,
             grounding: Default::default(),
