@@ -857,7 +857,10 @@ impl RunConfig {
                       that best_from's lower bound ranks first among those measured, its \
                       shape and step kept: the next generations refine the robot's best gait \
                       so far, as a trust region is centred on the best observation). Needs \
-                      search = \"cmaes\".",
+                      search = \"cmaes\". Measured at the defaults (docs/experiments/\
+                      recentre-and-rounds/, 3-5 seeds): best-measured walked 0.83x, 1.34x \
+                      and 0.91x as far on heavy-battery, slippery-floor and worn-servos, \
+                      with a narrower spread and 1 re-measure fall in 55 against 6.",
             },
             Key {
                 name: "noise",
