@@ -2,12 +2,16 @@
 //! bookkeeping of Table I and the correction model, with evaluators that
 //! cost nothing (closed-form functions of the walking schema's space).
 //!
+//! Last, one walking trial of the default gait in the learning simulation
+//! is timed, and the worst of those costs is printed as a share of a
+//! generation's simulation on one core (the target: under 1 %).
+//!
 //! `cargo bench -p gaitlab-host --bench learner` (or `cargo xtask bench learner`).
 
 use std::hint::black_box;
 use std::time::Instant;
 
-use fuzzy_nostd::Behaviour;
+use fuzzy_nostd::{Behaviour, WalkParams};
 use gaitlab_host::choice::Choice;
 use gaitlab_host::correction::ModelKind;
 use gaitlab_host::evaluator::FnEvaluator;
@@ -17,6 +21,7 @@ use gaitlab_host::run::RunConfig;
 use gaitlab_host::search::{Breeder, Search};
 use gaitlab_host::seed::generation_rng;
 use gaitlab_host::space::SearchSpace;
+use gaitlab_sim::{Environment, Gait, Simulator};
 
 fn sim(v: &[f64]) -> f64 {
     v.iter()
@@ -96,6 +101,7 @@ fn main() {
         (25, 10, Search::Ga),
         (4, 25, Search::Cmaes),
     ];
+    let mut worst_us: f64 = 0.0;
     for (rounds, h, search) in schedules {
         // `grounded` fits a simulation's physics (its cost is simulation,
         // which a learn summary reports); these runs have functions.
@@ -139,6 +145,31 @@ fn main() {
                 ),
                 per * 1e6
             );
+            worst_us = worst_us.max(per * 1e6);
         }
     }
+
+    // What the learner's cost is measured against: a generation of walking
+    // trials in the learning simulation, on one core.
+    let learning = RunConfig::default().simulation;
+    let environment = Environment::named(&learning).expect("the default learning simulation");
+    let simulator = Simulator::robovie_m().expect("the shipped robot loads");
+    let gait = Gait::Walk(WalkParams::DEFAULT);
+    // Each seed another robot of the class, as the learner draws them; a
+    // trial that falls ends early, so the mean is what a generation costs.
+    let seeds = 6;
+    let start = Instant::now();
+    for seed in 0..seeds {
+        black_box(simulator.run(&gait, &environment, seed));
+    }
+    let trial_ms = start.elapsed().as_secs_f64() * 1e3 / seeds as f64;
+    let population = defaults.ga.population;
+    let generation_ms = population as f64 * trial_ms;
+    println!(
+        "a generation's simulation: {population} trials x {trial_ms:.1} ms (`{learning}`, default gait, mean of {seeds} seeds) = {generation_ms:.0} ms on one core"
+    );
+    println!(
+        "the learner's worst cost above, {worst_us:.1} us per generation, is {:.3} % of it (target: under 1 %)",
+        worst_us * 1e-3 / generation_ms * 100.0
+    );
 }
