@@ -293,16 +293,27 @@ mod tests {
         let n = start.len();
         let lambda = 4 + (3.0 * (n as f64).ln()) as usize;
         let mut cma = CmaEs::new(start, sigma, lambda).unwrap();
+        let best = descend(&mut cma, &f, 0..generations as u64);
+        (best, cma)
+    }
+
+    /// Runs `cma` on `f` for the generations numbered `generations` (each
+    /// number seeds its draws), returning the best value seen.
+    fn descend(
+        cma: &mut CmaEs,
+        f: &impl Fn(&[f64]) -> f64,
+        generations: std::ops::Range<u64>,
+    ) -> f64 {
         let mut best = f64::INFINITY;
-        for g in 0..generations {
-            let xs = cma.ask(&mut generation_rng(7, g as u64));
+        for g in generations {
+            let xs = cma.ask(&mut generation_rng(7, g));
             let values: Vec<f64> = xs.iter().map(|x| f(x)).collect();
             let mut order: Vec<usize> = (0..xs.len()).collect();
             order.sort_by(|&a, &b| values[a].total_cmp(&values[b]));
             best = best.min(values[order[0]]);
             cma.tell(&order).unwrap();
         }
-        (best, cma)
+        best
     }
 
     #[test]
@@ -381,19 +392,7 @@ mod tests {
                 "{centre} (sigma {sigma})"
             );
         }
-        let mut best = f64::INFINITY;
-        for g in 0..300 {
-            let xs = if g == 0 {
-                samples.clone()
-            } else {
-                cma.ask(&mut generation_rng(7, 101 + g))
-            };
-            let values: Vec<f64> = xs.iter().map(|x| sphere(x)).collect();
-            let mut order: Vec<usize> = (0..xs.len()).collect();
-            order.sort_by(|&a, &b| values[a].total_cmp(&values[b]));
-            best = best.min(values[order[0]]);
-            cma.tell(&order).unwrap();
-        }
+        let best = descend(&mut cma, &sphere, 101..401);
         assert!(best < 1e-10, "after the move, best {best}");
 
         let err = |r: Result<(), HostError>| r.unwrap_err().to_string();
