@@ -2,9 +2,10 @@
 //! bookkeeping of Table I and the correction model, with evaluators that
 //! cost nothing (closed-form functions of the walking schema's space).
 //!
-//! Last, one walking trial of the default gait in the learning simulation
-//! is timed, and the worst of those costs is printed as a share of a
-//! generation's simulation on one core (the target: under 1 %).
+//! Last, walking trials of the default gait in the learning simulation are
+//! timed (six seeds, six robots of the class), and the worst of those costs
+//! is printed as a share of a generation's simulation on one core (the
+//! target: under 1 %).
 //!
 //! `cargo bench -p gaitlab-host --bench learner` (or `cargo xtask bench learner`).
 
