@@ -77,6 +77,35 @@ use crate::grounding::{Fit, Grounder, GroundingConfig, RealTrial};
 use crate::search::{Breeder, Search};
 use crate::seed::{Stream, generation_rng, trial_seed};
 
+/// Table I's real evaluations: rounds of this many real trials (the paper:
+/// 4 rounds of the best 10 of 20), as the paper's row and the real-only
+/// GA (generations of this many) spend any learner's real budget.
+pub const TABLE_I_REAL_COUNT: usize = 10;
+
+/// `(rounds, real_count, h)` that spend the real budget `rounds *
+/// real_count` in rounds of [`TABLE_I_REAL_COUNT`] real trials with as many
+/// simulated generations (`rounds * h`): Table I's split of whatever budget
+/// a learner is given. Unchanged where the budget or the generations do
+/// not divide so, or the population is smaller than a round.
+pub fn table_i_rounds(
+    rounds: usize,
+    real_count: usize,
+    h: usize,
+    population: usize,
+) -> (usize, usize, usize) {
+    let budget = rounds * real_count;
+    let generations = rounds * h;
+    let split = budget / TABLE_I_REAL_COUNT;
+    if !budget.is_multiple_of(TABLE_I_REAL_COUNT)
+        || split == 0
+        || !generations.is_multiple_of(split)
+        || population < TABLE_I_REAL_COUNT
+    {
+        return (rounds, real_count, h);
+    }
+    (split, TABLE_I_REAL_COUNT, generations / split)
+}
+
 /// The interleaving algorithm's constants.
 #[derive(Debug, Clone, PartialEq)]
 pub struct InterleaveConfig {
@@ -225,9 +254,16 @@ impl InterleaveConfig {
 
     /// These constants with Table I's GA, real picks and result: the best
     /// `real_count` by `F_C`, no repeats, every measurement taken as exact,
-    /// `X*` from the final population.
+    /// `X*` from the final population; the real budget spent in Table I's
+    /// rounds of [`TABLE_I_REAL_COUNT`] where it divides into them (see
+    /// [`table_i_rounds`]).
     pub fn table_i(self) -> Self {
+        let (rounds, real_count, h) =
+            table_i_rounds(self.rounds, self.real_count, self.h, self.ga.population);
         InterleaveConfig {
+            rounds,
+            real_count,
+            h,
             search: Search::Ga,
             distinct_radius: 0.0,
             repeats: 0,
@@ -1818,6 +1854,27 @@ mod tests {
         assert_eq!(out.real_trials, c.real_budget());
         assert_eq!(count.real, c.real_budget());
         assert_eq!(out.sim_trials, 0);
+    }
+
+    #[test]
+    fn table_i_spends_any_budget_in_rounds_of_ten_with_as_many_generations() {
+        // Two rounds of 20 after 40 generations each: four of 10 after 20.
+        assert_eq!(table_i_rounds(2, 20, 40, 20), (4, 10, 20));
+        assert_eq!(table_i_rounds(4, 10, 20, 20), (4, 10, 20));
+        assert_eq!(table_i_rounds(1, 30, 9, 20), (3, 10, 3));
+        // What does not divide so runs as written: 9 real trials, 7
+        // generations for 2 rounds, a population smaller than a round.
+        assert_eq!(table_i_rounds(3, 3, 5, 20), (3, 3, 5));
+        assert_eq!(table_i_rounds(1, 20, 7, 20), (1, 20, 7));
+        assert_eq!(table_i_rounds(2, 10, 5, 8), (2, 10, 5));
+
+        let mut c = config(ModelKind::Sequential);
+        c.ga.population = 20;
+        (c.rounds, c.real_count, c.h) = (2, 20, 6);
+        let table_i = c.clone().table_i();
+        assert_eq!((table_i.rounds, table_i.real_count, table_i.h), (4, 10, 3));
+        assert_eq!(table_i.real_budget(), c.real_budget());
+        assert_eq!(table_i.simulated_generations(), c.simulated_generations());
     }
 
     #[test]

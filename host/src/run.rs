@@ -47,7 +47,7 @@ use crate::ga::GaConfig;
 use crate::grounding::GroundingConfig;
 use crate::interleave::{
     Batch, BestFrom, EvaluationEvent, InterleaveConfig, Observer, Outcome, Recentre, RepeatRule,
-    Role, evaluate_population, interleaved,
+    Role, evaluate_population, interleaved, table_i_rounds,
 };
 use crate::journal::{Entry, Journal, Replay};
 use crate::measure::MeasureSpec;
@@ -479,17 +479,22 @@ impl RunConfig {
     }
 
     /// This configuration as it runs: with `model = "paper"`, Table I in
-    /// full (the GA, the best `real_count` by `F_C` as picks, no repeats,
-    /// every measurement exact, `X*` from the final population), as
+    /// full (the real budget in rounds of 10 where it divides so, the GA,
+    /// the best `real_count` by `F_C` as picks, no repeats, every
+    /// measurement exact, `X*` from the final population), as
     /// [`InterleaveConfig::table_i`] makes the learner's; any other model
-    /// unchanged. The second value lists
-    /// the keys it changed, with their new TOML values, for the user to be
-    /// told.
+    /// unchanged. The second value lists the keys it changed, with their
+    /// new TOML values, for the user to be told.
     pub fn as_run(self) -> (RunConfig, Vec<(&'static str, String)>) {
         if self.model_kind() != ModelKind::Paper {
             return (self, Vec::new());
         }
+        let (rounds, real_count, h) =
+            table_i_rounds(self.rounds, self.real_count, self.h, self.population);
         let table_i = RunConfig {
+            rounds,
+            real_count,
+            h,
             search: Search::Ga.name().to_owned(),
             distinct_radius: 0.0,
             repeat_share: 0.0,
@@ -1941,6 +1946,22 @@ mod tests {
         );
         // Already Table I: nothing to tell.
         assert_eq!(run.clone().as_run(), (run, Vec::new()));
+        // Another split of the same budget runs in Table I's rounds of 10,
+        // with as many simulated generations.
+        let two_rounds = RunConfig {
+            rounds: 2,
+            real_count: 20,
+            h: 40,
+            ..paper.clone()
+        };
+        let (run, changed) = two_rounds.clone().as_run();
+        assert_eq!((run.rounds, run.real_count, run.h), (4, 10, 20));
+        assert_eq!(
+            run.interleave_config(&space).unwrap(),
+            two_rounds.interleave_config(&space).unwrap().table_i()
+        );
+        let names: Vec<&str> = changed.iter().map(|(name, _)| *name).take(3).collect();
+        assert_eq!(names, ["h", "rounds", "real_count"]);
         let interpolating = RunConfig::default();
         assert_eq!(interpolating.clone().as_run(), (interpolating, Vec::new()));
     }

@@ -74,7 +74,11 @@ impl Method {
                 };
                 interleave::interleaved(&config, start, sim, real, observer)
             }
-            Method::RealOnly => interleave::real_only(config, start, real, observer),
+            // The paper's baseline: generations of Table I's ten, whatever
+            // split the interleaved learners spend the same budget in.
+            Method::RealOnly => {
+                interleave::real_only(&config.clone().table_i(), start, real, observer)
+            }
             Method::SimOnly => interleave::sim_only(config, start, sim, real, observer),
         }
     }
@@ -456,6 +460,36 @@ mod tests {
             grounding: Vec::new(),
             grounded: None,
         }
+    }
+
+    #[test]
+    fn the_real_only_ga_spends_any_split_of_the_budget_in_generations_of_ten() {
+        use crate::evaluator::FnEvaluator;
+        use crate::run::RunConfig;
+        use crate::space::SearchSpace;
+
+        let space = SearchSpace::interval(-20.0, 20.0, 0.0, 0.2).unwrap();
+        let two_rounds = RunConfig {
+            rounds: 2,
+            real_count: 20,
+            h: 4,
+            ..RunConfig::default()
+        };
+        let config = two_rounds.interleave_config(&space).unwrap();
+        let mut real = FnEvaluator::new("F_R", space.clone(), |v| -v[0].abs());
+        let mut sim = FnEvaluator::new("F_S", space.clone(), |v| -v[0].abs());
+        let out = Method::RealOnly
+            .run(
+                &config,
+                space.default_unit(),
+                &mut sim,
+                &mut real,
+                &mut crate::interleave::NoObserver,
+            )
+            .unwrap();
+        let generations: Vec<usize> = out.history.iter().map(|r| r.real.len()).collect();
+        assert_eq!(generations, [10, 10, 10, 10]);
+        assert_eq!(out.real_trials, config.real_budget());
     }
 
     #[test]
