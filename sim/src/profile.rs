@@ -260,7 +260,19 @@ impl Environment {
 
     /// Parses a reality profile; `source` names it in error messages.
     pub fn from_toml_str(text: &str, source: &Path) -> Result<Self, SimError> {
-        let mut environment: Environment = parse_toml(text, source)?;
+        let mut environment: Environment = parse_toml(text, source).map_err(|e| match e {
+            SimError::Profile { path, message } if message.contains("missing field `model`") => {
+                SimError::Profile {
+                    path,
+                    message: format!(
+                        "{message}\na profile names the body it simulates: model = \"full\" \
+                         (all 22 joints, each held by its servo: a stand-in robot) or \
+                         model = \"driven\" (the learning simulation's)"
+                    ),
+                }
+            }
+            other => other,
+        })?;
         if environment.name.is_empty() {
             environment.name = source
                 .file_stem()

@@ -320,6 +320,14 @@ fn built_in_profiles_load_and_bad_ones_are_refused_clearly() {
         m.starts_with("profile bad: `body.mass_scale.head`") && m.contains("has no link `head`"),
         "{m}"
     );
+    let no_model = "name = \"mine\"\n[body]\nfoot_friction = 0.5\n";
+    let m = Environment::from_toml_str(no_model, source)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        m.contains("missing field `model`") && m.contains("model = \"full\""),
+        "{m}"
+    );
     let wrong_type = "model = \"full\"\n[sensor]\ntracker_mm = \"five\"\n";
     let m = Environment::from_toml_str(wrong_type, source)
         .unwrap_err()
