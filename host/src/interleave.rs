@@ -83,27 +83,30 @@ use crate::seed::{Stream, generation_rng, trial_seed};
 pub const TABLE_I_REAL_COUNT: usize = 10;
 
 /// `(rounds, real_count, h)` that spend the real budget `rounds *
-/// real_count` in rounds of [`TABLE_I_REAL_COUNT`] real trials with as many
-/// simulated generations (`rounds * h`): Table I's split of whatever budget
-/// a learner is given. Unchanged where the budget or the generations do
-/// not divide so, or the population is smaller than a round.
+/// real_count` in rounds of [`TABLE_I_REAL_COUNT`] real trials after as
+/// many simulated generations in all (`rounds * h`, `h` fewer with
+/// `real_first`): Table I's split of whatever budget a learner is given.
+/// Unchanged where the budget or the generations do not divide so, or the
+/// population is smaller than a round.
 pub fn table_i_rounds(
     rounds: usize,
     real_count: usize,
     h: usize,
+    real_first: bool,
     population: usize,
 ) -> (usize, usize, usize) {
     let budget = rounds * real_count;
-    let generations = rounds * h;
+    let unbred = usize::from(real_first);
+    let generations = rounds.saturating_sub(unbred) * h;
     let split = budget / TABLE_I_REAL_COUNT;
     if !budget.is_multiple_of(TABLE_I_REAL_COUNT)
-        || split == 0
-        || !generations.is_multiple_of(split)
+        || split <= unbred
+        || !generations.is_multiple_of(split - unbred)
         || population < TABLE_I_REAL_COUNT
     {
         return (rounds, real_count, h);
     }
-    (split, TABLE_I_REAL_COUNT, generations / split)
+    (split, TABLE_I_REAL_COUNT, generations / (split - unbred))
 }
 
 /// The interleaving algorithm's constants.
@@ -258,8 +261,13 @@ impl InterleaveConfig {
     /// rounds of [`TABLE_I_REAL_COUNT`] where it divides into them (see
     /// [`table_i_rounds`]).
     pub fn table_i(self) -> Self {
-        let (rounds, real_count, h) =
-            table_i_rounds(self.rounds, self.real_count, self.h, self.ga.population);
+        let (rounds, real_count, h) = table_i_rounds(
+            self.rounds,
+            self.real_count,
+            self.h,
+            self.real_first,
+            self.ga.population,
+        );
         InterleaveConfig {
             rounds,
             real_count,
@@ -1859,22 +1867,30 @@ mod tests {
     #[test]
     fn table_i_spends_any_budget_in_rounds_of_ten_with_as_many_generations() {
         // Two rounds of 20 after 40 generations each: four of 10 after 20.
-        assert_eq!(table_i_rounds(2, 20, 40, 20), (4, 10, 20));
-        assert_eq!(table_i_rounds(4, 10, 20, 20), (4, 10, 20));
-        assert_eq!(table_i_rounds(1, 30, 9, 20), (3, 10, 3));
+        assert_eq!(table_i_rounds(2, 20, 40, false, 20), (4, 10, 20));
+        assert_eq!(table_i_rounds(4, 10, 20, false, 20), (4, 10, 20));
+        assert_eq!(table_i_rounds(1, 30, 9, false, 20), (3, 10, 3));
+        // The first round before any generation: 3 rounds after 30
+        // generations bred in 3 rounds of 10 after 15 in 1 of 15.
+        assert_eq!(table_i_rounds(2, 20, 15, true, 20), (4, 10, 5));
         // What does not divide so runs as written: 9 real trials, 7
-        // generations for 2 rounds, a population smaller than a round.
-        assert_eq!(table_i_rounds(3, 3, 5, 20), (3, 3, 5));
-        assert_eq!(table_i_rounds(1, 20, 7, 20), (1, 20, 7));
-        assert_eq!(table_i_rounds(2, 10, 5, 8), (2, 10, 5));
+        // generations for 2 rounds (or 40 for 3 bred), a population
+        // smaller than a round.
+        assert_eq!(table_i_rounds(3, 3, 5, false, 20), (3, 3, 5));
+        assert_eq!(table_i_rounds(1, 20, 7, false, 20), (1, 20, 7));
+        assert_eq!(table_i_rounds(2, 20, 40, true, 20), (2, 20, 40));
+        assert_eq!(table_i_rounds(2, 10, 5, false, 8), (2, 10, 5));
 
         let mut c = config(ModelKind::Sequential);
         c.ga.population = 20;
         (c.rounds, c.real_count, c.h) = (2, 20, 6);
-        let table_i = c.clone().table_i();
-        assert_eq!((table_i.rounds, table_i.real_count, table_i.h), (4, 10, 3));
-        assert_eq!(table_i.real_budget(), c.real_budget());
-        assert_eq!(table_i.simulated_generations(), c.simulated_generations());
+        for real_first in [false, true] {
+            c.real_first = real_first;
+            let table_i = c.clone().table_i();
+            assert_eq!((table_i.rounds, table_i.real_count), (4, 10));
+            assert_eq!(table_i.real_budget(), c.real_budget());
+            assert_eq!(table_i.simulated_generations(), c.simulated_generations());
+        }
     }
 
     #[test]

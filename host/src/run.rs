@@ -489,8 +489,13 @@ impl RunConfig {
         if self.model_kind() != ModelKind::Paper {
             return (self, Vec::new());
         }
-        let (rounds, real_count, h) =
-            table_i_rounds(self.rounds, self.real_count, self.h, self.population);
+        let (rounds, real_count, h) = table_i_rounds(
+            self.rounds,
+            self.real_count,
+            self.h,
+            self.real_first,
+            self.population,
+        );
         let table_i = RunConfig {
             rounds,
             real_count,
