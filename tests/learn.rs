@@ -556,7 +556,7 @@ fn the_default_configuration_is_printed_documented() {
             config.rounds,
             config.real_count
         ),
-        (20, 20, 4, 10)
+        (20, 40, 2, 20)
     );
     assert_eq!(
         (config.search.as_str(), config.simulation.as_str()),

@@ -6,12 +6,15 @@
 //! which runs Table I with a journal and resumes a killed run from it.
 //!
 //! **The configuration.** Every key has a default; the defaults are the
-//! paper's robot experiment (population 20, 4 real evaluations of the best
-//! 10: 40 real trials) with three departures that its measurements chose
-//! (`docs/experiments/learn-defaults/`): CMA-ES breeds (`search`), the
+//! paper's robot experiment (population 20, 40 real trials) with four
+//! departures that measurements chose: CMA-ES breeds (`search`), the
 //! simulated trials run on robots drawn from the class (`simulation =
-//! "randomised"`), and `h = 20` generations come before each real
-//! evaluation instead of 5. `search = "ga"`, `simulation = "nominal"` and
+//! "randomised"`; both `docs/experiments/learn-defaults/`), and the 40 real
+//! trials come in 2 real evaluations of 20, each after 40 simulated
+//! generations (`rounds`, `real_count`, `h`), where the paper has 4 of the
+//! best 10 after 5: a late real trial sees a gait the simulated search has
+//! climbed further (`docs/experiments/recentre-and-rounds/`). `search =
+//! "ga"`, `simulation = "nominal"`, `rounds = 4`, `real_count = 10` and
 //! `h = 5` are the paper's. [`RunConfig::to_toml`]
 //! writes every key with its documentation; `gaitlab learn walk
 //! --print-config` prints it. Unknown keys are refused, and so are wrong
@@ -262,8 +265,8 @@ impl Default for RunConfig {
             seed: 0,
             population: 20,
             h: H_DEFAULT,
-            rounds: 4,
-            real_count: 10,
+            rounds: 2,
+            real_count: 20,
             sigma: 0.4,
             model: ModelKind::default().name().to_owned(),
             simulation: "randomised".to_owned(),
@@ -291,10 +294,13 @@ impl Default for RunConfig {
     }
 }
 
-/// The default `h`: simulated generations before each real evaluation. The
-/// paper's 5 leave CMA-ES too few generations to climb the randomised
-/// simulation between real evaluations (docs/experiments/learn-defaults/).
-const H_DEFAULT: usize = 20;
+/// The default `h`: simulated generations before each of the 2 real
+/// evaluations. The paper's 5 leave CMA-ES too few generations to climb the
+/// randomised simulation between real evaluations
+/// (docs/experiments/learn-defaults/); 2 rounds of 20 after 40 walked
+/// further than 4 of 10 after 20 with the same trials
+/// (docs/experiments/recentre-and-rounds/).
+const H_DEFAULT: usize = 40;
 
 /// The most fresh trials `remeasure` may ask for.
 const MAX_REMEASURE: usize = 100;
@@ -705,7 +711,13 @@ impl RunConfig {
                 value: self.rounds.to_string(),
                 doc: "Real evaluations (paper: 4). A run has rounds * (h + 1) iterations, \
                       (rounds * h + 1) * population simulated trials and \
-                      rounds * real_count real ones.",
+                      rounds * real_count real ones. The default 2 rounds of 20 after 40 \
+                      generations each walked 1.21x, 1.09x and 1.00x as far as 4 of 10 after \
+                      20 on heavy-battery, slippery-floor and worn-servos with the same \
+                      trials (10 seeds each, t = 1.1 over the 30: not established; \
+                      docs/experiments/recentre-and-rounds/): a late real trial sees a \
+                      gait the simulated search has climbed further. model = \"paper\" and \
+                      the real-only GA spend the budget in Table I's rounds of 10.",
             },
             Key {
                 name: "real_count",
@@ -951,10 +963,10 @@ impl RunConfig {
         let d = RunConfig::default();
         let mut text = format!(
             "# gaitlab learn: a run configuration. Every key is optional. The defaults are\n\
-             # the paper's robot experiment (population {}, {} real evaluations of the best\n\
-             # {}) bred by CMA-ES on the randomised simulation with h = {}: {} simulated\n\
-             # and {} real trials. search = \"ga\", simulation = \"nominal\", h = 5 are the\n\
-             # paper's.\n",
+             # the paper's robot experiment (population {}) with {} real evaluations of {},\n\
+             # each after h = {} generations bred by CMA-ES on the randomised simulation:\n\
+             # {} simulated and {} real trials. search = \"ga\", simulation = \"nominal\",\n\
+             # rounds = 4, real_count = 10 and h = 5 are the paper's.\n",
             d.population,
             d.rounds,
             d.real_count,
@@ -1864,7 +1876,7 @@ mod tests {
     #[test]
     fn defaults_are_the_papers_robot_experiment_and_round_trip() {
         let c = RunConfig::default();
-        assert_eq!((c.population, c.rounds, c.real_count), (20, 4, 10));
+        assert_eq!((c.population, c.rounds, c.real_count), (20, 2, 20));
         assert_eq!(
             (c.h, c.search(), c.simulation.as_str()),
             (H_DEFAULT, Some(Search::Cmaes), "randomised")
@@ -1876,11 +1888,11 @@ mod tests {
         assert_eq!(RunConfig::parse("", "empty.toml").unwrap(), c);
         let space = SearchSpace::from_schema(&Behaviour::Walk.schema());
         let l = c.interleave_config(&space).unwrap();
-        assert_eq!((l.rounds * l.h + 1) * l.ga.population, 80 * H_DEFAULT + 20);
+        assert_eq!((l.rounds * l.h + 1) * l.ga.population, 40 * H_DEFAULT + 20);
         assert_eq!(l.real_budget(), 40);
         assert!(
             full.to_toml()
-                .contains(&format!("{} simulated\n", 80 * H_DEFAULT + 20))
+                .contains(&format!("{} simulated and 40 real", 40 * H_DEFAULT + 20))
         );
     }
 
@@ -1933,40 +1945,37 @@ mod tests {
             model: "paper".to_owned(),
             ..RunConfig::default()
         };
+        // The defaults' 2 rounds of 20 after 40 generations run as Table
+        // I's 4 of 10 after 20: the same real and simulated budget.
         let (run, changed) = paper.clone().as_run();
+        assert_eq!((run.rounds, run.real_count, run.h), (4, 10, 20));
         assert_eq!(
             run.interleave_config(&space).unwrap(),
             paper.interleave_config(&space).unwrap().table_i()
         );
         let names: Vec<&str> = changed.iter().map(|(name, _)| *name).collect();
-        assert_eq!(
-            names,
-            [
-                "search",
-                "distinct_radius",
-                "repeat_share",
-                "noise",
-                "best_from"
-            ]
-        );
+        let table_i_keys = [
+            "search",
+            "distinct_radius",
+            "repeat_share",
+            "noise",
+            "best_from",
+        ];
+        assert_eq!(names[..3], ["h", "rounds", "real_count"]);
+        assert_eq!(names[3..], table_i_keys);
         // Already Table I: nothing to tell.
         assert_eq!(run.clone().as_run(), (run, Vec::new()));
-        // Another split of the same budget runs in Table I's rounds of 10,
-        // with as many simulated generations.
-        let two_rounds = RunConfig {
-            rounds: 2,
-            real_count: 20,
-            h: 40,
+        // Already in rounds of 10: only the picks and the result change.
+        let four_rounds = RunConfig {
+            rounds: 4,
+            real_count: 10,
+            h: 20,
             ..paper.clone()
         };
-        let (run, changed) = two_rounds.clone().as_run();
+        let (run, changed) = four_rounds.as_run();
         assert_eq!((run.rounds, run.real_count, run.h), (4, 10, 20));
-        assert_eq!(
-            run.interleave_config(&space).unwrap(),
-            two_rounds.interleave_config(&space).unwrap().table_i()
-        );
-        let names: Vec<&str> = changed.iter().map(|(name, _)| *name).take(3).collect();
-        assert_eq!(names, ["h", "rounds", "real_count"]);
+        let names: Vec<&str> = changed.iter().map(|(name, _)| *name).collect();
+        assert_eq!(names, table_i_keys);
         let interpolating = RunConfig::default();
         assert_eq!(interpolating.clone().as_run(), (interpolating, Vec::new()));
     }
@@ -2091,7 +2100,7 @@ mod tests {
         // made, without the fresh trials.
         let recorded = open_without(&["remeasure"]);
         assert_eq!(recorded.remeasure, 0);
-        assert_eq!((recorded.distinct_radius, recorded.repeats()), (0.08, 2));
+        assert_eq!((recorded.distinct_radius, recorded.repeats()), (0.08, 4));
         let choices = |c: &RunConfig| {
             (
                 BestFrom::from_name(&c.best_from),

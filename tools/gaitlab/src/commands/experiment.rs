@@ -150,7 +150,7 @@ pub struct MergeArgs {
 #[command(
     after_help = "Each seed runs every interleaved model, the real-only GA and the \
     sim-only learner (breeding as the config's `search`: the GA or CMA-ES), then re-measures each run's X* and the default gait on 5 fresh real \
-    trials: about 11,700 simulated and 370 real trials per seed with the defaults (and the \
+    trials: about 11,600 simulated and 370 real trials per seed with the defaults (and the \
     grounding fits' short ones). The \
     table (best real fitness, X* re-measured, speed-up over real-only, the F_S - F_R gap \
     at the returned individual; with --ceiling, the best model's share of the default \

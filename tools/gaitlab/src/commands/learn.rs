@@ -45,8 +45,8 @@ use crate::{args, output};
 #[derive(Debug, clap::Args)]
 #[command(
     after_help = "With no options: the built-in defaults (the paper's robot \
-    experiment, population 20 and 4 real evaluations of the best 10, bred by CMA-ES on the \
-    randomised simulation with h = 20: 1620 simulated and 40 real trials) with --real \
+    experiment, population 20 and 40 real trials, in 2 real evaluations of 20, bred by \
+    CMA-ES on the randomised simulation with h = 40: 1620 simulated and 40 real trials) with --real \
     reality:heavy-battery, into runs/learn-BEHAVIOUR-TIMESTAMP. \
     `--print-config` prints every configuration key with its documentation. A run killed at \
     any moment (Ctrl-C, kill -9) continues with `--resume DIR`."
