@@ -806,7 +806,8 @@ fn write_folder(
          {table}\n\
          The real-only row is the paper's GA (generations of 10) and the paper row Table I \
          (rounds of 10), on the same real budget whatever split the other learners spend it \
-         in; the sim-only row breeds as the interleaved learners do (their `search`: the GA, or CMA-ES as its name says){sim_only_choice}.\n\n\
+         in; the sim-only row breeds as the interleaved learners do (their `search`: the GA, \
+         or CMA-ES as its name says){sim_only_choice}.\n\n\
          The paper (one run): interleaved 512 mm, real-only 130 mm (speed-up 3.94), \
          sim-only 668 mm in simulation and 488 mm for real (gap 180 mm).\n\n\
          Best F_R measured within the budget, per seed:\n\n{per_seed}\n\
