@@ -360,14 +360,24 @@ impl RunConfig {
             }
         })?;
         config.validate().map_err(|e| match e {
-            HostError::InvalidConfig { key, message } => HostError::ConfigFile {
-                file: source.to_owned(),
-                line: text
+            HostError::InvalidConfig { key, message } => {
+                let line = text
                     .lines()
                     .position(|l| l.split('=').next().is_some_and(|k| k.trim() == key))
-                    .map(|i| i + 1),
-                message: format!("invalid `{key}`: {message}"),
-            },
+                    .map(|i| i + 1);
+                // A default that the file's other keys made impossible: say
+                // so, or the user looks for a value they never wrote.
+                let unwritten = if line.is_none() {
+                    format!(" (its default; the file's other keys rule it out: give `{key}`)")
+                } else {
+                    String::new()
+                };
+                HostError::ConfigFile {
+                    file: source.to_owned(),
+                    line,
+                    message: format!("invalid `{key}`: {message}{unwritten}"),
+                }
+            }
             other => other,
         })?;
         Ok(config)
@@ -2044,6 +2054,18 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(error.starts_with("my.toml:2:"), "{error}");
+        assert!(!error.contains("its default"), "{error}");
+        // A smaller population rules out the default real_count (20): the
+        // message says the value is the default, not the user's.
+        let error = RunConfig::parse("population = 10\n", "my.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            error.contains("invalid `real_count`: must be in 1..=10")
+                && error.contains("found 20 (its default;")
+                && error.contains("give `real_count`"),
+            "{error}"
+        );
     }
 
     #[test]
