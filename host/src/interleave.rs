@@ -32,6 +32,11 @@
 //! around the robot's best gait so far rather than wherever `F_C` drew
 //! them.
 //!
+//! With [`InterleaveConfig::pick_mean`] (a fourth, off by default), each
+//! real evaluation's first new pick is CMA-ES's mean, simulated once with
+//! the population: the point its samples agree on, where each sample's one
+//! trial is as much the trial's noise as the gait.
+//!
 //! With [`ModelKind::Grounded`], step 2 ends (in every round but the last)
 //! with a fit of the simulation's physics to the real trials so far
 //! ([`crate::grounding`]): the next generations run on the fit, the
@@ -164,6 +169,15 @@ pub struct InterleaveConfig {
     /// Where CMA-ES searches after each real evaluation: around its own
     /// mean, or around the gait the robot has shown best.
     pub recentre: Recentre,
+    /// Measure CMA-ES's mean in every real evaluation, as its first new
+    /// pick (simulated once for its `F_S`, one more simulated trial a
+    /// round). In a noisy world a sample's one trial ranks it by its luck
+    /// as much as by its gait; the mean is where the samples agree, and in
+    /// the ceiling's searches on the stand-ins it re-measured at or near
+    /// the best finalist with the least spread (`docs/experiments/
+    /// ceiling-*`: "the search's final mean"). Off: Table I's picks, from
+    /// the population alone.
+    pub pick_mean: bool,
     /// What the correction knows of the real trials' noise (the
     /// interpolating models smooth with it; the kernel sums ignore it).
     pub noise: Noise,
@@ -241,6 +255,13 @@ impl InterleaveConfig {
                 ),
             );
         }
+        if self.pick_mean && self.search != Search::Cmaes {
+            return bad(
+                "pick_mean",
+                "measures CMA-ES's mean, and the GA has none: give search = \"cmaes\" or pick_mean = false"
+                    .to_owned(),
+            );
+        }
         // Checked whatever the model: a key out of its range is refused
         // even where it would go unused.
         self.grounding.validate()?;
@@ -277,6 +298,7 @@ impl InterleaveConfig {
             repeats: 0,
             pick_resimulations: 0,
             recentre: Recentre::Never,
+            pick_mean: false,
             noise: Noise::Ignored,
             best_from: BestFrom::Population,
             ..self
@@ -297,10 +319,13 @@ impl InterleaveConfig {
     /// Simulated trials an interleaved run spends: one per individual of
     /// each generation bred and of the final population, and
     /// [`InterleaveConfig::pick_resimulations`] more of every individual
-    /// before each round's picks (a grounded run simulates more: its fits,
-    /// and its population again after each).
+    /// before each round's picks, and CMA-ES's mean once a round with
+    /// [`InterleaveConfig::pick_mean`] (a grounded run simulates more: its
+    /// fits, and its population again after each).
     pub fn simulated_trials(&self) -> usize {
-        self.bred_trials() + self.rounds * self.ga.population * self.pick_resimulations
+        self.bred_trials()
+            + self.rounds * self.ga.population * self.pick_resimulations
+            + self.rounds * usize::from(self.pick_mean)
     }
 
     /// Simulated trials of the generations bred and of the final
@@ -319,6 +344,11 @@ pub const MAX_PICK_RESIMULATIONS: usize = 50;
 /// trial of the round's batch has a seed of its own (a journaled `learn`
 /// replays a trial by its seed).
 const PICK_SEEDS: u64 = u64::MAX / 4;
+
+/// The seed word of round `r`'s simulated trial of CMA-ES's mean
+/// ([`InterleaveConfig::pick_mean`]) is `MEAN_SEEDS - r`, as far from the
+/// others.
+const MEAN_SEEDS: u64 = u64::MAX / 8;
 
 /// Which measured gaits a round's repeats re-measure
 /// ([`InterleaveConfig::repeats`]).
@@ -811,6 +841,26 @@ fn interleaved_in(
             }
         }
         let scored = corrected(&population, &fs, model.as_ref());
+        let mean = match breeder.centre() {
+            Some(mean) if config.pick_mean => {
+                let at = Batch {
+                    role: Role::Simulated,
+                    run_seed: seed,
+                    iteration,
+                    generation,
+                    seed_index: MEAN_SEEDS - round as u64,
+                };
+                let simulated = evaluate_population(sim, observer, at, &[mean.as_slice()])?;
+                sim_trials += 1;
+                let simulated = simulated[0].fitness;
+                Some(Pick {
+                    corrected: model.corrected(&mean, simulated),
+                    x: mean,
+                    simulated,
+                })
+            }
+            _ => None,
+        };
         let at = Batch {
             role: Role::Real,
             run_seed: seed,
@@ -821,7 +871,7 @@ fn interleaved_in(
         // New gaits first, then the repeats, chosen with the new gaits'
         // results in hand: a gait that measured well this round is the one
         // whose second trial decides most.
-        let mut picks = pick_new(config, &scored, &fs, model.as_ref());
+        let mut picks = pick_new(config, mean, &scored, &fs, model.as_ref());
         let chosen: Vec<&[f64]> = picks.iter().map(|p| p.x.as_slice()).collect();
         let mut fr = evaluate_population(real, observer, at, &chosen)?;
         let slots = config.real_count - picks.len();
@@ -1029,14 +1079,16 @@ struct Pick {
     corrected: f64,
 }
 
-/// A round's new real picks: the population's best by `F_C` (gaits that
-/// fell in simulation last), skipping any within
-/// [`InterleaveConfig::distinct_radius`] of one picked or measured before,
-/// leaving [`InterleaveConfig::repeats`] slots (and any the distinct gaits
-/// do not fill) to [`pick_repeats`]. Before anything is measured there is
-/// nothing to repeat, and the crowded gaits fill the round, best first.
+/// A round's new real picks: `first` when given (CMA-ES's mean), then the
+/// population's best by `F_C` (gaits that fell in simulation last),
+/// skipping any within [`InterleaveConfig::distinct_radius`] of one picked
+/// or measured before, leaving [`InterleaveConfig::repeats`] slots (and any
+/// the distinct gaits do not fill) to [`pick_repeats`]. Before anything is
+/// measured there is nothing to repeat, and the crowded gaits fill the
+/// round, best first.
 fn pick_new(
     config: &InterleaveConfig,
+    first: Option<Pick>,
     scored: &[Scored],
     fs: &[Evaluation],
     model: &dyn CorrectionModel,
@@ -1055,13 +1107,15 @@ fn pick_new(
         config.repeats
     };
     let near = |a: &[f64], b: &[f64]| distance(a, b) < config.distinct_radius;
+    let fixed = usize::from(first.is_some());
     let mut taken: Vec<usize> = Vec::with_capacity(config.real_count);
     for &k in &order {
-        if taken.len() + repeat_slots == config.real_count {
+        if fixed + taken.len() + repeat_slots == config.real_count {
             break;
         }
         let x = &scored[k].x;
         let crowded = taken.iter().any(|&t| near(x, &scored[t].x))
+            || first.iter().any(|p| near(x, &p.x))
             || measured.points.iter().any(|p| near(x, p));
         if !crowded {
             taken.push(k);
@@ -1069,7 +1123,7 @@ fn pick_new(
     }
     if measured.points.is_empty() {
         for &k in &order {
-            if taken.len() == config.real_count {
+            if fixed + taken.len() == config.real_count {
                 break;
             }
             if !taken.contains(&k) {
@@ -1077,13 +1131,13 @@ fn pick_new(
             }
         }
     }
-    taken
+    first
         .into_iter()
-        .map(|k| Pick {
+        .chain(taken.into_iter().map(|k| Pick {
             x: scored[k].x.clone(),
             simulated: fs[k].fitness,
             corrected: scored[k].fitness,
-        })
+        }))
         .collect()
 }
 
@@ -1401,6 +1455,7 @@ mod tests {
             repeat_rule: RepeatRule::Leader,
             pick_resimulations: 0,
             recentre: Recentre::Never,
+            pick_mean: false,
             noise: Noise::Ignored,
             best_from: BestFrom::Population,
             grounding: Default::default(),
@@ -1649,6 +1704,76 @@ mod tests {
             ));
             Ok(())
         }
+    }
+
+    /// Both observers see every batch.
+    impl Observer for (&mut Batches, &mut Count) {
+        fn evaluated(&mut self, events: &[EvaluationEvent<'_>]) -> Result<(), HostError> {
+            self.0.evaluated(events)?;
+            self.1.evaluated(events)
+        }
+    }
+
+    #[test]
+    fn each_real_evaluation_measures_the_search_mean_first() {
+        let mut c = config(ModelKind::Interpolating);
+        c.search = Search::Cmaes;
+        c.ga.population = 20;
+        c.ga.initialisation = Initialisation::AroundDefaults;
+        c.real_first = true;
+        c.real_count = 5;
+        c.distinct_radius = 0.01;
+        c.pick_mean = true;
+        let mut seen = Batches::default();
+        let mut count = Count::default();
+        let mut both = (&mut seen, &mut count);
+        let mut sim = FnEvaluator::new("F_S", space(), f_s);
+        let mut real = FnEvaluator::new("F_R", space(), f_r);
+        let start = space().default_unit();
+        let out = interleaved(&c, start.clone(), &mut sim, &mut real, &mut both).unwrap();
+
+        assert_eq!(out.sim_trials, c.simulated_trials());
+        assert_eq!(
+            out.sim_trials,
+            (c.simulated_generations() + 1) * 20 + c.rounds
+        );
+        assert_eq!((count.sim, count.real), (out.sim_trials, c.real_budget()));
+        let mut seeds = count.seeds.clone();
+        seeds.sort_unstable();
+        seeds.dedup();
+        assert_eq!(
+            seeds.len(),
+            count.seeds.len(),
+            "a trial seed was used twice"
+        );
+
+        // Each real evaluation: the population, the mean alone, then the
+        // real trials, the mean's first.
+        let mut rounds = 0;
+        for (k, (role, points, _)) in seen.0.iter().enumerate() {
+            if *role != Role::Real {
+                continue;
+            }
+            let (_, population, _) = &seen.0[k - 2];
+            let (mean_role, mean, _) = &seen.0[k - 1];
+            assert_eq!((*mean_role, mean.len()), (Role::Simulated, 1));
+            assert_eq!(
+                points[0], mean[0],
+                "round {rounds}: the mean is measured first"
+            );
+            assert!(!population.contains(&mean[0]), "the mean is no sample");
+            assert!(points[1..].iter().all(|x| population.contains(x)));
+            if rounds == 0 {
+                // Before any generation, the mean is where the search starts.
+                assert_eq!(mean[0], start);
+            } else {
+                let xs = population.iter().map(|x| x[0]);
+                let (lo, hi) = xs.fold((f64::MAX, f64::MIN), |(l, h), x| (l.min(x), h.max(x)));
+                assert!((lo..=hi).contains(&mean[0][0]), "{lo} {} {hi}", mean[0][0]);
+            }
+            rounds += 1;
+        }
+        assert_eq!(rounds, c.rounds);
     }
 
     #[test]
@@ -1905,6 +2030,8 @@ mod tests {
             ("rounds", |c| c.rounds = 0),
             // The GA (this config's search) has no centre to move.
             ("recentre", |c| c.recentre = Recentre::BestMeasured),
+            // Nor a mean to measure.
+            ("pick_mean", |c| c.pick_mean = true),
         ] {
             let mut c = config(ModelKind::Paper);
             change(&mut c);

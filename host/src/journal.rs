@@ -358,6 +358,7 @@ mod tests {
             repeat_rule: RepeatRule::Leader,
             pick_resimulations: 0,
             recentre: Recentre::Never,
+            pick_mean: false,
             noise: Noise::Estimated,
             best_from: BestFrom::Measured,
             grounding: Default::default(),

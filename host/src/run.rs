@@ -208,6 +208,9 @@ pub struct RunConfig {
     /// Where CMA-ES searches after each real evaluation: `never` moved
     /// (its own mean) or `best-measured` (the gait measured best).
     pub recentre: String,
+    /// Measure CMA-ES's mean in every real evaluation, as its first new
+    /// pick.
+    pub pick_mean: bool,
     /// The real trials' noise as the correction knows it: `"estimated"`
     /// (from the repeats), `"ignored"` or a standard deviation.
     pub noise: NoiseKey,
@@ -284,6 +287,7 @@ impl Default for RunConfig {
             repeat_rule: RepeatRule::default().name().to_owned(),
             pick_resimulations: 0,
             recentre: Recentre::default().name().to_owned(),
+            pick_mean: false,
             noise: NoiseKey::Name("estimated".to_owned()),
             best_from: BestFrom::default().name().to_owned(),
             grounding_evaluations: GroundingConfig::default().evaluations,
@@ -427,6 +431,10 @@ impl RunConfig {
             // Made before CMA-ES could be moved to the best measured gait.
             config.recentre = Recentre::Never.name().to_owned();
         }
+        if !recorded("pick_mean") {
+            // Made before CMA-ES's mean could be measured.
+            config.pick_mean = false;
+        }
         Ok(config)
     }
 
@@ -521,6 +529,7 @@ impl RunConfig {
             repeat_share: 0.0,
             pick_resimulations: 0,
             recentre: Recentre::Never.name().to_owned(),
+            pick_mean: false,
             noise: NoiseKey::Name("ignored".to_owned()),
             best_from: BestFrom::Population.name().to_owned(),
             ..self.clone()
@@ -608,6 +617,7 @@ impl RunConfig {
             repeat_rule: choice("repeat_rule", &self.repeat_rule)?,
             pick_resimulations: self.pick_resimulations,
             recentre: choice("recentre", &self.recentre)?,
+            pick_mean: self.pick_mean,
             noise: self.noise.noise().ok_or(HostError::InvalidConfig {
                 key: "noise",
                 message: "expected \"estimated\", \"ignored\" or a standard deviation (a number)"
@@ -755,7 +765,7 @@ impl RunConfig {
                       each real evaluation: see grounding_evaluations), \
                       \"sequential\" (the paper's kernels added one at a time) or \"paper\" \
                       (Table I literally: its GA, real picks and result, so search, \
-                      distinct_radius, repeat_share, pick_resimulations, recentre, noise and best_from are Table I's \
+                      distinct_radius, repeat_share, pick_resimulations, recentre, pick_mean, noise and best_from are Table I's \
                       whatever this file says; diverges \
                       on a converged population, which the summary reports).",
             },
@@ -893,6 +903,17 @@ impl RunConfig {
                       recentre-and-rounds/, 3-5 seeds): best-measured walked 0.83x, 1.34x \
                       and 0.91x as far on heavy-battery, slippery-floor and worn-servos, \
                       with a narrower spread and 1 re-measure fall in 55 against 6.",
+            },
+            Key {
+                name: "pick_mean",
+                value: self.pick_mean.to_string(),
+                doc: "Measure CMA-ES's mean in every real evaluation, as its first new pick \
+                      (simulated once for its F_S: one more simulated trial a round). A \
+                      sample's one trial in a noisy world is as much luck as gait; the mean \
+                      is where the samples agree, and a long search's final mean re-measures \
+                      with the least spread of its finalists (docs/experiments/ceiling-*). \
+                      Needs search = \"cmaes\". false (the default): the picks come from the \
+                      population alone, as Table I's.",
             },
             Key {
                 name: "noise",
@@ -1702,11 +1723,20 @@ fn summary(
         context.evaluators.1,
         c.seed,
         match (c.search(), Recentre::from_name(&c.recentre)) {
-            (Some(Search::Cmaes), Some(Recentre::BestMeasured)) => {
-                "CMA-ES breeding, moved to the best measured gait after each real evaluation"
-            }
-            (Some(Search::Cmaes), _) => "CMA-ES breeding",
-            _ => "the paper's GA breeding",
+            (Some(Search::Cmaes), recentre) => format!(
+                "CMA-ES breeding{}{}",
+                if recentre == Some(Recentre::BestMeasured) {
+                    ", moved to the best measured gait after each real evaluation"
+                } else {
+                    ""
+                },
+                if c.pick_mean {
+                    ", its mean measured in each real evaluation"
+                } else {
+                    ""
+                }
+            ),
+            _ => "the paper's GA breeding".to_owned(),
         },
         c.population,
         c.h,
@@ -2002,10 +2032,12 @@ mod tests {
         assert_eq!(old.best_from, "population");
         assert_eq!(old.pick_resimulations, 0);
         assert_eq!(old.recentre, "never");
+        assert!(!old.pick_mean);
         // A key it recorded is read as written.
-        let recorded = "search = \"cmaes\"\nrecentre = \"best-measured\"\n";
+        let recorded = "search = \"cmaes\"\nrecentre = \"best-measured\"\npick_mean = true\n";
         let new = RunConfig::parse_recorded(recorded, "config.toml").unwrap();
         assert_eq!(new.recentre, "best-measured");
+        assert!(new.pick_mean);
         assert_eq!(
             new.pick_resimulations,
             RunConfig::default().pick_resimulations
@@ -2039,6 +2071,8 @@ mod tests {
                 "search = \"ga\"\nrecentre = \"best-measured\"\n",
                 "recentre",
             ),
+            ("search = \"ga\"\npick_mean = true\n", "pick_mean"),
+            ("pick_mean = 1\n", "pick_mean"),
             ("grounding_scales = \"loud\"\n", "grounding_scales"),
             ("noise = -3.0\n", "noise"),
             ("measure = \"bogus\"\n", "measure"),

@@ -95,6 +95,7 @@ fn interleaving_runs_on_the_simulation() {
         repeat_rule: RepeatRule::default(),
         pick_resimulations: 0,
         recentre: Recentre::Never,
+        pick_mean: false,
         noise: Noise::Ignored,
         best_from: BestFrom::Population,
         grounding: Default::default(),

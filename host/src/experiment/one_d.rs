@@ -196,6 +196,7 @@ impl OneDConfig {
             repeat_rule: RepeatRule::default(),
             pick_resimulations: 0,
             recentre: Recentre::Never,
+            pick_mean: false,
             noise: Noise::Ignored,
             best_from: BestFrom::Population,
             grounding: Default::default(),
