@@ -175,8 +175,11 @@ pub struct InterleaveConfig {
     /// as much as by its gait; the mean is where the samples agree, and in
     /// the ceiling's searches on the stand-ins it re-measured at or near
     /// the best finalist with the least spread (`docs/experiments/
-    /// ceiling-*`: "the search's final mean"). Off: Table I's picks, from
-    /// the population alone.
+    /// ceiling-*`: "the search's final mean"). Off (the default): Table I's
+    /// picks, from the population alone; on, the learner walked 0.86-0.99x
+    /// as far on the three stand-ins, 10 seeds each
+    /// (`docs/experiments/pick-mean/`): the mean of a search in the
+    /// randomised simulation is the class's gait, not the robot's.
     pub pick_mean: bool,
     /// What the correction knows of the real trials' noise (the
     /// interpolating models smooth with it; the kernel sums ignore it).

@@ -913,7 +913,10 @@ impl RunConfig {
                       is where the samples agree, and a long search's final mean re-measures \
                       with the least spread of its finalists (docs/experiments/ceiling-*). \
                       Needs search = \"cmaes\". false (the default): the picks come from the \
-                      population alone, as Table I's.",
+                      population alone, as Table I's. Measured at the defaults \
+                      (docs/experiments/pick-mean/, 10 seeds a robot): true walked 0.99x, 0.96x \
+                      and 0.86x as far on heavy-battery, slippery-floor and worn-servos (better \
+                      on 14 of 30 seeds), with a narrower spread on heavy-battery.",
             },
             Key {
                 name: "noise",
