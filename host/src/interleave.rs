@@ -825,14 +825,16 @@ fn interleaved_in(
             &mut sim_trials,
             observer,
         )?;
+        // This round's batches differ in their role and seed word alone.
+        let batch = |role, seed_index| Batch {
+            role,
+            run_seed: seed,
+            iteration,
+            generation,
+            seed_index,
+        };
         if config.pick_resimulations > 0 {
-            let at = Batch {
-                role: Role::Simulated,
-                run_seed: seed,
-                iteration,
-                generation,
-                seed_index: PICK_SEEDS - round as u64,
-            };
+            let at = batch(Role::Simulated, PICK_SEEDS - round as u64);
             let more = config.pick_resimulations;
             let copies: Vec<&[f64]> = (population.iter())
                 .flat_map(|x| std::iter::repeat_n(x.as_slice(), more))
@@ -846,13 +848,7 @@ fn interleaved_in(
         let scored = corrected(&population, &fs, model.as_ref());
         let mean = match breeder.centre() {
             Some(mean) if config.pick_mean => {
-                let at = Batch {
-                    role: Role::Simulated,
-                    run_seed: seed,
-                    iteration,
-                    generation,
-                    seed_index: MEAN_SEEDS - round as u64,
-                };
+                let at = batch(Role::Simulated, MEAN_SEEDS - round as u64);
                 let simulated = evaluate_population(sim, observer, at, &[mean.as_slice()])?;
                 sim_trials += 1;
                 let simulated = simulated[0].fitness;
@@ -864,13 +860,7 @@ fn interleaved_in(
             }
             _ => None,
         };
-        let at = Batch {
-            role: Role::Real,
-            run_seed: seed,
-            iteration,
-            generation,
-            seed_index: round as u64,
-        };
+        let at = batch(Role::Real, round as u64);
         // New gaits first, then the repeats, chosen with the new gaits'
         // results in hand: a gait that measured well this round is the one
         // whose second trial decides most.
@@ -1717,13 +1707,20 @@ mod tests {
         }
     }
 
-    #[test]
-    fn each_real_evaluation_measures_the_search_mean_first() {
+    /// An interpolating learner breeding `population` by CMA-ES from the
+    /// defaults, its first real evaluation before any generation.
+    fn cmaes_from_the_defaults(population: usize) -> InterleaveConfig {
         let mut c = config(ModelKind::Interpolating);
         c.search = Search::Cmaes;
-        c.ga.population = 20;
+        c.ga.population = population;
         c.ga.initialisation = Initialisation::AroundDefaults;
         c.real_first = true;
+        c
+    }
+
+    #[test]
+    fn each_real_evaluation_measures_the_search_mean_first() {
+        let mut c = cmaes_from_the_defaults(20);
         c.real_count = 5;
         c.distinct_radius = 0.01;
         c.pick_mean = true;
@@ -1787,11 +1784,7 @@ mod tests {
         // learns the same from both; only which measured gait is best
         // differs (the rightmost on one robot, the leftmost on the other).
         let bred = |recentre, f_r: fn(&[f64]) -> f64| {
-            let mut c = config(ModelKind::Interpolating);
-            c.search = Search::Cmaes;
-            c.ga.population = 40;
-            c.ga.initialisation = Initialisation::AroundDefaults;
-            c.real_first = true;
+            let mut c = cmaes_from_the_defaults(40);
             c.h = 1;
             c.rounds = 2;
             c.recentre = recentre;
