@@ -33,8 +33,8 @@
 //! them.
 //!
 //! With [`InterleaveConfig::pick_mean`] (a fourth, off by default), each
-//! real evaluation's first new pick is CMA-ES's mean, simulated once with
-//! the population: the point its samples agree on, where each sample's one
+//! real evaluation's first new pick is CMA-ES's mean, simulated as often as
+//! each gait of the population: the point its samples agree on, where each sample's one
 //! trial is as much the trial's noise as the gait.
 //!
 //! With [`ModelKind::Grounded`], step 2 ends (in every round but the last)
@@ -170,8 +170,9 @@ pub struct InterleaveConfig {
     /// mean, or around the gait the robot has shown best.
     pub recentre: Recentre,
     /// Measure CMA-ES's mean in every real evaluation, as its first new
-    /// pick (simulated once for its `F_S`, one more simulated trial a
-    /// round). In a noisy world a sample's one trial ranks it by its luck
+    /// pick (simulated for its `F_S` as often as each gait of the
+    /// population: once, and [`InterleaveConfig::pick_resimulations`]
+    /// more). In a noisy world a sample's one trial ranks it by its luck
     /// as much as by its gait; the mean is where the samples agree, and in
     /// the ceiling's searches on the stand-ins it re-measured at or near
     /// the best finalist with the least spread (`docs/experiments/
@@ -322,13 +323,13 @@ impl InterleaveConfig {
     /// Simulated trials an interleaved run spends: one per individual of
     /// each generation bred and of the final population, and
     /// [`InterleaveConfig::pick_resimulations`] more of every individual
-    /// before each round's picks, and CMA-ES's mean once a round with
-    /// [`InterleaveConfig::pick_mean`] (a grounded run simulates more: its
-    /// fits, and its population again after each).
+    /// before each round's picks, and CMA-ES's mean as often again each
+    /// round with [`InterleaveConfig::pick_mean`] (a grounded run simulates
+    /// more: its fits, and its population again after each).
     pub fn simulated_trials(&self) -> usize {
-        self.bred_trials()
-            + self.rounds * self.ga.population * self.pick_resimulations
-            + self.rounds * usize::from(self.pick_mean)
+        let per_round = self.ga.population * self.pick_resimulations
+            + usize::from(self.pick_mean) * (1 + self.pick_resimulations);
+        self.bred_trials() + self.rounds * per_round
     }
 
     /// Simulated trials of the generations bred and of the final
@@ -848,10 +849,12 @@ fn interleaved_in(
         let scored = corrected(&population, &fs, model.as_ref());
         let mean = match breeder.centre() {
             Some(mean) if config.pick_mean => {
+                // Simulated as often as the population it is ranked with.
                 let at = batch(Role::Simulated, MEAN_SEEDS - round as u64);
-                let simulated = evaluate_population(sim, observer, at, &[mean.as_slice()])?;
-                sim_trials += 1;
-                let simulated = simulated[0].fitness;
+                let copies = vec![mean.as_slice(); 1 + config.pick_resimulations];
+                let trials = evaluate_population(sim, observer, at, &copies)?;
+                sim_trials += trials.len();
+                let simulated = mean_of(&trials[0], &trials[1..]).fitness;
                 Some(Pick {
                     corrected: model.corrected(&mean, simulated),
                     x: mean,
@@ -1774,6 +1777,31 @@ mod tests {
             rounds += 1;
         }
         assert_eq!(rounds, c.rounds);
+
+        // Re-simulated picks in a noisy simulation: the mean is simulated
+        // as often as each gait of the population, and its F_S is the mean
+        // of those trials (ΔF = 0 before anything is measured, so the first
+        // real point's F_C is that F_S).
+        c.pick_resimulations = 2;
+        let mut seen = Batches::default();
+        let mut noisy = Noisy::sim();
+        let out = interleaved(&c, start.clone(), &mut noisy, &mut real, &mut seen).unwrap();
+        assert_eq!(out.sim_trials, c.simulated_trials());
+        let bred = (c.simulated_generations() + 1) * 20;
+        assert_eq!(out.sim_trials, bred + c.rounds * (20 * 2 + 3));
+        let first_real = seen.0.iter().position(|b| b.0 == Role::Real).unwrap();
+        let (role, mean, f_s) = &seen.0[first_real - 1];
+        assert_eq!((*role, mean.len()), (Role::Simulated, 3));
+        assert!(mean.iter().all(|x| *x == start));
+        assert!(f_s[0] != f_s[1], "each trial draws its own noise");
+        let first = &out
+            .history
+            .iter()
+            .find(|r| !r.real.is_empty())
+            .unwrap()
+            .real[0];
+        assert_eq!(first.x, start);
+        assert!((first.corrected - f_s.iter().sum::<f64>() / 3.0).abs() < 1e-9);
     }
 
     #[test]

@@ -908,7 +908,8 @@ impl RunConfig {
                 name: "pick_mean",
                 value: self.pick_mean.to_string(),
                 doc: "Measure CMA-ES's mean in every real evaluation, as its first new pick \
-                      (simulated once for its F_S: one more simulated trial a round). A \
+                      (simulated for its F_S as often as each gait of the population: once, and \
+                      pick_resimulations more). A \
                       sample's one trial in a noisy world is as much luck as gait; the mean \
                       is where the samples agree, and a long search's final mean re-measures \
                       with the least spread of its finalists (docs/experiments/ceiling-*). \
