@@ -556,13 +556,13 @@ fn the_default_configuration_is_printed_documented() {
             config.rounds,
             config.real_count
         ),
-        (20, 40, 2, 20)
+        (20, 60, 2, 20)
     );
     assert_eq!(
         (config.search.as_str(), config.simulation.as_str()),
         ("cmaes", "randomised")
     );
-    assert!(text.contains("1620 simulated"), "{text}");
+    assert!(text.contains("2420 simulated"), "{text}");
     assert!(text.contains("# Kernel width"), "{text}");
     let help = ok(&["learn", "--help"]);
     assert!(help.contains("reality:heavy-battery"), "{help}");

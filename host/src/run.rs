@@ -10,10 +10,11 @@
 //! departures that measurements chose: CMA-ES breeds (`search`), the
 //! simulated trials run on robots drawn from the class (`simulation =
 //! "randomised"`; both `docs/experiments/learn-defaults/`), and the 40 real
-//! trials come in 2 real evaluations of 20, each after 40 simulated
+//! trials come in 2 real evaluations of 20, each after 60 simulated
 //! generations (`rounds`, `real_count`, `h`), where the paper has 4 of the
 //! best 10 after 5: a late real trial sees a gait the simulated search has
-//! climbed further (`docs/experiments/recentre-and-rounds/`). `search =
+//! climbed further (`docs/experiments/recentre-and-rounds/`,
+//! `docs/experiments/more-generations/`). `search =
 //! "ga"`, `simulation = "nominal"`, `rounds = 4`, `real_count = 10` and
 //! `h = 5` are the paper's. [`RunConfig::to_toml`]
 //! writes every key with its documentation; `gaitlab learn walk
@@ -301,10 +302,12 @@ impl Default for RunConfig {
 /// The default `h`: simulated generations before each of the 2 real
 /// evaluations. The paper's 5 leave CMA-ES too few generations to climb the
 /// randomised simulation between real evaluations
-/// (docs/experiments/learn-defaults/); 2 rounds of 20 after 40 walked
-/// further than 4 of 10 after 20 with the same trials
-/// (docs/experiments/recentre-and-rounds/).
-const H_DEFAULT: usize = 40;
+/// (docs/experiments/learn-defaults/); 2 rounds of 20 walked further than 4
+/// of 10 with the same trials (docs/experiments/recentre-and-rounds/); and
+/// 60 generations before each walk further than 40, where 100 walk further
+/// still but take `learn walk` past 2 minutes on this 2-core machine
+/// (docs/experiments/more-generations/).
+const H_DEFAULT: usize = 60;
 
 /// The most fresh trials `remeasure` may ask for.
 const MAX_REMEASURE: usize = 100;
@@ -724,15 +727,19 @@ impl RunConfig {
                 value: self.h.to_string(),
                 doc: "Simulated generations before each real evaluation (Table I's h; \
                       paper: 5, which leaves CMA-ES too few generations to climb the \
-                      randomised simulation). At least 1.",
+                      randomised simulation). At least 1. The default 60 walked 1.11x, \
+                      1.50x and 1.98x as far as 40 on heavy-battery, slippery-floor and \
+                      worn-servos (5 seeds each, docs/experiments/more-generations/); \
+                      100 walks further on heavy-battery and takes `learn walk` past 2 \
+                      minutes on a 2-core machine.",
             },
             Key {
                 name: "rounds",
                 value: self.rounds.to_string(),
                 doc: "Real evaluations (paper: 4). A run has rounds * (h + 1) iterations, \
                       (rounds * h + 1) * population simulated trials and \
-                      rounds * real_count real ones. The default 2 rounds of 20 after 40 \
-                      generations each walked 1.21x, 1.09x and 1.00x as far as 4 of 10 after \
+                      rounds * real_count real ones. The default 2 rounds of 20 (after 40 \
+                      generations each, the default h of then) walked 1.21x, 1.09x and 1.00x as far as 4 of 10 after \
                       20 on heavy-battery, slippery-floor and worn-servos with the same \
                       trials (10 seeds each, t = 1.1 over the 30: not established; \
                       docs/experiments/recentre-and-rounds/): a late real trial sees a \
@@ -1989,10 +1996,10 @@ mod tests {
             model: "paper".to_owned(),
             ..RunConfig::default()
         };
-        // The defaults' 2 rounds of 20 after 40 generations run as Table
-        // I's 4 of 10 after 20: the same real and simulated budget.
+        // The defaults' 2 rounds of 20 after 60 generations run as Table
+        // I's 4 of 10 after 30: the same real and simulated budget.
         let (run, changed) = paper.clone().as_run();
-        assert_eq!((run.rounds, run.real_count, run.h), (4, 10, 20));
+        assert_eq!((run.rounds, run.real_count, run.h), (4, 10, 30));
         assert_eq!(
             run.interleave_config(&space).unwrap(),
             paper.interleave_config(&space).unwrap().table_i()

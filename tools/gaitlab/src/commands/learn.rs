@@ -46,7 +46,7 @@ use crate::{args, output};
 #[command(
     after_help = "With no options: the built-in defaults (the paper's robot \
     experiment, population 20 and 40 real trials, in 2 real evaluations of 20, bred by \
-    CMA-ES on the randomised simulation with h = 40: 1620 simulated and 40 real trials) with --real \
+    CMA-ES on the randomised simulation with h = 60: 2420 simulated and 40 real trials) with --real \
     reality:heavy-battery, into runs/learn-BEHAVIOUR-TIMESTAMP. \
     `--print-config` prints every configuration key with its documentation. A run killed at \
     any moment (Ctrl-C, kill -9) continues with `--resume DIR`."
