@@ -739,9 +739,10 @@ impl RunConfig {
                 doc: "Real evaluations (paper: 4). A run has rounds * (h + 1) iterations, \
                       (rounds * h + 1) * population simulated trials and \
                       rounds * real_count real ones. The default 2 rounds of 20 (after 40 \
-                      generations each, the default h of then) walked 1.21x, 1.09x and 1.00x as far as 4 of 10 after \
-                      20 on heavy-battery, slippery-floor and worn-servos with the same \
-                      trials (10 seeds each, t = 1.1 over the 30: not established; \
+                      generations each, the default h of then) walked 1.21x, 1.09x and \
+                      1.00x as far as 4 of 10 after 20 on heavy-battery, slippery-floor \
+                      and worn-servos with the same trials (10 seeds each, t = 1.1 over \
+                      the 30: not established; \
                       docs/experiments/recentre-and-rounds/): a late real trial sees a \
                       gait the simulated search has climbed further. model = \"paper\" and \
                       the real-only GA spend the budget in Table I's rounds of 10.",
