@@ -727,9 +727,10 @@ impl RunConfig {
                 value: self.h.to_string(),
                 doc: "Simulated generations before each real evaluation (Table I's h; \
                       paper: 5, which leaves CMA-ES too few generations to climb the \
-                      randomised simulation). At least 1. The default 60 walked 1.11x, \
-                      1.50x and 1.98x as far as 40 on heavy-battery, slippery-floor and \
-                      worn-servos (5 seeds each, docs/experiments/more-generations/); \
+                      randomised simulation). At least 1. The default 60 walked 1.04x, \
+                      1.29x and 1.36x as far as 40 on heavy-battery, slippery-floor and \
+                      worn-servos (10 seeds each, t = 2.24 over the 30; \
+                      docs/experiments/more-generations/); \
                       100 walks further on heavy-battery and takes `learn walk` past 2 \
                       minutes on a 2-core machine.",
             },
