@@ -566,6 +566,10 @@ fn the_default_configuration_is_printed_documented() {
     assert!(text.contains("# Kernel width"), "{text}");
     let help = ok(&["learn", "--help"]);
     assert!(help.contains("reality:heavy-battery"), "{help}");
+    assert!(
+        help.contains("h = 60: 2420 simulated and 40 real"),
+        "{help}"
+    );
 }
 
 /// A running `gaitlab robot emulate --fast`; killed when dropped.

@@ -917,9 +917,8 @@ impl RunConfig {
                 name: "pick_mean",
                 value: self.pick_mean.to_string(),
                 doc: "Measure CMA-ES's mean in every real evaluation, as its first new pick \
-                      (simulated for its F_S as often as each gait of the population: once, and \
-                      pick_resimulations more). A \
-                      sample's one trial in a noisy world is as much luck as gait; the mean \
+                      (simulated for its F_S as often as each gait of the population: once, \
+                      and pick_resimulations more). A sample's one trial in a noisy world is as much luck as gait; the mean \
                       is where the samples agree, and a long search's final mean re-measures \
                       with the least spread of its finalists (docs/experiments/ceiling-*). \
                       Needs search = \"cmaes\". false (the default): the picks come from the \
@@ -999,6 +998,24 @@ impl RunConfig {
                       its luckiest trial. 0: none; at most 100.",
             },
         ]
+    }
+
+    /// The built-in defaults' loop and budget in one sentence, derived from
+    /// [`RunConfig::default`] so that `gaitlab learn --help` cannot drift
+    /// from what a run does.
+    pub fn defaults_in_words() -> String {
+        let d = RunConfig::default();
+        format!(
+            "population {} and {} real trials, in {} real evaluations of {}, bred by \
+             CMA-ES on the randomised simulation with h = {}: {} simulated and {} real trials",
+            d.population,
+            d.rounds * d.real_count,
+            d.rounds,
+            d.real_count,
+            d.h,
+            (d.rounds * d.h + 1) * d.population,
+            d.rounds * d.real_count,
+        )
     }
 
     /// The configuration as a TOML file with every key documented (keys

@@ -44,12 +44,13 @@ use crate::{args, output};
 /// Arguments of `gaitlab learn`.
 #[derive(Debug, clap::Args)]
 #[command(
-    after_help = "With no options: the built-in defaults (the paper's robot \
-    experiment, population 20 and 40 real trials, in 2 real evaluations of 20, bred by \
-    CMA-ES on the randomised simulation with h = 60: 2420 simulated and 40 real trials) with --real \
-    reality:heavy-battery, into runs/learn-BEHAVIOUR-TIMESTAMP. \
-    `--print-config` prints every configuration key with its documentation. A run killed at \
-    any moment (Ctrl-C, kill -9) continues with `--resume DIR`."
+    after_help = format!(
+        "With no options: the built-in defaults (the paper's robot experiment, {}) with \
+        --real reality:heavy-battery, into runs/learn-BEHAVIOUR-TIMESTAMP. `--print-config` \
+        prints every configuration key with its documentation. A run killed at any moment \
+        (Ctrl-C, kill -9) continues with `--resume DIR`.",
+        RunConfig::defaults_in_words()
+    )
 )]
 pub struct Args {
     /// The behaviour: walk or kick (with --resume it may be left out: the
