@@ -34,8 +34,8 @@
 //!
 //! With [`InterleaveConfig::pick_mean`] (a fourth, off by default), each
 //! real evaluation's first new pick is CMA-ES's mean, simulated as often as
-//! each gait of the population: the point its samples agree on, where each sample's one
-//! trial is as much the trial's noise as the gait.
+//! each gait of the population: the point its samples agree on, where each
+//! sample's one trial is as much the trial's noise as the gait.
 //!
 //! With [`ModelKind::Grounded`], step 2 ends (in every round but the last)
 //! with a fit of the simulation's physics to the real trials so far
