@@ -23,8 +23,25 @@ use crate::space::SearchSpace;
 pub struct Candidate<'a> {
     /// The point in the unit cube.
     pub x: &'a [f64],
-    /// The trial's seed (from [`crate::seed::trial_seed`]).
+    /// The trial's seed (from [`crate::seed::trial_seed`]): its own in the
+    /// run, what the journal knows the trial by.
     pub seed: u64,
+    /// The seed the trial's world is drawn from: the robot of the class in
+    /// a randomised simulation, a profile's trial noise. It is `seed`,
+    /// unless the trials of a generation share one draw (common random
+    /// numbers, [`crate::interleave::InterleaveConfig::common_random_numbers`]).
+    pub world_seed: u64,
+}
+
+impl<'a> Candidate<'a> {
+    /// A trial in a world drawn from its own seed.
+    pub fn new(x: &'a [f64], seed: u64) -> Self {
+        Candidate {
+            x,
+            seed,
+            world_seed: seed,
+        }
+    }
 }
 
 /// What one trial measured, for the journal and the plots.
@@ -344,7 +361,7 @@ impl Evaluator for SimEvaluator {
                 Ok(Job {
                     gait,
                     environment: &self.environment,
-                    seed: c.seed,
+                    seed: c.world_seed,
                 })
             })
             .collect::<Result<Vec<_>, HostError>>()?;

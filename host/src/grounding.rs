@@ -1178,7 +1178,7 @@ pub(crate) mod tests {
         let batch: Vec<Candidate<'_>> = xs
             .iter()
             .enumerate()
-            .map(|(k, x)| Candidate { x, seed: k as u64 })
+            .map(|(k, x)| Candidate::new(x, k as u64))
             .collect();
         let evaluations = real.evaluate(&batch).unwrap();
         (xs, evaluations)

@@ -182,6 +182,18 @@ pub struct InterleaveConfig {
     /// (`docs/experiments/pick-mean/`): the mean of a search in the
     /// randomised simulation is the class's gait, not the robot's.
     pub pick_mean: bool,
+    /// Every gait of a simulated generation (interleaved and sim-only) runs
+    /// in the same world: in a randomised simulation, the same robot of the
+    /// class with the same trial noise, drawn again each generation. The
+    /// search then ranks gaits against each other rather than their draws'
+    /// luck (common random numbers, as in PEGASUS, Ng and Jordan 2000, and
+    /// CMA-ES policy search, Heidrich-Meisner and Igel 2009); across
+    /// generations it still sees the whole class. The generation a real
+    /// evaluation picks from keeps a world per trial: the correction sets
+    /// each gait's `F_R` against its `F_S`, and a draw shared by every
+    /// measured gait would shift them all by its luck. Off: each trial its
+    /// own robot (Table I).
+    pub common_random_numbers: bool,
     /// What the correction knows of the real trials' noise (the
     /// interpolating models smooth with it; the kernel sums ignore it).
     pub noise: Noise,
@@ -303,6 +315,7 @@ impl InterleaveConfig {
             pick_resimulations: 0,
             recentre: Recentre::Never,
             pick_mean: false,
+            common_random_numbers: false,
             noise: Noise::Ignored,
             best_from: BestFrom::Population,
             ..self
@@ -466,6 +479,8 @@ pub struct EvaluationEvent<'a> {
     pub x: &'a [f64],
     /// The trial's seed.
     pub seed: u64,
+    /// The seed its world was drawn from ([`Candidate::world_seed`]).
+    pub world_seed: u64,
     /// What the evaluator returned.
     pub evaluation: &'a Evaluation,
 }
@@ -577,12 +592,18 @@ pub(crate) struct Batch {
     /// The seed's "generation" word: the generation for simulated trials and
     /// baselines, the round for the real evaluations of [`interleaved`].
     pub(crate) seed_index: u64,
+    /// Every trial of the batch runs in the world of its first trial (the
+    /// same robot of the class, the same trial noise) while keeping its own
+    /// seed: common random numbers
+    /// ([`InterleaveConfig::common_random_numbers`]).
+    pub(crate) common: bool,
 }
 
 /// Runs `evaluator` on `points` (in chunks of its
 /// [`Evaluator::batch_limit`]), shows each chunk's results to `observer`
 /// before going on, and returns them. Trial `k` of the batch has the seed
-/// `trial_seed(run_seed, stream of role, seed_index, k)`.
+/// `trial_seed(run_seed, stream of role, seed_index, k)`, and its world is
+/// drawn from that seed, or from trial 0's in a [`Batch::common`] batch.
 pub(crate) fn evaluate_population(
     evaluator: &mut dyn Evaluator,
     observer: &mut dyn Observer,
@@ -608,18 +629,19 @@ fn evaluate_from(
         iteration,
         generation,
         seed_index: seed_generation,
+        common,
     } = batch_at;
     let stream = match role {
         Role::Simulated => Stream::Simulated,
         Role::Real => Stream::Real,
     };
-    let seeds: Vec<u64> = (first..first + points.len())
-        .map(|k| trial_seed(run_seed, stream, seed_generation, k as u64))
-        .collect();
-    let batch: Vec<Candidate<'_>> = points
-        .iter()
-        .zip(&seeds)
-        .map(|(&x, &seed)| Candidate { x, seed })
+    let seed = |k: usize| trial_seed(run_seed, stream, seed_generation, k as u64);
+    let batch: Vec<Candidate<'_>> = (points.iter().enumerate())
+        .map(|(i, &x)| Candidate {
+            x,
+            seed: seed(first + i),
+            world_seed: seed(if common { 0 } else { first + i }),
+        })
         .collect();
     let label = evaluator.label();
     let chunk = evaluator.batch_limit().unwrap_or(batch.len()).max(1);
@@ -648,6 +670,7 @@ fn evaluate_from(
                 individual: first + part_index * chunk + k,
                 x: candidate.x,
                 seed: candidate.seed,
+                world_seed: candidate.world_seed,
                 evaluation,
             })
             .collect();
@@ -764,10 +787,14 @@ fn interleaved_in(
     let mut divergence = None;
     let (mut sim_trials, mut real_trials) = (0, 0);
 
+    // With common random numbers, a generation that only breeds runs in
+    // one world; the one a real evaluation picks from runs each trial in
+    // its own (`common` false), so that the F_S the correction sets against
+    // each F_R is one robot of the class, not one draw's luck shared by
+    // every measured gait.
     let simulate = |sim: &mut dyn Evaluator,
                     population: &[Vec<f64>],
-                    generation: usize,
-                    iteration: usize,
+                    (generation, iteration, common): (usize, usize, bool),
                     sim_trials: &mut usize,
                     observer: &mut dyn Observer| {
         *sim_trials += population.len();
@@ -777,6 +804,7 @@ fn interleaved_in(
             iteration,
             generation,
             seed_index: generation as u64,
+            common,
         };
         evaluate_population(sim, observer, at, &refs(population))
     };
@@ -793,8 +821,7 @@ fn interleaved_in(
                 None => simulate(
                     sim,
                     &population,
-                    generation,
-                    iteration,
+                    (generation, iteration, config.common_random_numbers),
                     &mut sim_trials,
                     observer,
                 )?,
@@ -821,8 +848,7 @@ fn interleaved_in(
         let mut fs = simulate(
             sim,
             &population,
-            generation,
-            iteration,
+            (generation, iteration, false),
             &mut sim_trials,
             observer,
         )?;
@@ -833,6 +859,7 @@ fn interleaved_in(
             iteration,
             generation,
             seed_index,
+            common: false,
         };
         if config.pick_resimulations > 0 {
             let at = batch(Role::Simulated, PICK_SEEDS - round as u64);
@@ -1045,6 +1072,7 @@ fn resimulate(
         iteration,
         generation,
         seed_index: GROUNDED_SEEDS - round as u64,
+        common: false,
     };
     let mut again = evaluate_population(sim, observer, at, &points)?;
     *sim_trials += points.len();
@@ -1176,13 +1204,14 @@ fn pick_repeats(
 }
 
 /// A plain search (GA or CMA-ES) on one evaluator for `generations`
-/// generations; returns the history and the last scored generation.
+/// generations, each in one world when `common` ([`Batch::common`]);
+/// returns the history and the last scored generation.
 fn evolve(
     breeder: &mut Breeder,
     generations: usize,
     seed: u64,
     evaluator: &mut dyn Evaluator,
-    role: Role,
+    (role, common): (Role, bool),
     observer: &mut dyn Observer,
 ) -> Result<(Vec<IterationRecord>, Vec<Scored>), HostError> {
     let mut population = breeder.initial(&mut generation_rng(seed, 0));
@@ -1195,6 +1224,7 @@ fn evolve(
             iteration: generation,
             generation,
             seed_index: generation as u64,
+            common,
         };
         let results = evaluate_population(evaluator, observer, at, &refs(&population))?;
         let scored: Vec<Scored> = population
@@ -1256,7 +1286,7 @@ pub fn real_only(
         config.rounds,
         config.seed,
         real,
-        Role::Real,
+        (Role::Real, false),
         observer,
     )?;
     let mut best_real = None;
@@ -1336,7 +1366,7 @@ pub fn sim_only(
         generations,
         config.seed,
         sim,
-        Role::Simulated,
+        (Role::Simulated, config.common_random_numbers),
         observer,
     )?;
     let resimulations = sim_only_resimulations(config);
@@ -1352,6 +1382,7 @@ pub fn sim_only(
             iteration: generations,
             generation: generations,
             seed_index: SIM_ONLY_FINALS,
+            common: false,
         };
         sim_trials += finalists.len() * resimulations;
         best_mean(&finalists, resimulations, at, sim, observer)?
@@ -1362,6 +1393,7 @@ pub fn sim_only(
         iteration: generations,
         generation: generations - 1,
         seed_index: u64::MAX,
+        common: false,
     };
     let measured = evaluate_population(real, observer, at, &[returned.x.as_slice()])?;
     let best_real = Some(Best {
@@ -1452,6 +1484,7 @@ mod tests {
             pick_resimulations: 0,
             recentre: Recentre::Never,
             pick_mean: false,
+            common_random_numbers: false,
             noise: Noise::Ignored,
             best_from: BestFrom::Population,
             grounding: Default::default(),
@@ -1920,6 +1953,7 @@ mod tests {
         generation: usize,
         x: Vec<f64>,
         seed: u64,
+        world_seed: u64,
         fitness: f64,
     }
 
@@ -1943,6 +1977,7 @@ mod tests {
                 generation: e.generation,
                 x: e.x.to_vec(),
                 seed: e.seed,
+                world_seed: e.world_seed,
                 fitness: e.evaluation.fitness,
             }));
             Ok(())
@@ -2000,6 +2035,81 @@ mod tests {
             out.sim_trials,
             (c.simulated_generations() + 1) * c.ga.population
         );
+    }
+
+    #[test]
+    fn common_random_numbers_run_each_generation_in_one_world() {
+        let mut c = config(ModelKind::Interpolating);
+        c.search = Search::Cmaes;
+        c.common_random_numbers = true;
+        let start = space().default_unit();
+        // The trials' luck: what the noisy simulation added to f_s.
+        let luck = |t: &Trial| t.fitness - f_s(&space().to_values(&t.x));
+        for learner in ["interleaved", "sim-only"] {
+            let mut trials = Trials::default();
+            let (mut sim, mut real) = (Noisy::sim(), Noisy::real());
+            match learner {
+                "interleaved" => interleaved(&c, start.clone(), &mut sim, &mut real, &mut trials),
+                _ => sim_only(&c, start.clone(), &mut sim, &mut real, &mut trials),
+            }
+            .unwrap();
+            let simulated = trials.simulated();
+            let mut seeds: Vec<u64> = simulated.iter().map(|t| t.seed).collect();
+            seeds.sort_unstable();
+            seeds.dedup();
+            assert_eq!(seeds.len(), simulated.len(), "{learner}: a seed per trial");
+            let mut worlds = Vec::new();
+            for g in 0..=c.simulated_generations() {
+                let generation: Vec<&&Trial> =
+                    simulated.iter().filter(|t| t.generation == g).collect();
+                assert_eq!(
+                    generation.len(),
+                    c.ga.population,
+                    "{learner}, generation {g}"
+                );
+                // The generation a real evaluation picks from: a world per
+                // trial, so that its F_S are the class's, not one draw's.
+                let picked_from = learner == "interleaved" && g > 0 && g % c.h == 0;
+                let first = generation[0];
+                for t in &generation[1..] {
+                    let one_world = t.world_seed == first.world_seed;
+                    let same_luck = (luck(t) - luck(first)).abs() < 1e-9;
+                    assert_eq!(one_world, !picked_from, "{learner}, generation {g}");
+                    assert_eq!(same_luck, !picked_from, "{learner}, generation {g}");
+                }
+                if !picked_from {
+                    worlds.push(first.world_seed);
+                }
+            }
+            let bred = worlds.len();
+            worlds.dedup();
+            assert_eq!(worlds.len(), bred, "{learner}: a world per generation");
+            // The real trials, and the sim-only finalists' fresh trials (one
+            // batch each), keep a world of their own seed.
+            for t in trials.0.iter().filter(|t| t.role == Role::Real) {
+                assert_eq!(t.world_seed, t.seed, "{learner}");
+            }
+        }
+
+        // Off, every trial is its own world (Table I's).
+        c.common_random_numbers = false;
+        let mut trials = Trials::default();
+        interleaved(
+            &c,
+            start,
+            &mut Noisy::sim(),
+            &mut Noisy::real(),
+            &mut trials,
+        )
+        .unwrap();
+        assert!(trials.0.iter().all(|t| t.world_seed == t.seed));
+        let lucks: Vec<f64> = trials
+            .simulated()
+            .iter()
+            .take(c.ga.population)
+            .map(|t| luck(t))
+            .collect();
+        assert!(lucks.iter().any(|&l| (l - lucks[0]).abs() > 1e-6));
     }
 
     #[test]
@@ -2099,7 +2209,7 @@ mod tests {
             Ok(batch
                 .iter()
                 .map(|c| {
-                    let draw = (c.seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) >> 11) as f64;
+                    let draw = (c.world_seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) >> 11) as f64;
                     let noise = 2.0 * draw / (1u64 << 53) as f64 - 1.0;
                     Evaluation {
                         fitness: (self.f)(&space().to_values(c.x)) + self.amplitude * noise,

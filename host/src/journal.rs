@@ -54,6 +54,11 @@ pub struct Entry {
     pub individual: usize,
     /// The trial's seed.
     pub seed: u64,
+    /// The seed the trial's world was drawn from, when not `seed` (a
+    /// generation sharing one world: [`Candidate::world_seed`]); absent in
+    /// journals from before it could differ.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub world_seed: Option<u64>,
     /// The point in the unit cube.
     pub x: Vec<f64>,
     /// The evaluation's fitness (the line holds [`Evaluation`]'s fields at
@@ -71,6 +76,11 @@ pub struct Entry {
 }
 
 impl Entry {
+    /// The seed the trial's world was drawn from.
+    pub fn world_seed(&self) -> u64 {
+        self.world_seed.unwrap_or(self.seed)
+    }
+
     /// The evaluation the line records.
     pub fn evaluation(&self) -> Evaluation {
         Evaluation {
@@ -98,6 +108,8 @@ struct Line<'a> {
     generation: usize,
     individual: usize,
     seed: u64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    world_seed: Option<u64>,
     x: &'a [f64],
     #[serde(flatten)]
     evaluation: &'a Evaluation,
@@ -193,6 +205,7 @@ impl Observer for Journal {
                 generation: e.generation,
                 individual: e.individual,
                 seed: e.seed,
+                world_seed: (e.world_seed != e.seed).then_some(e.world_seed),
                 x: e.x,
                 evaluation: e.evaluation,
                 unix_ms,
@@ -221,7 +234,8 @@ impl Observer for Journal {
 pub struct Replay<E> {
     inner: E,
     path: PathBuf,
-    recorded: HashMap<u64, (Vec<f64>, Evaluation)>,
+    /// By seed: the trial's point, its world's seed and what it measured.
+    recorded: HashMap<u64, (Vec<f64>, u64, Evaluation)>,
     replayed: usize,
     ran: usize,
 }
@@ -236,7 +250,7 @@ impl<E: Evaluator> Replay<E> {
             recorded: entries
                 .iter()
                 .filter(|e| e.role == role)
-                .map(|e| (e.seed, (e.x.clone(), e.evaluation())))
+                .map(|e| (e.seed, (e.x.clone(), e.world_seed(), e.evaluation())))
                 .collect(),
             replayed: 0,
             ran: 0,
@@ -272,15 +286,17 @@ impl<E: Evaluator> Evaluator for Replay<E> {
         let mut missing = Vec::new();
         for c in batch {
             match self.recorded.get(&c.seed) {
-                Some((x, evaluation)) => {
+                Some((x, world_seed, evaluation)) => {
                     let same = x.len() == c.x.len()
-                        && x.iter().zip(c.x).all(|(a, b)| a.to_bits() == b.to_bits());
+                        && x.iter().zip(c.x).all(|(a, b)| a.to_bits() == b.to_bits())
+                        && *world_seed == c.world_seed;
                     if !same {
                         return Err(HostError::Journal {
                             path: self.path.clone(),
                             line: None,
                             message: format!(
-                                "the trial with seed {} was recorded at another point: \
+                                "the trial with seed {} was recorded at another point or \
+                                 in another world: \
                                  the journal is from another configuration, schema or \
                                  version of gaitlab; resume it with the gaitlab that \
                                  started it, or start a new run",
@@ -359,6 +375,9 @@ mod tests {
             pick_resimulations: 0,
             recentre: Recentre::Never,
             pick_mean: false,
+            // Generations in one world each: their trials keep their own
+            // seeds, and replay checks the world's too.
+            common_random_numbers: true,
             noise: Noise::Estimated,
             best_from: BestFrom::Measured,
             grounding: Default::default(),
@@ -553,31 +572,38 @@ mod tests {
         )
         .unwrap();
         drop(journal);
-        let (mut journal, entries) = Journal::resume(&path).unwrap();
+        let resumed_with = |other: &InterleaveConfig| {
+            let (mut journal, entries) = Journal::resume(&path).unwrap();
+            let mut sim = Replay::new(
+                FnEvaluator::new("fn:F_S", space(), f_s),
+                Role::Simulated,
+                &entries,
+                &path,
+            );
+            let mut real = Replay::new(
+                FnEvaluator::new("fn:F_R", space(), f_r),
+                Role::Real,
+                &entries,
+                &path,
+            );
+            let run = interleaved(
+                other,
+                space().default_unit(),
+                &mut sim,
+                &mut real,
+                &mut journal,
+            );
+            run.unwrap_err().to_string()
+        };
         let mut other = config();
         other.ga.mutation_sigma = vec![0.05]; // same seeds, other points
-        let mut sim = Replay::new(
-            FnEvaluator::new("fn:F_S", space(), f_s),
-            Role::Simulated,
-            &entries,
-            &path,
-        );
-        let mut real = Replay::new(
-            FnEvaluator::new("fn:F_R", space(), f_r),
-            Role::Real,
-            &entries,
-            &path,
-        );
-        let error = interleaved(
-            &other,
-            space().default_unit(),
-            &mut sim,
-            &mut real,
-            &mut journal,
-        )
-        .unwrap_err()
-        .to_string();
+        let error = resumed_with(&other);
         assert!(error.contains("another configuration"), "{error}");
+        // The same seeds and points in other worlds (this F_S ignores them).
+        let mut other = config();
+        other.common_random_numbers = !other.common_random_numbers;
+        let error = resumed_with(&other);
+        assert!(error.contains("in another world"), "{error}");
 
         std::fs::write(&path, "{\"role\":\"real\"}\n").unwrap();
         let error = Journal::resume(&path).unwrap_err().to_string();

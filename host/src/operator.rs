@@ -341,7 +341,7 @@ mod tests {
         let mut output = Vec::new();
         let mut operator = OperatorEvaluator::new(Behaviour::Walk, input, &mut output, &dir, 0, 2);
         let x = vec![0.5; Behaviour::Walk.schema().len()];
-        let batch = [Candidate { x: &x, seed: 1 }, Candidate { x: &x, seed: 2 }];
+        let batch = [Candidate::new(&x, 1), Candidate::new(&x, 2)];
         let got = operator.evaluate(&batch).unwrap();
         assert_eq!(got[0].fitness, 412.0 - 35.0);
         assert!(!got[0].fell);

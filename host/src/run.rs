@@ -212,6 +212,9 @@ pub struct RunConfig {
     /// Measure CMA-ES's mean in every real evaluation, as its first new
     /// pick.
     pub pick_mean: bool,
+    /// Every gait of a simulated generation runs on the same robot of the
+    /// class, with the same trial noise (common random numbers).
+    pub common_random_numbers: bool,
     /// The real trials' noise as the correction knows it: `"estimated"`
     /// (from the repeats), `"ignored"` or a standard deviation.
     pub noise: NoiseKey,
@@ -289,6 +292,7 @@ impl Default for RunConfig {
             pick_resimulations: 0,
             recentre: Recentre::default().name().to_owned(),
             pick_mean: false,
+            common_random_numbers: false,
             noise: NoiseKey::Name("estimated".to_owned()),
             best_from: BestFrom::default().name().to_owned(),
             grounding_evaluations: GroundingConfig::default().evaluations,
@@ -438,6 +442,10 @@ impl RunConfig {
             // Made before CMA-ES's mean could be measured.
             config.pick_mean = false;
         }
+        if !recorded("common_random_numbers") {
+            // Made before a generation could share its simulated world.
+            config.common_random_numbers = false;
+        }
         Ok(config)
     }
 
@@ -533,6 +541,7 @@ impl RunConfig {
             pick_resimulations: 0,
             recentre: Recentre::Never.name().to_owned(),
             pick_mean: false,
+            common_random_numbers: false,
             noise: NoiseKey::Name("ignored".to_owned()),
             best_from: BestFrom::Population.name().to_owned(),
             ..self.clone()
@@ -621,6 +630,7 @@ impl RunConfig {
             pick_resimulations: self.pick_resimulations,
             recentre: choice("recentre", &self.recentre)?,
             pick_mean: self.pick_mean,
+            common_random_numbers: self.common_random_numbers,
             noise: self.noise.noise().ok_or(HostError::InvalidConfig {
                 key: "noise",
                 message: "expected \"estimated\", \"ignored\" or a standard deviation (a number)"
@@ -774,7 +784,8 @@ impl RunConfig {
                       each real evaluation: see grounding_evaluations), \
                       \"sequential\" (the paper's kernels added one at a time) or \"paper\" \
                       (Table I literally: its GA, real picks and result, so search, \
-                      distinct_radius, repeat_share, pick_resimulations, recentre, pick_mean, noise and best_from are Table I's \
+                      distinct_radius, repeat_share, pick_resimulations, recentre, pick_mean, \
+                      common_random_numbers, noise and best_from are Table I's \
                       whatever this file says; diverges \
                       on a converged population, which the summary reports).",
             },
@@ -926,6 +937,20 @@ impl RunConfig {
                       (docs/experiments/pick-mean/, 10 seeds a robot): true walked 0.99x, 0.96x \
                       and 0.86x as far on heavy-battery, slippery-floor and worn-servos (better \
                       on 14 of 30 seeds), with a narrower spread on heavy-battery.",
+            },
+            Key {
+                name: "common_random_numbers",
+                value: self.common_random_numbers.to_string(),
+                doc: "Run every gait of a simulated generation (the learner's and the \
+                      sim-only baseline's) in the same world: in a randomised simulation the \
+                      same robot of the class with the same trial noise, drawn again each \
+                      generation. The search then ranks gaits against each other, not the \
+                      luck of their draws, and still sees the whole class across \
+                      generations (common random numbers: PEGASUS, Ng and Jordan 2000; \
+                      CMA-ES policy search, Heidrich-Meisner and Igel 2009). The generation \
+                      a real evaluation picks from keeps a robot per trial, so that a shared \
+                      draw's luck does not shift every F_R - F_S the correction learns. \
+                      false: each trial its own robot, as Table I.",
             },
             Key {
                 name: "noise",
@@ -1248,6 +1273,7 @@ pub fn execute(
         iteration: at,
         generation: at,
         seed_index: REMEASURE,
+        common: false,
     };
     let remeasured = evaluate_population(&mut real, &mut observer, batch, &fresh)?;
     Ok(Learned {
@@ -2063,11 +2089,14 @@ mod tests {
         assert_eq!(old.pick_resimulations, 0);
         assert_eq!(old.recentre, "never");
         assert!(!old.pick_mean);
+        assert!(!old.common_random_numbers);
         // A key it recorded is read as written.
-        let recorded = "search = \"cmaes\"\nrecentre = \"best-measured\"\npick_mean = true\n";
+        let recorded = "search = \"cmaes\"\nrecentre = \"best-measured\"\npick_mean = true\n\
+                        common_random_numbers = true\n";
         let new = RunConfig::parse_recorded(recorded, "config.toml").unwrap();
         assert_eq!(new.recentre, "best-measured");
         assert!(new.pick_mean);
+        assert!(new.common_random_numbers);
         assert_eq!(
             new.pick_resimulations,
             RunConfig::default().pick_resimulations

@@ -249,7 +249,7 @@ mod tests {
         let mut tracker = TrackerEvaluator::new(Behaviour::Walk, command, &dir, 4);
         let x = point();
         let got = tracker
-            .evaluate(&[Candidate { x: &x, seed: 300 }, Candidate { x: &x, seed: 7 }])
+            .evaluate(&[Candidate::new(&x, 300), Candidate::new(&x, 7)])
             .unwrap();
         assert_eq!(got[0].fitness, 300.0 - 20.0);
         assert_eq!(got[1].record.x_mm, Some(7.0));
@@ -263,7 +263,7 @@ mod tests {
         let dir = scratch("fall");
         let mut tracker = TrackerEvaluator::new(Behaviour::Walk, "echo f", &dir, 0);
         let x = point();
-        let got = tracker.evaluate(&[Candidate { x: &x, seed: 1 }]).unwrap();
+        let got = tracker.evaluate(&[Candidate::new(&x, 1)]).unwrap();
         assert!(got[0].fell && got[0].fitness == 0.0);
         std::fs::remove_dir_all(&dir).unwrap();
     }
@@ -272,7 +272,7 @@ mod tests {
     fn failures_name_the_trial_and_record_nothing() {
         let dir = scratch("bad");
         let x = point();
-        let candidate = [Candidate { x: &x, seed: 1 }];
+        let candidate = [Candidate::new(&x, 1)];
         for (command, expected) in [
             ("exit 2", "failed with exit status: 2"),
             ("true", "printed no measurement"),

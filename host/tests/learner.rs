@@ -40,28 +40,10 @@ fn sim_evaluator_is_the_simulators_trial_and_order_free() {
         trial_seed(5, Stream::Simulated, 0, 1),
     );
     let forward = evaluator
-        .evaluate(&[
-            Candidate {
-                x: &defaults,
-                seed: s0,
-            },
-            Candidate {
-                x: &other,
-                seed: s1,
-            },
-        ])
+        .evaluate(&[Candidate::new(&defaults, s0), Candidate::new(&other, s1)])
         .unwrap();
     let backward = evaluator
-        .evaluate(&[
-            Candidate {
-                x: &other,
-                seed: s1,
-            },
-            Candidate {
-                x: &defaults,
-                seed: s0,
-            },
-        ])
+        .evaluate(&[Candidate::new(&other, s1), Candidate::new(&defaults, s0)])
         .unwrap();
     assert_eq!(forward[0], backward[1]);
     assert_eq!(forward[1], backward[0]);
@@ -96,6 +78,7 @@ fn interleaving_runs_on_the_simulation() {
         pick_resimulations: 0,
         recentre: Recentre::Never,
         pick_mean: false,
+        common_random_numbers: false,
         noise: Noise::Ignored,
         best_from: BestFrom::Population,
         grounding: Default::default(),

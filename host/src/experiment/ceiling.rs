@@ -534,10 +534,7 @@ pub fn search(
 
     let mut fresh = |x: &[f64], which: u64, count: usize| -> Result<Vec<_>, HostError> {
         let batch: Vec<Candidate<'_>> = (0..count as u64)
-            .map(|k| Candidate {
-                x,
-                seed: trial_seed(seed, Stream::Real, FRESH + which, k),
-            })
+            .map(|k| Candidate::new(x, trial_seed(seed, Stream::Real, FRESH + which, k)))
             .collect();
         real.evaluate(&batch)
     };
@@ -687,6 +684,7 @@ fn cma_search(
             iteration: generation,
             generation,
             seed_index: generation as u64,
+            common: false,
         };
         let evaluations = evaluate_population(real, observer, batch, &refs(&points))?;
         cma.tell(&ranking(&evaluations))?;

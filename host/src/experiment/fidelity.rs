@@ -315,10 +315,7 @@ pub fn measure(
         let batch: Vec<Candidate<'_>> = points
             .iter()
             .enumerate()
-            .map(|(i, x)| Candidate {
-                x,
-                seed: trial_seed(seed, stream, 0, i as u64),
-            })
+            .map(|(i, x)| Candidate::new(x, trial_seed(seed, stream, 0, i as u64)))
             .collect();
         evaluator.evaluate(&batch)
     };
@@ -330,10 +327,7 @@ pub fn measure(
         // `repeats` fresh trials of `x`, their seeds on `(stream, word)`.
         let fresh = |stream, word| -> Vec<Candidate<'_>> {
             (0..config.repeats as u64)
-                .map(|k| Candidate {
-                    x,
-                    seed: trial_seed(seed, stream, word, k),
-                })
+                .map(|k| Candidate::new(x, trial_seed(seed, stream, word, k)))
                 .collect()
         };
         let simulated: Vec<f64> = sim

@@ -197,6 +197,7 @@ impl OneDConfig {
             pick_resimulations: 0,
             recentre: Recentre::Never,
             pick_mean: false,
+            common_random_numbers: false,
             noise: Noise::Ignored,
             best_from: BestFrom::Population,
             grounding: Default::default(),

@@ -322,10 +322,7 @@ fn measure(
         Role::Real => Stream::Real,
     };
     let batch: Vec<Candidate<'_>> = (first..first + times)
-        .map(|k| Candidate {
-            x,
-            seed: trial_seed(run, stream, RETURNED - k, 0),
-        })
+        .map(|k| Candidate::new(x, trial_seed(run, stream, RETURNED - k, 0)))
         .collect();
     let label = evaluator.label();
     let got = evaluator.evaluate(&batch)?;
@@ -351,6 +348,7 @@ fn measure(
             individual: k,
             x,
             seed: c.seed,
+            world_seed: c.world_seed,
             evaluation,
         })
         .collect();
