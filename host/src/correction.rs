@@ -106,6 +106,13 @@ pub trait CorrectionModel: Send {
         None
     }
 
+    /// Tells the model the variance of the `F_S` it is given (in a
+    /// randomised simulation a trial is one robot of the class): the
+    /// interpolating models add it to every measured point's noise, so
+    /// that a residual `F_R - F_S` is smoothed by the noise of both its
+    /// terms. The kernel sums take `F_S` as exact and ignore it.
+    fn set_simulated_variance(&mut self, _variance: f64) {}
+
     /// A problem the model itself found while absorbing (e.g. an
     /// ill-conditioned system), if any.
     fn fault(&self) -> Option<Divergence> {
@@ -268,11 +275,42 @@ impl Noise {
     /// The standard deviation to smooth with, given what was measured
     /// (`None`: measurements are taken as exact).
     pub fn sd(self, measured: &Measured) -> Option<f64> {
+        self.sd_given(measured.noise_sd())
+    }
+
+    /// The standard deviation to smooth with, given the data's `estimate`
+    /// (`None` before they give one); `None`: values are taken as exact.
+    pub fn sd_given(self, estimate: Option<f64>) -> Option<f64> {
         match self {
             Noise::Ignored => None,
-            Noise::Estimated => Some(measured.noise_sd().unwrap_or(0.0)),
+            Noise::Estimated => Some(estimate.unwrap_or(0.0)),
             Noise::Known(sd) => Some(sd),
         }
+    }
+}
+
+/// The noise of a trial, pooled from pairs of trials of the same gait:
+/// each pair `(a, b)` contributes `(a - b)² / 2`, an unbiased estimate of
+/// the variance with one degree of freedom.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct PairedSpread {
+    squares: f64,
+    pairs: usize,
+}
+
+impl PairedSpread {
+    /// Adds two trials of one gait (a pair with a non-finite value is left
+    /// out).
+    pub fn add(&mut self, a: f64, b: f64) {
+        if a.is_finite() && b.is_finite() {
+            self.squares += (a - b) * (a - b) / 2.0;
+            self.pairs += 1;
+        }
+    }
+
+    /// The pooled standard deviation of one trial; `None` before a pair.
+    pub fn sd(&self) -> Option<f64> {
+        (self.pairs > 0).then(|| (self.squares / self.pairs as f64).sqrt())
     }
 }
 
@@ -419,6 +457,8 @@ pub struct Interpolating {
     /// How noisy a measurement is: with noise, each point's mean is
     /// smoothed, not interpolated.
     noise: Noise,
+    /// The variance of each point's `F_S` (0: exact).
+    simulated_variance: f64,
     measured: Measured,
     weights: Vec<f64>,
     fault: Option<Divergence>,
@@ -450,6 +490,7 @@ impl Interpolating {
             scale: 1.0,
             offset: 0.0,
             noise: Noise::Ignored,
+            simulated_variance: 0.0,
             measured: Measured::default(),
             weights: Vec::new(),
             fault: None,
@@ -559,13 +600,19 @@ impl Interpolating {
             .map(|(r, s)| r - (self.scale * s + self.offset))
             .collect();
         self.residual_scale = (left.iter().map(|r| r * r).sum::<f64>() / n.max(1) as f64).sqrt();
-        // The noise of each point's mean, relative to the residuals' scale.
-        let noise_sd = self.noise.sd(&self.measured);
-        let noise_ridge = |i: usize| match noise_sd {
-            Some(sd) if self.residual_scale > 0.0 => {
-                sd * sd / (self.measured.repeats[i].count as f64 * self.residual_scale.powi(2))
+        // The noise of each point's residual, relative to the residuals'
+        // scale: its real mean's and its F_S's.
+        let real_variance = self.noise.sd(&self.measured).map_or(0.0, |sd| sd * sd);
+        let noise_ridge = |i: usize| {
+            if self.residual_scale > 0.0 {
+                // (real variance / count + simulated variance) / s², in
+                // the order that gives the same bits without F_S noise.
+                let count = self.measured.repeats[i].count as f64;
+                (real_variance + count * self.simulated_variance)
+                    / (count * self.residual_scale.powi(2))
+            } else {
+                0.0
             }
-            _ => 0.0,
         };
         let points = &self.measured.points;
         let k = DMatrix::from_fn(n, n, |i, j| {
@@ -651,6 +698,15 @@ impl CorrectionModel for Interpolating {
 
     fn noise_sd(&self) -> Option<f64> {
         self.noise.sd(&self.measured)
+    }
+
+    fn set_simulated_variance(&mut self, variance: f64) {
+        if variance != self.simulated_variance {
+            self.simulated_variance = variance;
+            if !self.measured.points.is_empty() {
+                self.solve();
+            }
+        }
     }
 
     fn fault(&self) -> Option<Divergence> {
@@ -1057,5 +1113,54 @@ mod tests {
         // The paper's kernel sums ignore noise whatever they are told.
         let paper = ModelKind::Paper.build(0.4, Noise::Known(20.0));
         assert_eq!(paper.noise_sd(), None);
+    }
+
+    #[test]
+    fn a_noisy_simulated_trial_is_smoothed_not_interpolated() {
+        // Three neighbouring gaits walk 10 for real; the middle one's
+        // simulated trial fell (F_S 0) where the others' scored 9.
+        let points = vec![vec![0.4], vec![0.5], vec![0.6]];
+        let (real, simulated) = ([10.0, 10.0, 10.0], [9.0, 0.0, 9.0]);
+        let mut exact = Interpolating::new(0.4, Interpolating::DEFAULT_RIDGE);
+        exact.absorb(&points, &real, &simulated).unwrap();
+        // F_S taken as exact: a bump of +10 at the fall, F_C = F_R there.
+        let bump = exact.correction(&[0.5], 0.0);
+        assert!((bump - 10.0).abs() < 1e-6, "{bump}");
+        // Told a simulated trial's variance, set before or after the points
+        // arrive: the fall's residual is pulled towards its neighbours' +1.
+        let mut smooth = exact.clone();
+        smooth.set_simulated_variance(25.0);
+        let mut told_first = Interpolating::new(0.4, Interpolating::DEFAULT_RIDGE);
+        told_first.set_simulated_variance(25.0);
+        told_first.absorb(&points, &real, &simulated).unwrap();
+        let smoothed = smooth.correction(&[0.5], 0.0);
+        assert!(smoothed > 1.0 && smoothed < 0.8 * bump, "{smoothed}");
+        assert_eq!(smoothed, told_first.correction(&[0.5], 0.0));
+        // A variance of 0 leaves the correction as it was, bit for bit.
+        let mut zero = exact.clone();
+        zero.set_simulated_variance(0.0);
+        for x in [0.3, 0.5, 0.55] {
+            assert_eq!(
+                zero.correction(&[x], 0.0).to_bits(),
+                exact.correction(&[x], 0.0).to_bits()
+            );
+        }
+        // The paper's kernel sums take F_S as exact.
+        let mut paper = ModelKind::Paper.build(0.4, Noise::Ignored);
+        paper.absorb(&points, &real, &simulated).unwrap();
+        let before = paper.correction(&[0.5], 0.0);
+        paper.set_simulated_variance(25.0);
+        assert_eq!(paper.correction(&[0.5], 0.0), before);
+    }
+
+    #[test]
+    fn paired_trials_give_the_pooled_noise_of_one_trial() {
+        let mut spread = PairedSpread::default();
+        assert_eq!(spread.sd(), None);
+        // (3 - 1)² / 2 = 2 and 0: variance 1; a non-finite pair is left out.
+        spread.add(1.0, 3.0);
+        spread.add(2.0, 2.0);
+        spread.add(f64::NAN, 2.0);
+        assert_eq!(spread.sd(), Some(1.0));
     }
 }

@@ -74,7 +74,7 @@ use serde::{Deserialize, Serialize};
 use crate::HostError;
 use crate::choice::Choice;
 use crate::correction::{
-    CorrectionModel, Divergence, Health, Measured, ModelKind, Noise, distance,
+    CorrectionModel, Divergence, Health, Measured, ModelKind, Noise, PairedSpread, distance,
 };
 use crate::evaluator::{Candidate, Evaluation, Evaluator};
 use crate::ga::{Ga, GaConfig, Scored, best_index};
@@ -197,6 +197,17 @@ pub struct InterleaveConfig {
     /// What the correction knows of the real trials' noise (the
     /// interpolating models smooth with it; the kernel sums ignore it).
     pub noise: Noise,
+    /// What the correction knows of the noise of a simulated trial, which
+    /// each residual `F_R - F_S` carries too: in a randomised simulation
+    /// one trial is one robot of the class, and a gait that fell on it
+    /// scores 0 where it walks on most. [`Noise::Estimated`]: before each
+    /// real evaluation the population is simulated once more, in worlds
+    /// of their own, and the pooled spread of the pairs so far is the
+    /// noise (the picks and their `F_S` stay the first trials'). The
+    /// interpolating models add its variance to each point's, so that one
+    /// unlucky simulated trial does not raise a bump that holds the search.
+    /// [`Noise::Ignored`]: `F_S` is exact, as Table I.
+    pub simulation_noise: Noise,
     /// Where the run's result `X*` is chosen.
     pub best_from: BestFrom,
     /// What a fit of the simulation's physics may spend (the `grounded`
@@ -281,13 +292,18 @@ impl InterleaveConfig {
         // Checked whatever the model: a key out of its range is refused
         // even where it would go unused.
         self.grounding.validate()?;
-        if let Noise::Known(sd) = self.noise
-            && (!sd.is_finite() || sd < 0.0)
-        {
-            return bad(
-                "noise",
-                format!("a known noise must be a finite standard deviation >= 0, found {sd}"),
-            );
+        for (key, noise) in [
+            ("noise", self.noise),
+            ("simulation_noise", self.simulation_noise),
+        ] {
+            if let Noise::Known(sd) = noise
+                && (!sd.is_finite() || sd < 0.0)
+            {
+                return bad(
+                    key,
+                    format!("a known noise must be a finite standard deviation >= 0, found {sd}"),
+                );
+            }
         }
         Ok(())
     }
@@ -317,6 +333,7 @@ impl InterleaveConfig {
             pick_mean: false,
             common_random_numbers: false,
             noise: Noise::Ignored,
+            simulation_noise: Noise::Ignored,
             best_from: BestFrom::Population,
             ..self
         }
@@ -336,11 +353,13 @@ impl InterleaveConfig {
     /// Simulated trials an interleaved run spends: one per individual of
     /// each generation bred and of the final population, and
     /// [`InterleaveConfig::pick_resimulations`] more of every individual
-    /// before each round's picks, and CMA-ES's mean as often again each
+    /// before each round's picks (one more with an estimated
+    /// [`InterleaveConfig::simulation_noise`]), and CMA-ES's mean as often again each
     /// round with [`InterleaveConfig::pick_mean`] (a grounded run simulates
     /// more: its fits, and its population again after each).
     pub fn simulated_trials(&self) -> usize {
-        let per_round = self.ga.population * self.pick_resimulations
+        let estimated = self.simulation_noise == Noise::Estimated;
+        let per_round = self.ga.population * (self.pick_resimulations + usize::from(estimated))
             + usize::from(self.pick_mean) * (1 + self.pick_resimulations);
         self.bred_trials() + self.rounds * per_round
     }
@@ -366,6 +385,11 @@ const PICK_SEEDS: u64 = u64::MAX / 4;
 /// ([`InterleaveConfig::pick_mean`]) is `MEAN_SEEDS - r`, as far from the
 /// others.
 const MEAN_SEEDS: u64 = u64::MAX / 8;
+
+/// The seed word of round `r`'s second simulated trial of every gait, for
+/// the simulation's noise ([`InterleaveConfig::simulation_noise`]), is
+/// `NOISE_SEEDS - r`, as far from the others.
+const NOISE_SEEDS: u64 = u64::MAX / 16;
 
 /// Which measured gaits a round's repeats re-measure
 /// ([`InterleaveConfig::repeats`]).
@@ -786,6 +810,8 @@ fn interleaved_in(
     let mut best_real: Option<Best> = None;
     let mut divergence = None;
     let (mut sim_trials, mut real_trials) = (0, 0);
+    // Two simulated trials of each gait, for the simulation's noise.
+    let mut simulated_pairs = PairedSpread::default();
 
     // With common random numbers, a generation that only breeds runs in
     // one world; the one a real evaluation picks from runs each trial in
@@ -861,6 +887,15 @@ fn interleaved_in(
             seed_index,
             common: false,
         };
+        if config.simulation_noise == Noise::Estimated {
+            let at = batch(Role::Simulated, NOISE_SEEDS - round as u64);
+            let again = evaluate_population(sim, observer, at, &refs(&population))?;
+            sim_trials += again.len();
+            for (first, again) in fs.iter().zip(&again) {
+                simulated_pairs.add(first.fitness, again.fitness);
+            }
+        }
+        tell_simulated_noise(config, &simulated_pairs, model.as_mut());
         if config.pick_resimulations > 0 {
             let at = batch(Role::Simulated, PICK_SEEDS - round as u64);
             let more = config.pick_resimulations;
@@ -963,6 +998,7 @@ fn interleaved_in(
                     &mut sim_trials,
                 )?;
                 model = rebuilt;
+                tell_simulated_noise(config, &simulated_pairs, model.as_mut());
                 population_fs
             }
             _ => fs,
@@ -987,6 +1023,21 @@ fn interleaved_in(
         grounded: grounder.map(|g| g.environment()),
         grounding: fits,
     })
+}
+
+/// Tells `model` the variance of a pick's `F_S` under `config`'s
+/// `simulation_noise` (estimated from `pairs`): one trial's over the
+/// trials it is the mean of. (A grounded run's rebuilt correction holds
+/// one trial of each measured gait; with pick_resimulations its variance
+/// is taken as the picks' all the same.)
+fn tell_simulated_noise(
+    config: &InterleaveConfig,
+    pairs: &PairedSpread,
+    model: &mut dyn CorrectionModel,
+) {
+    if let Some(sd) = config.simulation_noise.sd_given(pairs.sd()) {
+        model.set_simulated_variance(sd * sd / (1 + config.pick_resimulations) as f64);
+    }
 }
 
 /// The run's result `X*` as `best_from` chooses it, from the final
@@ -1486,6 +1537,7 @@ mod tests {
             pick_mean: false,
             common_random_numbers: false,
             noise: Noise::Ignored,
+            simulation_noise: Noise::Ignored,
             best_from: BestFrom::Population,
             grounding: Default::default(),
         }
@@ -2110,6 +2162,54 @@ mod tests {
             .map(|t| luck(t))
             .collect();
         assert!(lucks.iter().any(|&l| (l - lucks[0]).abs() > 1e-6));
+    }
+
+    #[test]
+    fn an_estimated_simulation_noise_simulates_each_pick_generation_again() {
+        let mut c = config(ModelKind::Interpolating);
+        c.search = Search::Cmaes;
+        c.simulation_noise = Noise::Estimated;
+        let start = space().default_unit();
+        let mut trials = Trials::default();
+        let run = |c: &InterleaveConfig, trials: &mut Trials| {
+            interleaved(
+                c,
+                start.clone(),
+                &mut Noisy::sim(),
+                &mut Noisy::real(),
+                trials,
+            )
+            .unwrap()
+        };
+        let out = run(&c, &mut trials);
+        let simulated = trials.simulated();
+        let population = c.ga.population;
+        assert_eq!(out.sim_trials, c.simulated_trials());
+        assert_eq!(simulated.len(), c.simulated_trials());
+        assert_eq!(
+            c.simulated_trials(),
+            (c.simulated_generations() + 1 + c.rounds) * population
+        );
+        let mut seeds: Vec<u64> = simulated.iter().map(|t| t.seed).collect();
+        seeds.sort_unstable();
+        seeds.dedup();
+        assert_eq!(seeds.len(), simulated.len(), "a seed per trial");
+        // Before each real evaluation, its generation once more, in order.
+        for round in 0..c.rounds {
+            let g = (round + 1) * c.h;
+            let trials: Vec<&&Trial> = simulated.iter().filter(|t| t.generation == g).collect();
+            assert_eq!(trials.len(), 2 * population, "generation {g}");
+            let (first, again) = trials.split_at(population);
+            for (a, b) in first.iter().zip(again) {
+                assert_eq!(a.x, b.x);
+                assert_ne!(a.world_seed, b.world_seed);
+            }
+        }
+        // The correction knew a simulated trial's noise: the run went
+        // elsewhere than one that takes each F_S as exact.
+        c.simulation_noise = Noise::Ignored;
+        let exact = run(&c, &mut Trials::default());
+        assert_ne!(exact.history, out.history);
     }
 
     #[test]

@@ -379,6 +379,7 @@ mod tests {
             // seeds, and replay checks the world's too.
             common_random_numbers: true,
             noise: Noise::Estimated,
+            simulation_noise: Noise::Ignored,
             best_from: BestFrom::Measured,
             grounding: Default::default(),
         }

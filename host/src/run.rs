@@ -218,6 +218,10 @@ pub struct RunConfig {
     /// The real trials' noise as the correction knows it: `"estimated"`
     /// (from the repeats), `"ignored"` or a standard deviation.
     pub noise: NoiseKey,
+    /// A simulated trial's noise as the correction knows it: `"estimated"`
+    /// (from a second trial of each gait before each real evaluation),
+    /// `"ignored"` or a standard deviation.
+    pub simulation_noise: NoiseKey,
     /// Where `best.toml` is chosen: `measured-lower-bound` or `measured`
     /// (the gaits measured for real, by a lower bound of their mean or by
     /// their smoothed mean) or `population` (Table I's final population).
@@ -294,6 +298,7 @@ impl Default for RunConfig {
             pick_mean: false,
             common_random_numbers: false,
             noise: NoiseKey::Name("estimated".to_owned()),
+            simulation_noise: NoiseKey::Name("ignored".to_owned()),
             best_from: BestFrom::default().name().to_owned(),
             grounding_evaluations: GroundingConfig::default().evaluations,
             grounding_seconds: GroundingConfig::default().seconds,
@@ -446,6 +451,10 @@ impl RunConfig {
             // Made before a generation could share its simulated world.
             config.common_random_numbers = false;
         }
+        if !recorded("simulation_noise") {
+            // Made before the correction knew a simulated trial's noise.
+            config.simulation_noise = NoiseKey::Name("ignored".to_owned());
+        }
         Ok(config)
     }
 
@@ -543,6 +552,7 @@ impl RunConfig {
             pick_mean: false,
             common_random_numbers: false,
             noise: NoiseKey::Name("ignored".to_owned()),
+            simulation_noise: NoiseKey::Name("ignored".to_owned()),
             best_from: BestFrom::Population.name().to_owned(),
             ..self.clone()
         };
@@ -636,6 +646,15 @@ impl RunConfig {
                 message: "expected \"estimated\", \"ignored\" or a standard deviation (a number)"
                     .to_owned(),
             })?,
+            simulation_noise: self
+                .simulation_noise
+                .noise()
+                .ok_or(HostError::InvalidConfig {
+                    key: "simulation_noise",
+                    message:
+                        "expected \"estimated\", \"ignored\" or a standard deviation (a number)"
+                            .to_owned(),
+                })?,
             best_from: choice("best_from", &self.best_from)?,
             grounding: GroundingConfig {
                 evaluations: self.grounding_evaluations,
@@ -785,7 +804,7 @@ impl RunConfig {
                       \"sequential\" (the paper's kernels added one at a time) or \"paper\" \
                       (Table I literally: its GA, real picks and result, so search, \
                       distinct_radius, repeat_share, pick_resimulations, recentre, pick_mean, \
-                      common_random_numbers, noise and best_from are Table I's \
+                      common_random_numbers, noise, simulation_noise and best_from are Table I's \
                       whatever this file says; diverges \
                       on a converged population, which the summary reports).",
             },
@@ -961,6 +980,21 @@ impl RunConfig {
                       mean use it), \"ignored\" (every trial exact, \
                       as Table I) or a known standard deviation in the fitness's unit. The \
                       kernel sums (paper, sequential) always ignore it.",
+            },
+            Key {
+                name: "simulation_noise",
+                value: self.simulation_noise.to_toml(),
+                doc: "A simulated trial's noise as the correction knows it, which every \
+                      residual F_R - F_S carries beside the real trial's: in a randomised \
+                      simulation a trial is one robot of the class, and a gait that fell on \
+                      it scores 0 where it walks on most. \"estimated\": before each real \
+                      evaluation the population is simulated once more (population trials a \
+                      round), and the pooled spread of the pairs is the noise; the picks and \
+                      their F_S stay the first trials'. The interpolating models add its \
+                      variance to each measured gait's, so that one unlucky simulated trial \
+                      does not raise a bump of F_C that holds the search. \"ignored\" (F_S \
+                      exact, as Table I) or a known standard deviation in the fitness's \
+                      unit.",
             },
             Key {
                 name: "best_from",
@@ -2090,6 +2124,7 @@ mod tests {
         assert_eq!(old.recentre, "never");
         assert!(!old.pick_mean);
         assert!(!old.common_random_numbers);
+        assert_eq!(old.simulation_noise, NoiseKey::Name("ignored".to_owned()));
         // A key it recorded is read as written.
         let recorded = "search = \"cmaes\"\nrecentre = \"best-measured\"\npick_mean = true\n\
                         common_random_numbers = true\n";
@@ -2134,6 +2169,8 @@ mod tests {
             ("pick_mean = 1\n", "pick_mean"),
             ("grounding_scales = \"loud\"\n", "grounding_scales"),
             ("noise = -3.0\n", "noise"),
+            ("simulation_noise = -3.0\n", "simulation_noise"),
+            ("simulation_noise = \"loud\"\n", "simulation_noise"),
             ("measure = \"bogus\"\n", "measure"),
             ("measure = \"tracker:\"\n", "measure"),
         ] {

@@ -80,6 +80,7 @@ fn interleaving_runs_on_the_simulation() {
         pick_mean: false,
         common_random_numbers: false,
         noise: Noise::Ignored,
+        simulation_noise: Noise::Ignored,
         best_from: BestFrom::Population,
         grounding: Default::default(),
     };

@@ -199,6 +199,7 @@ impl OneDConfig {
             pick_mean: false,
             common_random_numbers: false,
             noise: Noise::Ignored,
+            simulation_noise: Noise::Ignored,
             best_from: BestFrom::Population,
             grounding: Default::default(),
         };
