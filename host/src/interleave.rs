@@ -206,7 +206,10 @@ pub struct InterleaveConfig {
     /// noise (the picks and their `F_S` stay the first trials'). The
     /// interpolating models add its variance to each point's, so that one
     /// unlucky simulated trial does not raise a bump that holds the search.
-    /// [`Noise::Ignored`]: `F_S` is exact, as Table I.
+    /// [`Noise::Ignored`] (the default): `F_S` is exact, as Table I; with
+    /// `Estimated` the learner walked 0.56-0.98x as far
+    /// (`docs/experiments/simulation-noise/`), no longer held where the
+    /// robot has walked.
     pub simulation_noise: Noise,
     /// Where the run's result `X*` is chosen.
     pub best_from: BestFrom,

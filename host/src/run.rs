@@ -992,9 +992,13 @@ impl RunConfig {
                       round), and the pooled spread of the pairs is the noise; the picks and \
                       their F_S stay the first trials'. The interpolating models add its \
                       variance to each measured gait's, so that one unlucky simulated trial \
-                      does not raise a bump of F_C that holds the search. \"ignored\" (F_S \
-                      exact, as Table I) or a known standard deviation in the fitness's \
-                      unit.",
+                      does not raise a bump of F_C that holds the search. \"ignored\" (the \
+                      default: F_S exact, as Table I) or a known standard deviation in the \
+                      fitness's unit. Measured at the defaults (docs/experiments/\
+                      simulation-noise/, 14 runs): \"estimated\" walked 0.98x, 0.58x and \
+                      0.56x as far on heavy-battery, slippery-floor and worn-servos (t = \
+                      -2.63): smoothed, the correction no longer holds the search where the \
+                      robot has walked.",
             },
             Key {
                 name: "best_from",
