@@ -37,6 +37,14 @@
 //! each gait of the population: the point its samples agree on, where each
 //! sample's one trial is as much the trial's noise as the gait.
 //!
+//! Two more keys, off by default, change what the simulated trials share
+//! and what the correction knows of them.
+//! [`InterleaveConfig::common_random_numbers`] runs each breeding
+//! generation's gaits on one robot of the class.
+//! [`InterleaveConfig::simulation_noise`] simulates each real evaluation's
+//! population once more, and tells the correction the noise of one
+//! simulated trial.
+//!
 //! With [`ModelKind::Grounded`], step 2 ends (in every round but the last)
 //! with a fit of the simulation's physics to the real trials so far
 //! ([`crate::grounding`]): the next generations run on the fit, the
@@ -191,8 +199,10 @@ pub struct InterleaveConfig {
     /// generations it still sees the whole class. The generation a real
     /// evaluation picks from keeps a world per trial: the correction sets
     /// each gait's `F_R` against its `F_S`, and a draw shared by every
-    /// measured gait would shift them all by its luck. Off: each trial its
-    /// own robot (Table I).
+    /// measured gait would shift them all by its luck. Off (the default):
+    /// each trial its own robot (Table I); on, the learner walked 0.91-0.98x
+    /// as far (`docs/experiments/common-random-numbers/`, 10 seeds a robot,
+    /// t = -0.54).
     pub common_random_numbers: bool,
     /// What the correction knows of the real trials' noise (the
     /// interpolating models smooth with it; the kernel sums ignore it).

@@ -969,7 +969,10 @@ impl RunConfig {
                       CMA-ES policy search, Heidrich-Meisner and Igel 2009). The generation \
                       a real evaluation picks from keeps a robot per trial, so that a shared \
                       draw's luck does not shift every F_R - F_S the correction learns. \
-                      false: each trial its own robot, as Table I.",
+                      false (the default): each trial its own robot, as Table I. Measured at \
+                      the defaults (docs/experiments/common-random-numbers/, 10 seeds a \
+                      robot): true walked 0.98x, 0.96x and 0.91x as far on heavy-battery, \
+                      slippery-floor and worn-servos (better on 14 of 30 seeds, t = -0.54).",
             },
             Key {
                 name: "noise",
