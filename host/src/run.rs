@@ -260,6 +260,15 @@ impl NoiseKey {
         }
     }
 
+    /// [`NoiseKey::noise`], or the error naming `key` for an unknown name.
+    fn noise_of(&self, key: &'static str) -> Result<Noise, HostError> {
+        self.noise().ok_or(HostError::InvalidConfig {
+            key,
+            message: "expected \"estimated\", \"ignored\" or a standard deviation (a number)"
+                .to_owned(),
+        })
+    }
+
     fn to_toml(&self) -> String {
         match self {
             NoiseKey::Name(name) => quoted(name),
@@ -641,20 +650,8 @@ impl RunConfig {
             recentre: choice("recentre", &self.recentre)?,
             pick_mean: self.pick_mean,
             common_random_numbers: self.common_random_numbers,
-            noise: self.noise.noise().ok_or(HostError::InvalidConfig {
-                key: "noise",
-                message: "expected \"estimated\", \"ignored\" or a standard deviation (a number)"
-                    .to_owned(),
-            })?,
-            simulation_noise: self
-                .simulation_noise
-                .noise()
-                .ok_or(HostError::InvalidConfig {
-                    key: "simulation_noise",
-                    message:
-                        "expected \"estimated\", \"ignored\" or a standard deviation (a number)"
-                            .to_owned(),
-                })?,
+            noise: self.noise.noise_of("noise")?,
+            simulation_noise: self.simulation_noise.noise_of("simulation_noise")?,
             best_from: choice("best_from", &self.best_from)?,
             grounding: GroundingConfig {
                 evaluations: self.grounding_evaluations,
@@ -948,7 +945,8 @@ impl RunConfig {
                 value: self.pick_mean.to_string(),
                 doc: "Measure CMA-ES's mean in every real evaluation, as its first new pick \
                       (simulated for its F_S as often as each gait of the population: once, \
-                      and pick_resimulations more). A sample's one trial in a noisy world is as much luck as gait; the mean \
+                      and pick_resimulations more). A sample's one trial in a noisy world is \
+                      as much luck as gait; the mean \
                       is where the samples agree, and a long search's final mean re-measures \
                       with the least spread of its finalists (docs/experiments/ceiling-*). \
                       Needs search = \"cmaes\". false (the default): the picks come from the \
