@@ -1069,16 +1069,22 @@ impl RunConfig {
     /// from what a run does.
     pub fn defaults_in_words() -> String {
         let d = RunConfig::default();
+        let (simulated, real) = d.bred_and_real_trials();
         format!(
-            "population {} and {} real trials, in {} real evaluations of {}, bred by \
-             CMA-ES on the randomised simulation with h = {}: {} simulated and {} real trials",
-            d.population,
-            d.rounds * d.real_count,
-            d.rounds,
-            d.real_count,
-            d.h,
-            (d.rounds * d.h + 1) * d.population,
-            d.rounds * d.real_count,
+            "population {} and {real} real trials, in {} real evaluations of {}, bred by \
+             CMA-ES on the randomised simulation with h = {}: {simulated} simulated and \
+             {real} real trials",
+            d.population, d.rounds, d.real_count, d.h,
+        )
+    }
+
+    /// The simulated trials of the generations bred (and the final
+    /// population) and the real trials of a run with these keys: the whole
+    /// budget of the defaults, which simulate no gait again.
+    fn bred_and_real_trials(&self) -> (usize, usize) {
+        (
+            (self.rounds * self.h + 1) * self.population,
+            self.rounds * self.real_count,
         )
     }
 
@@ -1086,18 +1092,14 @@ impl RunConfig {
     /// without a value, the unset identity keys, are left out).
     pub fn to_toml(&self) -> String {
         let d = RunConfig::default();
+        let (simulated, real) = d.bred_and_real_trials();
         let mut text = format!(
             "# gaitlab learn: a run configuration. Every key is optional. The defaults are\n\
              # the paper's robot experiment (population {}) with {} real evaluations of {},\n\
              # each after h = {} generations bred by CMA-ES on the randomised simulation:\n\
-             # {} simulated and {} real trials. search = \"ga\", simulation = \"nominal\",\n\
+             # {simulated} simulated and {real} real trials. search = \"ga\", simulation = \"nominal\",\n\
              # rounds = 4, real_count = 10 and h = 5 are the paper's.\n",
-            d.population,
-            d.rounds,
-            d.real_count,
-            d.h,
-            (d.rounds * d.h + 1) * d.population,
-            d.rounds * d.real_count,
+            d.population, d.rounds, d.real_count, d.h,
         );
         for key in self.keys() {
             if key.value.is_empty() {
