@@ -135,6 +135,24 @@ impl CmaEs {
         self.scales.max() / self.scales.min()
     }
 
+    /// The standard deviation of the next samples along the distribution's
+    /// longest axis (`σ` times the largest square root of an eigenvalue of
+    /// `C`): how far the search still reaches from its mean.
+    pub fn widest_step(&self) -> f64 {
+        self.sigma * self.scales.max()
+    }
+
+    /// Starts the strategy again from its mean with step `sigma`: the
+    /// covariance back to the identity, both evolution paths cleared and
+    /// the generation count (which the path's bias correction reads) back
+    /// to 0, as a fresh run from there would be. A restart strategy (IPOP,
+    /// Auger and Hansen 2005) does this when the search has stalled; call
+    /// it between a `tell` and the next `ask`.
+    pub fn restart(&mut self, sigma: f64) -> Result<(), HostError> {
+        *self = CmaEs::new(self.mean(), sigma, self.lambda)?;
+        Ok(())
+    }
+
     /// Moves the distribution's centre to `mean`, keeping its shape (the
     /// covariance) and its step size, and clears the two evolution paths:
     /// the jump is no step the strategy took, and paths holding it would
@@ -398,6 +416,26 @@ mod tests {
         let err = |r: Result<(), HostError>| r.unwrap_err().to_string();
         assert!(err(cma.recentre(&[0.5; 3])).contains("4 finite coordinates"));
         assert!(err(cma.recentre(&[0.5, f64::NAN, 0.5, 0.5])).contains("finite"));
+    }
+
+    #[test]
+    fn a_restart_widens_a_converged_strategy_around_its_mean() {
+        let sphere = |x: &[f64]| x.iter().map(|v| (v - 0.3) * (v - 0.3)).sum::<f64>();
+        let (_, mut cma) = minimise(sphere, vec![0.8; 4], 0.2, 120);
+        let converged = cma.widest_step();
+        assert!(converged < 1e-3, "converged to a step of {converged}");
+        let mean = cma.mean();
+        cma.restart(0.2).unwrap();
+        assert_eq!(cma.mean(), mean, "a restart keeps the centre");
+        assert!((cma.widest_step() - 0.2).abs() < 1e-12);
+        assert_eq!(cma.generation(), 0);
+        let spread = cma
+            .ask(&mut generation_rng(9, 0))
+            .iter()
+            .map(|x| sphere(x))
+            .sum::<f64>();
+        assert!(spread > 1e-3, "the new samples reach out again: {spread}");
+        assert!(cma.restart(0.0).is_err(), "a restart needs a step > 0");
     }
 
     #[test]

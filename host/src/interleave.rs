@@ -87,7 +87,7 @@ use crate::correction::{
 use crate::evaluator::{Candidate, Evaluation, Evaluator};
 use crate::ga::{Ga, GaConfig, Scored, best_index};
 use crate::grounding::{Fit, Grounder, GroundingConfig, RealTrial};
-use crate::search::{Breeder, Search};
+use crate::search::{Breeder, Search, Steer};
 use crate::seed::{Stream, generation_rng, trial_seed};
 
 /// Table I's real evaluations: rounds of this many real trials (the paper:
@@ -177,6 +177,21 @@ pub struct InterleaveConfig {
     /// Where CMA-ES searches after each real evaluation: around its own
     /// mean, or around the gait the robot has shown best.
     pub recentre: Recentre,
+    /// After each real evaluation but the last, CMA-ES restarts from its
+    /// mean with this step (a fraction of each parameter's range, its shape
+    /// back to a sphere) when its widest axis has shrunk below it
+    /// ([`crate::cma::CmaEs::restart`]); with `recentre` the centre then
+    /// moves as usual. A search that converged in the first round breeds
+    /// its second around the gaits the robot just measured, whose real
+    /// picks the distinct radius then rejects as near copies: in 10 of 21
+    /// runs at the defaults the last real evaluation found at most 4 new
+    /// gaits, and those runs walked about 0.6x as far
+    /// (`docs/experiments/search-or-selection/`). A restart breeds the
+    /// second round as widely as the first, from where the first ended,
+    /// with `F_C` now carrying the robot's measurements (IPOP-CMA-ES,
+    /// Auger and Hansen 2005, restarts on such a stall). 0 (the default):
+    /// never.
+    pub restart_step: f64,
     /// Measure CMA-ES's mean in every real evaluation, as its first new
     /// pick (simulated for its `F_S` as often as each gait of the
     /// population: once, and [`InterleaveConfig::pick_resimulations`]
@@ -295,6 +310,22 @@ impl InterleaveConfig {
                 ),
             );
         }
+        if !(self.restart_step.is_finite() && (0.0..1.0).contains(&self.restart_step)) {
+            return bad(
+                "restart_step",
+                format!(
+                    "must be a fraction of each range in [0, 1), found {}",
+                    self.restart_step
+                ),
+            );
+        }
+        if self.restart_step > 0.0 && self.search != Search::Cmaes {
+            return bad(
+                "restart_step",
+                "restarts CMA-ES, and the GA has no step to widen: give search = \"cmaes\" or restart_step = 0"
+                    .to_owned(),
+            );
+        }
         if self.pick_mean && self.search != Search::Cmaes {
             return bad(
                 "pick_mean",
@@ -343,6 +374,7 @@ impl InterleaveConfig {
             repeats: 0,
             pick_resimulations: 0,
             recentre: Recentre::Never,
+            restart_step: 0.0,
             pick_mean: false,
             common_random_numbers: false,
             noise: Noise::Ignored,
@@ -817,8 +849,8 @@ fn interleaved_in(
     let mut generation = 0usize;
     let mut iteration = 0usize;
     let mut cached: Option<Vec<Evaluation>> = None;
-    // Where the next generation is drawn, when a real evaluation moved it.
-    let mut centre: Option<Vec<f64>> = None;
+    // What the last real evaluation asks of the next generation.
+    let mut steer = Steer::default();
     let mut history = Vec::new();
     let mut best_real: Option<Best> = None;
     let mut divergence = None;
@@ -874,10 +906,10 @@ fn interleaved_in(
                 health: None,
             });
             generation += 1;
-            population = breeder.next_around(
+            population = breeder.next_steered(
                 &scored,
                 &fs,
-                centre.take().as_deref(),
+                &std::mem::take(&mut steer),
                 &mut generation_rng(seed, generation as u64),
             )?;
             iteration += 1;
@@ -1016,9 +1048,15 @@ fn interleaved_in(
             }
             _ => fs,
         };
-        if config.recentre == Recentre::BestMeasured {
-            centre = surest(model.as_ref()).map(|i| model.measured().points[i].clone());
-        }
+        steer = Steer {
+            centre: match config.recentre {
+                Recentre::BestMeasured => {
+                    surest(model.as_ref()).map(|i| model.measured().points[i].clone())
+                }
+                Recentre::Never => None,
+            },
+            restart_below: config.restart_step,
+        };
         iteration += 1;
         cached = Some(fs);
     }
@@ -1547,6 +1585,7 @@ mod tests {
             repeat_rule: RepeatRule::Leader,
             pick_resimulations: 0,
             recentre: Recentre::Never,
+            restart_step: 0.0,
             pick_mean: false,
             common_random_numbers: false,
             noise: Noise::Ignored,
@@ -1960,6 +1999,48 @@ mod tests {
     }
 
     #[test]
+    fn a_stalled_search_restarts_wide_after_a_real_evaluation_and_a_wide_one_does_not() {
+        // 40 generations climb F_S's peak and shrink CMA-ES's step far
+        // below the 0.05 it started with; the generation bred after the
+        // real evaluation shows the step it was drawn with.
+        let run = |restart_step| {
+            let mut c = cmaes_from_the_defaults(10);
+            c.real_first = false;
+            c.h = 40;
+            c.rounds = 2;
+            c.restart_step = restart_step;
+            let mut seen = Batches::default();
+            let mut sim = FnEvaluator::new("F_S", space(), f_s);
+            let mut real = FnEvaluator::new("F_R", space(), f_r);
+            interleaved(&c, space().default_unit(), &mut sim, &mut real, &mut seen).unwrap();
+            let first_real = seen.0.iter().position(|b| b.0 == Role::Real).unwrap();
+            let (_, bred, _) = &seen.0[first_real + 1];
+            let xs: Vec<f64> = bred.iter().map(|x| x[0]).collect();
+            let mean = xs.iter().sum::<f64>() / xs.len() as f64;
+            let sd = (xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / xs.len() as f64).sqrt();
+            (seen.0, mean, sd)
+        };
+        let (alone, mean_alone, sd_alone) = run(0.0);
+        let (restarted, mean_restarted, sd_restarted) = run(0.2);
+        assert!(
+            sd_restarted > 5.0 * sd_alone,
+            "restarted {sd_restarted}, alone {sd_alone}"
+        );
+        // From where the first round ended, not from the defaults.
+        assert!(
+            (mean_restarted - mean_alone).abs() < 2.0 * sd_restarted,
+            "{mean_restarted} against {mean_alone}"
+        );
+        // Identical up to and with the first real evaluation.
+        let first_real = alone.iter().position(|b| b.0 == Role::Real).unwrap();
+        assert_eq!(alone[..=first_real], restarted[..=first_real]);
+        // A step the search still reaches past is left as it is: the run
+        // is the one without restarts, batch for batch.
+        let (wide, ..) = run(1e-12);
+        assert_eq!(wide, alone);
+    }
+
+    #[test]
     fn sim_only_returns_the_best_mean_of_its_finalists_on_common_robots() {
         for search in [Search::Ga, Search::Cmaes] {
             let mut c = config(ModelKind::Interpolating);
@@ -2279,6 +2360,12 @@ mod tests {
             ("recentre", |c| c.recentre = Recentre::BestMeasured),
             // Nor a mean to measure.
             ("pick_mean", |c| c.pick_mean = true),
+            // Nor a step to widen.
+            ("restart_step", |c| c.restart_step = 0.05),
+            ("restart_step", |c| {
+                c.search = Search::Cmaes;
+                c.restart_step = f64::INFINITY;
+            }),
         ] {
             let mut c = config(ModelKind::Paper);
             change(&mut c);

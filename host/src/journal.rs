@@ -374,6 +374,9 @@ mod tests {
             repeat_rule: RepeatRule::Leader,
             pick_resimulations: 0,
             recentre: Recentre::Never,
+            // CMA-ES restarted after every real evaluation (no step of a
+            // search from 0.05 reaches 0.3): replay must follow it too.
+            restart_step: if search == Search::Cmaes { 0.3 } else { 0.0 },
             pick_mean: false,
             // Generations in one world each: their trials keep their own
             // seeds, and replay checks the world's too.

@@ -209,6 +209,9 @@ pub struct RunConfig {
     /// Where CMA-ES searches after each real evaluation: `never` moved
     /// (its own mean) or `best-measured` (the gait measured best).
     pub recentre: String,
+    /// CMA-ES restarts with this step after a real evaluation when its
+    /// widest axis has shrunk below it (0: never).
+    pub restart_step: f64,
     /// Measure CMA-ES's mean in every real evaluation, as its first new
     /// pick.
     pub pick_mean: bool,
@@ -304,6 +307,7 @@ impl Default for RunConfig {
             repeat_rule: RepeatRule::default().name().to_owned(),
             pick_resimulations: 0,
             recentre: Recentre::default().name().to_owned(),
+            restart_step: 0.0,
             pick_mean: false,
             common_random_numbers: false,
             noise: NoiseKey::Name("estimated".to_owned()),
@@ -452,6 +456,10 @@ impl RunConfig {
             // Made before CMA-ES could be moved to the best measured gait.
             config.recentre = Recentre::Never.name().to_owned();
         }
+        if !recorded("restart_step") {
+            // Made before CMA-ES could restart.
+            config.restart_step = 0.0;
+        }
         if !recorded("pick_mean") {
             // Made before CMA-ES's mean could be measured.
             config.pick_mean = false;
@@ -558,6 +566,7 @@ impl RunConfig {
             repeat_share: 0.0,
             pick_resimulations: 0,
             recentre: Recentre::Never.name().to_owned(),
+            restart_step: 0.0,
             pick_mean: false,
             common_random_numbers: false,
             noise: NoiseKey::Name("ignored".to_owned()),
@@ -648,6 +657,7 @@ impl RunConfig {
             repeat_rule: choice("repeat_rule", &self.repeat_rule)?,
             pick_resimulations: self.pick_resimulations,
             recentre: choice("recentre", &self.recentre)?,
+            restart_step: self.restart_step,
             pick_mean: self.pick_mean,
             common_random_numbers: self.common_random_numbers,
             noise: self.noise.noise_of("noise")?,
@@ -800,9 +810,9 @@ impl RunConfig {
                       each real evaluation: see grounding_evaluations), \
                       \"sequential\" (the paper's kernels added one at a time) or \"paper\" \
                       (Table I literally: its GA, real picks and result, so search, \
-                      distinct_radius, repeat_share, pick_resimulations, recentre, pick_mean, \
-                      common_random_numbers, noise, simulation_noise and best_from are Table I's \
-                      whatever this file says; diverges \
+                      distinct_radius, repeat_share, pick_resimulations, recentre, \
+                      restart_step, pick_mean, common_random_numbers, noise, simulation_noise \
+                      and best_from are Table I's whatever this file says; diverges \
                       on a converged population, which the summary reports).",
             },
             Key {
@@ -939,6 +949,18 @@ impl RunConfig {
                       recentre-and-rounds/, 3-5 seeds): best-measured walked 0.83x, 1.34x \
                       and 0.91x as far on heavy-battery, slippery-floor and worn-servos, \
                       with a narrower spread and 1 re-measure fall in 55 against 6.",
+            },
+            Key {
+                name: "restart_step",
+                value: float(self.restart_step),
+                doc: "After each real evaluation but the last, CMA-ES restarts from its mean \
+                      (or the recentred one) with this step, a fraction of each parameter's \
+                      range, its shape back to a sphere, when the widest axis of its \
+                      distribution has shrunk below it: a search that converged in the first \
+                      round would breed the second around the gaits just measured, whose \
+                      near copies the distinct radius turns into repeats (IPOP-CMA-ES \
+                      restarts on such a stall). Needs search = \"cmaes\". In [0, 1); 0 (the \
+                      default): never.",
             },
             Key {
                 name: "pick_mean",
@@ -2129,16 +2151,18 @@ mod tests {
         assert_eq!(old.best_from, "population");
         assert_eq!(old.pick_resimulations, 0);
         assert_eq!(old.recentre, "never");
+        assert_eq!(old.restart_step, 0.0);
         assert!(!old.pick_mean);
         assert!(!old.common_random_numbers);
         assert_eq!(old.simulation_noise, NoiseKey::Name("ignored".to_owned()));
         // A key it recorded is read as written.
         let recorded = "search = \"cmaes\"\nrecentre = \"best-measured\"\npick_mean = true\n\
-                        common_random_numbers = true\n";
+                        common_random_numbers = true\nrestart_step = 0.05\n";
         let new = RunConfig::parse_recorded(recorded, "config.toml").unwrap();
         assert_eq!(new.recentre, "best-measured");
         assert!(new.pick_mean);
         assert!(new.common_random_numbers);
+        assert_eq!(new.restart_step, 0.05);
         assert_eq!(
             new.pick_resimulations,
             RunConfig::default().pick_resimulations
@@ -2173,6 +2197,10 @@ mod tests {
                 "recentre",
             ),
             ("search = \"ga\"\npick_mean = true\n", "pick_mean"),
+            ("restart_step = 1.0\n", "restart_step"),
+            ("restart_step = -0.05\n", "restart_step"),
+            ("restart_step = nan\n", "restart_step"),
+            ("search = \"ga\"\nrestart_step = 0.05\n", "restart_step"),
             ("pick_mean = 1\n", "pick_mean"),
             ("grounding_scales = \"loud\"\n", "grounding_scales"),
             ("noise = -3.0\n", "noise"),

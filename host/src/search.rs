@@ -95,26 +95,31 @@ impl Breeder {
         simulated: &[Evaluation],
         rng: &mut ChaCha8Rng,
     ) -> Result<Vec<Vec<f64>>, HostError> {
-        self.next_around(scored, simulated, None, rng)
+        self.next_steered(scored, simulated, &Steer::default(), rng)
     }
 
-    /// [`Breeder::next`], drawn around `centre` (a point of the unit cube)
-    /// when one is given: CMA-ES learns from `scored` as usual, then moves
-    /// its mean there ([`CmaEs::recentre`]) before it samples. The GA keeps
-    /// no centre to move and refuses one (key `recentre`).
-    pub fn next_around(
+    /// [`Breeder::next`], after what a real evaluation asks (`steer`):
+    /// CMA-ES learns from `scored` as usual, restarts when it has stalled
+    /// ([`Steer::restart_below`]), then moves its mean to the given centre
+    /// ([`CmaEs::recentre`]) before it samples. The GA keeps no
+    /// distribution to move or widen and refuses both (keys `recentre` and
+    /// `restart_step`).
+    pub fn next_steered(
         &mut self,
         scored: &[Scored],
         simulated: &[Evaluation],
-        centre: Option<&[f64]>,
+        steer: &Steer,
         rng: &mut ChaCha8Rng,
     ) -> Result<Vec<Vec<f64>>, HostError> {
+        let refused = |key, what| {
+            Err(HostError::InvalidConfig {
+                key,
+                message: format!("the GA has no {what}: {key} needs search = \"cmaes\""),
+            })
+        };
         match self {
-            Breeder::Ga(_) if centre.is_some() => Err(HostError::InvalidConfig {
-                key: "recentre",
-                message: "the GA has no centre to move: recentre needs search = \"cmaes\""
-                    .to_owned(),
-            }),
+            Breeder::Ga(_) if steer.centre.is_some() => refused("recentre", "centre to move"),
+            Breeder::Ga(_) if steer.restart_below > 0.0 => refused("restart_step", "step to widen"),
             Breeder::Ga(ga) => Ok(ga.next_generation(scored, rng)),
             Breeder::Cmaes(cma) => {
                 // Ranked by F_C; a fall's time is its simulated trial's.
@@ -122,11 +127,23 @@ impl Breeder {
                     let fell_at_s = simulated.get(i).and_then(|e| e.record.fell_at_s);
                     (scored[i].fitness, scored[i].fell, fell_at_s)
                 }))?;
-                if let Some(centre) = centre {
+                if cma.widest_step() < steer.restart_below {
+                    cma.restart(steer.restart_below)?;
+                }
+                if let Some(centre) = &steer.centre {
                     cma.recentre(centre)?;
                 }
                 Ok(ask(cma, rng))
             }
+        }
+    }
+
+    /// The distribution's reach along its longest axis, in the unit cube's
+    /// units ([`CmaEs::widest_step`]); the GA keeps no distribution.
+    pub fn widest_step(&self) -> Option<f64> {
+        match self {
+            Breeder::Ga(_) => None,
+            Breeder::Cmaes(cma) => Some(cma.widest_step()),
         }
     }
 
@@ -139,6 +156,18 @@ impl Breeder {
             Breeder::Cmaes(cma) => Some(fold_into_unit(&cma.mean())),
         }
     }
+}
+
+/// What a real evaluation asks of the search before its next generation
+/// ([`Breeder::next_steered`]); the default asks nothing.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Steer {
+    /// Draw around this point of the unit cube (`recentre`).
+    pub centre: Option<Vec<f64>>,
+    /// Restart CMA-ES from its mean with this step, as a fraction of each
+    /// range, when its widest axis ([`CmaEs::widest_step`]) has shrunk
+    /// below it (`restart_step`; 0: never).
+    pub restart_below: f64,
 }
 
 fn ask(cma: &mut CmaEs, rng: &mut ChaCha8Rng) -> Vec<Vec<f64>> {

@@ -77,6 +77,7 @@ fn interleaving_runs_on_the_simulation() {
         repeat_rule: RepeatRule::default(),
         pick_resimulations: 0,
         recentre: Recentre::Never,
+        restart_step: 0.0,
         pick_mean: false,
         common_random_numbers: false,
         noise: Noise::Ignored,
