@@ -608,6 +608,17 @@ pub struct IterationRecord {
     pub health: Option<Health>,
 }
 
+/// A restart of CMA-ES after a real evaluation
+/// ([`InterleaveConfig::restart_step`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Restart {
+    /// The real evaluations before it (1: after the first).
+    pub after_evaluation: usize,
+    /// The step along the distribution's widest axis it had shrunk to, as
+    /// a fraction of each range.
+    pub widest_step: f64,
+}
+
 /// The result of a learning run.
 pub struct Outcome {
     /// What the run returns, with its `F_C`: the gait
@@ -633,6 +644,8 @@ pub struct Outcome {
     pub grounding: Vec<Fit>,
     /// The simulation the last generations ran on, when it was grounded.
     pub grounded: Option<gaitlab_sim::Environment>,
+    /// CMA-ES's restarts (`restart_step`; empty otherwise).
+    pub restarts: Vec<Restart>,
 }
 
 impl std::fmt::Debug for Outcome {
@@ -851,6 +864,7 @@ fn interleaved_in(
     let mut cached: Option<Vec<Evaluation>> = None;
     // What the last real evaluation asks of the next generation.
     let mut steer = Steer::default();
+    let mut restarts = Vec::new();
     let mut history = Vec::new();
     let mut best_real: Option<Best> = None;
     let mut divergence = None;
@@ -906,12 +920,19 @@ fn interleaved_in(
                 health: None,
             });
             generation += 1;
-            population = breeder.next_steered(
+            let steered = breeder.next_steered(
                 &scored,
                 &fs,
                 &std::mem::take(&mut steer),
                 &mut generation_rng(seed, generation as u64),
             )?;
+            if let Some(widest_step) = steered.restarted_from {
+                restarts.push(Restart {
+                    after_evaluation: round,
+                    widest_step,
+                });
+            }
+            population = steered.population;
             iteration += 1;
         }
 
@@ -1072,6 +1093,7 @@ fn interleaved_in(
         divergence,
         correction: model,
         grounded: grounder.map(|g| g.environment()),
+        restarts,
         grounding: fits,
     })
 }
@@ -1407,6 +1429,7 @@ pub fn real_only(
         correction: config.model.build(config.sigma, Noise::Ignored),
         grounding: Vec::new(),
         grounded: None,
+        restarts: Vec::new(),
     })
 }
 
@@ -1512,6 +1535,7 @@ pub fn sim_only(
         correction: config.model.build(config.sigma, Noise::Ignored),
         grounding: Vec::new(),
         grounded: None,
+        restarts: Vec::new(),
     })
 }
 
@@ -2012,16 +2036,23 @@ mod tests {
             let mut seen = Batches::default();
             let mut sim = FnEvaluator::new("F_S", space(), f_s);
             let mut real = FnEvaluator::new("F_R", space(), f_r);
-            interleaved(&c, space().default_unit(), &mut sim, &mut real, &mut seen).unwrap();
+            let outcome =
+                interleaved(&c, space().default_unit(), &mut sim, &mut real, &mut seen).unwrap();
             let first_real = seen.0.iter().position(|b| b.0 == Role::Real).unwrap();
             let (_, bred, _) = &seen.0[first_real + 1];
             let xs: Vec<f64> = bred.iter().map(|x| x[0]).collect();
             let mean = xs.iter().sum::<f64>() / xs.len() as f64;
             let sd = (xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / xs.len() as f64).sqrt();
-            (seen.0, mean, sd)
+            (seen.0, mean, sd, outcome.restarts)
         };
-        let (alone, mean_alone, sd_alone) = run(0.0);
-        let (restarted, mean_restarted, sd_restarted) = run(0.2);
+        let (alone, mean_alone, sd_alone, none) = run(0.0);
+        let (restarted, mean_restarted, sd_restarted, restarts) = run(0.2);
+        assert!(none.is_empty());
+        // Once, after the first of the two real evaluations, from a step
+        // far below the one it restarted with.
+        assert_eq!(restarts.len(), 1, "{restarts:?}");
+        assert_eq!(restarts[0].after_evaluation, 1);
+        assert!(restarts[0].widest_step < 0.05, "{restarts:?}");
         assert!(
             sd_restarted > 5.0 * sd_alone,
             "restarted {sd_restarted}, alone {sd_alone}"
@@ -2036,8 +2067,9 @@ mod tests {
         assert_eq!(alone[..=first_real], restarted[..=first_real]);
         // A step the search still reaches past is left as it is: the run
         // is the one without restarts, batch for batch.
-        let (wide, ..) = run(1e-12);
+        let (wide, _, _, restarts) = run(1e-12);
         assert_eq!(wide, alone);
+        assert!(restarts.is_empty());
     }
 
     #[test]

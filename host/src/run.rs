@@ -51,7 +51,7 @@ use crate::ga::GaConfig;
 use crate::grounding::GroundingConfig;
 use crate::interleave::{
     Batch, BestFrom, EvaluationEvent, InterleaveConfig, Observer, Outcome, Recentre, RepeatRule,
-    Role, evaluate_population, interleaved, table_i_rounds,
+    Restart, Role, evaluate_population, interleaved, table_i_rounds,
 };
 use crate::journal::{Entry, Journal, Replay};
 use crate::measure::MeasureSpec;
@@ -1820,6 +1820,28 @@ fn grounding_section(
     s
 }
 
+/// The summary's sentence on CMA-ES's restarts (`restart_step`).
+fn restarts_in_words(restarts: &[Restart], step: f64) -> String {
+    if restarts.is_empty() {
+        return format!(
+            "CMA-ES did not restart: its widest step stayed at or above restart_step = {step}."
+        );
+    }
+    let each: Vec<String> = restarts
+        .iter()
+        .map(|r| {
+            format!(
+                "after real evaluation {} (its widest step had shrunk to {:.3})",
+                r.after_evaluation, r.widest_step
+            )
+        })
+        .collect();
+    format!(
+        "CMA-ES restarted with a step of {step} {}.",
+        each.join(" and ")
+    )
+}
+
 fn summary(
     folder: &RunFolder,
     learned: &Learned,
@@ -1893,6 +1915,13 @@ fn summary(
         twice,
         noise
     );
+    if c.restart_step > 0.0 {
+        let _ = writeln!(
+            s,
+            "\n{}",
+            restarts_in_words(&outcome.restarts, c.restart_step)
+        );
+    }
     let chosen = match BestFrom::from_name(&c.best_from) {
         Some(BestFrom::LowerBound) => {
             "the measured gait whose real mean less one standard error of the noise is highest"
@@ -2166,6 +2195,30 @@ mod tests {
         assert_eq!(
             new.pick_resimulations,
             RunConfig::default().pick_resimulations
+        );
+    }
+
+    #[test]
+    fn the_summary_says_when_and_from_what_cma_es_restarted() {
+        let none = restarts_in_words(&[], 0.05);
+        assert_eq!(
+            none,
+            "CMA-ES did not restart: its widest step stayed at or above restart_step = 0.05."
+        );
+        let restarts = [
+            Restart {
+                after_evaluation: 1,
+                widest_step: 0.0312,
+            },
+            Restart {
+                after_evaluation: 2,
+                widest_step: 0.04,
+            },
+        ];
+        assert_eq!(
+            restarts_in_words(&restarts, 0.05),
+            "CMA-ES restarted with a step of 0.05 after real evaluation 1 (its widest step had \
+             shrunk to 0.031) and after real evaluation 2 (its widest step had shrunk to 0.040)."
         );
     }
 

@@ -95,7 +95,9 @@ impl Breeder {
         simulated: &[Evaluation],
         rng: &mut ChaCha8Rng,
     ) -> Result<Vec<Vec<f64>>, HostError> {
-        self.next_steered(scored, simulated, &Steer::default(), rng)
+        Ok(self
+            .next_steered(scored, simulated, &Steer::default(), rng)?
+            .population)
     }
 
     /// [`Breeder::next`], after what a real evaluation asks (`steer`):
@@ -110,7 +112,7 @@ impl Breeder {
         simulated: &[Evaluation],
         steer: &Steer,
         rng: &mut ChaCha8Rng,
-    ) -> Result<Vec<Vec<f64>>, HostError> {
+    ) -> Result<Steered, HostError> {
         let refused = |key, what| {
             Err(HostError::InvalidConfig {
                 key,
@@ -120,30 +122,29 @@ impl Breeder {
         match self {
             Breeder::Ga(_) if steer.centre.is_some() => refused("recentre", "centre to move"),
             Breeder::Ga(_) if steer.restart_below > 0.0 => refused("restart_step", "step to widen"),
-            Breeder::Ga(ga) => Ok(ga.next_generation(scored, rng)),
+            Breeder::Ga(ga) => Ok(Steered {
+                population: ga.next_generation(scored, rng),
+                restarted_from: None,
+            }),
             Breeder::Cmaes(cma) => {
                 // Ranked by F_C; a fall's time is its simulated trial's.
                 cma.tell(&best_first(scored.len(), |i| {
                     let fell_at_s = simulated.get(i).and_then(|e| e.record.fell_at_s);
                     (scored[i].fitness, scored[i].fell, fell_at_s)
                 }))?;
-                if cma.widest_step() < steer.restart_below {
+                let widest = cma.widest_step();
+                let restarted_from = (widest < steer.restart_below).then_some(widest);
+                if restarted_from.is_some() {
                     cma.restart(steer.restart_below)?;
                 }
                 if let Some(centre) = &steer.centre {
                     cma.recentre(centre)?;
                 }
-                Ok(ask(cma, rng))
+                Ok(Steered {
+                    population: ask(cma, rng),
+                    restarted_from,
+                })
             }
-        }
-    }
-
-    /// The distribution's reach along its longest axis, in the unit cube's
-    /// units ([`CmaEs::widest_step`]); the GA keeps no distribution.
-    pub fn widest_step(&self) -> Option<f64> {
-        match self {
-            Breeder::Ga(_) => None,
-            Breeder::Cmaes(cma) => Some(cma.widest_step()),
         }
     }
 
@@ -168,6 +169,16 @@ pub struct Steer {
     /// range, when its widest axis ([`CmaEs::widest_step`]) has shrunk
     /// below it (`restart_step`; 0: never).
     pub restart_below: f64,
+}
+
+/// A generation bred by [`Breeder::next_steered`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Steered {
+    /// The new generation, in the unit cube.
+    pub population: Vec<Vec<f64>>,
+    /// When CMA-ES restarted before drawing it: the widest step it had
+    /// shrunk to.
+    pub restarted_from: Option<f64>,
 }
 
 fn ask(cma: &mut CmaEs, rng: &mut ChaCha8Rng) -> Vec<Vec<f64>> {

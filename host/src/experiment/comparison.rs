@@ -459,6 +459,7 @@ mod tests {
             correction: ModelKind::Paper.build(0.5, crate::correction::Noise::Ignored),
             grounding: Vec::new(),
             grounded: None,
+            restarts: Vec::new(),
         }
     }
 
