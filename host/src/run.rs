@@ -960,7 +960,11 @@ impl RunConfig {
                       round would breed the second around the gaits just measured, whose \
                       near copies the distinct radius turns into repeats (IPOP-CMA-ES \
                       restarts on such a stall). Needs search = \"cmaes\". In [0, 1); 0 (the \
-                      default): never.",
+                      default): never. Measured at the defaults (docs/experiments/restarts/, 10 \
+                      seeds a robot): 0.1 restarted 7 of 10 seeds and walked 1.08x, 1.18x and \
+                      1.12x as far on heavy-battery, slippery-floor and worn-servos (t = 1.98); \
+                      0.05 restarted 3 and walked 1.11x, 1.04x and 0.96x (t = 1.56). Not yet \
+                      confirmed on fresh seeds.",
             },
             Key {
                 name: "pick_mean",
