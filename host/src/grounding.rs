@@ -57,15 +57,21 @@
 //! # What the data identify
 //!
 //! After the run's last fit (the earlier ones only move the simulation;
-//! probing them too cost 56 of each fit's 188 trials and was never
-//! read), each knob alone is moved by one prior standard deviation
-//! each way (inside its bounds). A knob is *identified* when the data term
-//! of the loss rises by more than the 95 % likelihood-ratio bound (1.92)
-//! on every side: the trials reject the move. The others the trials could
-//! not tell from a prior sd away, and the run's summary names them. The
-//! rise also gives the knob's posterior spread (its curvature, with the
-//! prior's). A chaotic robot's loss is rough at small scales; a probe
-//! narrower than the prior's spread would read the roughness as certainty.
+//! probing them too would double each fit's cost and was never read),
+//! each knob is moved by one prior standard deviation each way (inside its
+//! bounds), and each pair of knobs together ([`ProbeDesign`]). Read as a
+//! quadratic, the probes give the data term's curvature in every
+//! direction; with the priors', its inverse is the knobs' posterior. A knob
+//! is *identified* when the data term rises by more than the 95 %
+//! likelihood-ratio bound (1.92) a prior sd away, both moved alone on
+//! every side and with the other knobs following it as far as their priors
+//! let them (the profile). Moved alone, a knob that trades against another
+//! along a ridge of the loss looks pinned; followed, it is not, and the
+//! strongest posterior correlation names its partner. The run's summary
+//! names the knobs not identified. A chaotic robot's loss is rough at small
+//! scales; a probe narrower than the prior's spread would read the
+//! roughness as certainty.
+//!
 //! For the same reason the rises are first divided by the fit's misfit
 //! ratio, the data term's reduced χ² ([`Fit::misfit_ratio`]): on the
 //! stand-in robots, whose 22 joints the learning model merges, a fit may
@@ -83,6 +89,7 @@ use std::time::Instant;
 
 use fuzzy_nostd::Behaviour;
 use gaitlab_sim::{Environment, Gait, Job, Settings, Simulator};
+use nalgebra::{DMatrix, SymmetricEigen};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
@@ -320,7 +327,7 @@ pub struct GroundingConfig {
 impl Default for GroundingConfig {
     /// Whole trials (the end position is the fitness), so only the 4 most
     /// recent, and 32 evaluations: a fit simulates 132 trials' worth (the
-    /// last fit 56 more for the identification's probes), against the 420
+    /// last fit 140 more for the identification's 35 probes), against the 420
     /// trials of a run's generations with the paper's h = 5.
     fn default() -> Self {
         GroundingConfig {
@@ -413,37 +420,155 @@ pub struct KnobEstimate {
 /// What the fitted trials say of one knob.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Identification {
-    /// The posterior standard deviation from the loss's rise a prior sd
-    /// away (and the prior's own).
+    /// The posterior standard deviation of the knob, every other knob free
+    /// (the marginal of the loss's curvature a prior sd about the fit, with
+    /// the priors').
     pub posterior_sd: f64,
-    /// Whether the trials reject the knob a prior sd away on every side.
+    /// Whether the trials reject the knob a prior sd away moved alone, on
+    /// every side.
+    pub identified_alone: bool,
+    /// Whether they also reject it with the others following it as far as
+    /// their priors let them: identified.
     pub identified: bool,
+    /// The knob whose posterior is most correlated with this one's, and the
+    /// correlation: a pair the data tell apart only in combination (a later
+    /// servo and a grippier sole both change a step's slide) correlates
+    /// strongly.
+    pub trades_with: Option<(Knob, f64)>,
 }
 
-impl Identification {
-    /// What probes of a knob say of it: `sides` holds, for each side
-    /// probed, the data term's rise over the fit and the step taken (in
-    /// the knob's units); each rise is read `ratio` (the fit's misfit
-    /// ratio) times weaker. Identified when every side rises by more than the
-    /// 95 % likelihood-ratio bound; the posterior precision is the mean
-    /// curvature of the rises (½ c h² for a quadratic) plus the prior's.
-    fn from_probes(sides: &[(f64, f64)], ratio: f64, prior: Prior) -> Identification {
-        let rises: Vec<(f64, f64)> = sides.iter().map(|&(rise, h)| (rise / ratio, h)).collect();
-        let curvature = rises
-            .iter()
-            .map(|&(rise, h)| 2.0 * rise.max(0.0) / (h * h))
-            .sum::<f64>()
-            / rises.len().max(1) as f64;
-        let precision = curvature + 1.0 / (prior.sd * prior.sd);
-        Identification {
-            posterior_sd: if precision.is_finite() {
-                precision.sqrt().recip()
-            } else {
-                0.0
-            },
-            identified: !rises.is_empty()
-                && rises.iter().all(|&(rise, _)| rise > LIKELIHOOD_RATIO_95),
+/// Where a fit's identification probes the loss, in prior standard
+/// deviations about the fit: each knob alone a prior sd each way (inside
+/// its bounds), and each pair of knobs together, each on its wider side.
+#[derive(Debug, Clone, PartialEq)]
+struct ProbeDesign {
+    /// Each probe's displacement from the fit, knob by knob, in prior sds.
+    displacements: Vec<Vec<f64>>,
+    /// For each knob, its own probes (indices into `displacements`).
+    axial: Vec<Vec<usize>>,
+    /// The pairs of knobs probed together.
+    pairs: Vec<PairProbe>,
+}
+
+/// Two knobs probed together, each by as much as one of its own probes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct PairProbe {
+    /// The two knobs.
+    knobs: (usize, usize),
+    /// The pair's probe.
+    probe: usize,
+    /// Each knob's own probe along the same displacement.
+    alone: (usize, usize),
+}
+
+impl ProbeDesign {
+    /// The probes about a fit for knobs that have, on each side, `room`
+    /// prior sds before their bounds (`[below, above]`); a side is probed
+    /// one sd away, or up to its bound when that is nearer.
+    fn about(room: &[[f64; 2]]) -> ProbeDesign {
+        let n = room.len();
+        let mut design = ProbeDesign {
+            displacements: Vec::new(),
+            axial: vec![Vec::new(); n],
+            pairs: Vec::new(),
+        };
+        let mut wider = vec![None; n];
+        for (i, &[below, above]) in room.iter().enumerate() {
+            for step in [-below.min(1.0), above.min(1.0)] {
+                if step != 0.0 {
+                    let mut d = vec![0.0; n];
+                    d[i] = step;
+                    design.axial[i].push(design.displacements.len());
+                    design.displacements.push(d);
+                }
+            }
+            wider[i] = design.axial[i].iter().copied().max_by(|&a, &b| {
+                let step = |p: usize| design.displacements[p][i].abs();
+                step(a).total_cmp(&step(b))
+            });
         }
+        for i in 0..n {
+            for j in i + 1..n {
+                if let (Some(a), Some(b)) = (wider[i], wider[j]) {
+                    let mut d = vec![0.0; n];
+                    d[i] = design.displacements[a][i];
+                    d[j] = design.displacements[b][j];
+                    design.pairs.push(PairProbe {
+                        knobs: (i, j),
+                        probe: design.displacements.len(),
+                        alone: (a, b),
+                    });
+                    design.displacements.push(d);
+                }
+            }
+        }
+        design
+    }
+
+    /// What the data term's rise at each probe (`rises`, in the order of
+    /// `displacements`, already divided by the fit's misfit ratio) says of
+    /// each knob whose prior is `priors[i]`.
+    ///
+    /// The rises are read as a quadratic, `½ dᵀ H d` in prior sds: a
+    /// knob's curvature `H_ii` is the mean over its sides of `2 rise / d²`
+    /// (a side whose rise is negative counts 0), and a pair's `H_ij` is
+    /// what the pair's rise has beyond its two knobs' own, over `d_i d_j`.
+    /// `H`, made positive semi-definite (a rough loss can give it negative
+    /// eigenvalues), plus the priors' identity is the posterior precision;
+    /// its inverse's diagonal gives each knob's marginal posterior, whose
+    /// precision beyond the prior's is the curvature of the data term with
+    /// the other knobs following (the profile). A knob is identified when
+    /// both rise by more than the 95 % likelihood-ratio bound a prior sd
+    /// away: alone on every side, and followed. With no pair interacting,
+    /// the two agree.
+    fn read(&self, rises: &[f64], priors: &[Prior]) -> Vec<Identification> {
+        let n = self.axial.len();
+        // A probe whose simulation failed has an infinite misfit: read as
+        // a rise far beyond any bound, not as a NaN in the algebra.
+        let rise = |p: usize| rises[p].min(1e6);
+        let step = |p: usize, i: usize| self.displacements[p][i];
+        let mut h = DMatrix::<f64>::zeros(n, n);
+        for (i, probes) in self.axial.iter().enumerate() {
+            if !probes.is_empty() {
+                h[(i, i)] = probes
+                    .iter()
+                    .map(|&p| 2.0 * rise(p).max(0.0) / step(p, i).powi(2))
+                    .sum::<f64>()
+                    / probes.len() as f64;
+            }
+        }
+        for pair in &self.pairs {
+            let ((i, j), (a, b), p) = (pair.knobs, pair.alone, pair.probe);
+            let cross = (rise(p) - rise(a) - rise(b)) / (step(p, i) * step(p, j));
+            h[(i, j)] = cross;
+            h[(j, i)] = cross;
+        }
+        let eigen = SymmetricEigen::new(h);
+        let clamped = eigen.eigenvalues.map(|l| l.max(0.0) + 1.0);
+        let covariance = &eigen.eigenvectors
+            * DMatrix::from_diagonal(&clamped.map(|l| l.recip()))
+            * eigen.eigenvectors.transpose();
+        (0..n)
+            .map(|i| {
+                let variance = covariance[(i, i)];
+                let alone = !self.axial[i].is_empty()
+                    && self.axial[i].iter().all(|&p| rise(p) > LIKELIHOOD_RATIO_95);
+                let followed = 0.5 * (variance.recip() - 1.0) > LIKELIHOOD_RATIO_95;
+                let trades_with = (0..n)
+                    .filter(|&j| j != i)
+                    .map(|j| {
+                        let c = covariance[(i, j)] / (variance * covariance[(j, j)]).sqrt();
+                        (Knob::ALL[j], c)
+                    })
+                    .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()));
+                Identification {
+                    posterior_sd: priors[i].sd * variance.sqrt(),
+                    identified_alone: alone,
+                    identified: alone && followed,
+                    trades_with,
+                }
+            })
+            .collect()
     }
 }
 
@@ -883,19 +1008,21 @@ impl Grounder {
         Ok(fit)
     }
 
-    /// The knobs' values at `unit`, each with `identification(knob)`.
+    /// The knobs' values at `unit`, knob `Knob::ALL[i]` with
+    /// `identification(i)`.
     fn estimates_at(
         unit: &[f64],
-        identification: impl Fn(Knob) -> Option<Identification>,
+        identification: impl Fn(usize) -> Option<Identification>,
     ) -> Vec<KnobEstimate> {
         Knob::ALL
             .iter()
             .zip(Self::values(unit))
-            .map(|(&knob, value)| KnobEstimate {
+            .enumerate()
+            .map(|(i, (&knob, value))| KnobEstimate {
                 knob,
                 value,
                 prior: knob.prior(),
-                identification: identification(knob),
+                identification: identification(i),
             })
             .collect()
     }
@@ -903,19 +1030,21 @@ impl Grounder {
     /// The estimates of a fit that had no data: the values at `unit`, each
     /// as uncertain as its prior.
     fn priors_at(unit: &[f64]) -> Vec<KnobEstimate> {
-        Self::estimates_at(unit, |knob| {
+        Self::estimates_at(unit, |i| {
             Some(Identification {
-                posterior_sd: knob.prior().sd,
+                posterior_sd: Knob::ALL[i].prior().sd,
+                identified_alone: false,
                 identified: false,
+                trades_with: None,
             })
         })
     }
 
     /// Each knob's identification at the fit `unit` (where the trials'
-    /// misfit is `fitted`): the knob alone moved by one prior sd each way,
-    /// inside its bounds, and what the data term of the loss says of it, widened by
-    /// the fit's misfit ratio (returned second; the third value is the
-    /// trials the probes simulated).
+    /// misfit is `fitted`): the knobs probed a prior sd about the fit,
+    /// alone and in pairs ([`ProbeDesign`]), and what the data term of the
+    /// loss says of them, widened by the fit's misfit ratio (returned
+    /// second; the third value is the trials the probes simulated).
     ///
     /// The loss's scales are the noise of a repeated trial; a simulation
     /// that cannot reproduce its trials that closely (a model of merged
@@ -931,24 +1060,34 @@ impl Grounder {
         fitted: f64,
         trials: &[(Gait, Features)],
     ) -> (Vec<KnobEstimate>, f64, usize) {
-        // (knob, step in knob units, probe) for each side inside the bounds.
-        let mut probes: Vec<(Knob, f64, Vec<f64>)> = Vec::new();
-        for (i, &knob) in Knob::ALL.iter().enumerate() {
-            let p = knob.prior();
-            let h = p.sd / (p.max - p.min);
-            for side in [-h, h] {
-                let mut probe = unit.to_vec();
-                probe[i] = (unit[i] + side).clamp(0.0, 1.0);
-                let step = (probe[i] - unit[i]).abs() * (p.max - p.min);
-                if step > 0.0 {
-                    probes.push((knob, step, probe));
-                }
-            }
-        }
+        // One prior sd of each knob, in its unit interval.
+        let sd_unit: Vec<f64> = Knob::ALL
+            .iter()
+            .map(|k| {
+                let p = k.prior();
+                p.sd / (p.max - p.min)
+            })
+            .collect();
+        let room: Vec<[f64; 2]> = unit
+            .iter()
+            .zip(&sd_unit)
+            .map(|(&u, &h)| [u.clamp(0.0, 1.0) / h, (1.0 - u.clamp(0.0, 1.0)) / h])
+            .collect();
+        let design = ProbeDesign::about(&room);
+        let points: Vec<Vec<f64>> = design
+            .displacements
+            .iter()
+            .map(|d| {
+                unit.iter()
+                    .zip(d)
+                    .zip(&sd_unit)
+                    .map(|((&u, &d), &h)| (u + d * h).clamp(0.0, 1.0))
+                    .collect()
+            })
+            .collect();
         // The data say what they say whatever the fit's weighting
         // ([`MisfitScales`]), so the probes compare the trials' misfit
         // itself, half of it being the data term.
-        let points: Vec<Vec<f64>> = probes.iter().map(|(_, _, u)| u.clone()).collect();
         let misfits = self.misfits(&points, trials);
         let expected = Self::expected_misfit(trials) - Knob::ALL.len() as f64;
         let ratio = if expected > 0.0 && fitted.is_finite() {
@@ -956,16 +1095,10 @@ impl Grounder {
         } else {
             1.0
         };
-        let estimates = Self::estimates_at(unit, |knob| {
-            // The data term's rise over each side, with the step taken.
-            let sides: Vec<(f64, f64)> = probes
-                .iter()
-                .zip(&misfits)
-                .filter(|((k, _, _), _)| *k == knob)
-                .map(|((_, h, _), &m)| (0.5 * (m - fitted), *h))
-                .collect();
-            Some(Identification::from_probes(&sides, ratio, knob.prior()))
-        });
+        let rises: Vec<f64> = misfits.iter().map(|m| 0.5 * (m - fitted) / ratio).collect();
+        let priors: Vec<Prior> = Knob::ALL.iter().map(|k| k.prior()).collect();
+        let identifications = design.read(&rises, &priors);
+        let estimates = Self::estimates_at(unit, |i| Some(identifications[i]));
         (estimates, ratio, points.len() * trials.len())
     }
 
@@ -1222,11 +1355,16 @@ pub(crate) mod tests {
         let second = grounder.fit(&trials, true).unwrap();
         assert_eq!((first.trials, first.dropped), (4, 1));
         // Only the fit asked to identify probes the knobs, two losses each
-        // over the 4 trials (fewer where a probe meets a bound).
+        // and one per pair over the 4 trials (fewer where a knob sits on a
+        // bound).
         assert!(first.estimates.iter().all(|e| e.identification.is_none()));
         assert!(second.estimates.iter().all(|e| e.identification.is_some()));
+        let n = Knob::ALL.len();
         let probes = second.simulated - first.simulated;
-        assert!(probes > 0 && probes <= 2 * Knob::ALL.len() * 4, "{probes}");
+        assert!(
+            probes > 0 && probes <= (2 * n + n * (n - 1) / 2) * 4,
+            "{probes}"
+        );
         assert_eq!(first.unidentified().len(), Knob::ALL.len());
         assert!(
             second.loss <= first.loss && first.loss < 0.7 * first.start_loss,
@@ -1258,24 +1396,79 @@ pub(crate) mod tests {
         assert_eq!(first.misfit_ratio, None, "only an identifying fit has one");
     }
 
+    /// The rises of a data term `loss` (in prior sds about the fit) at
+    /// every probe of `design`.
+    fn rises_of(design: &ProbeDesign, loss: impl Fn(&[f64]) -> f64) -> Vec<f64> {
+        design.displacements.iter().map(|d| loss(d)).collect()
+    }
+
     #[test]
-    fn probes_are_read_as_weaker_by_the_misfit_ratio() {
-        let prior = Knob::ServoStrength.prior();
-        let h = prior.sd;
-        // A rise of 8 on both sides a prior sd away: rejected at face
-        // value, not when the fit misses its trials 10 times over.
-        let sides = [(8.0, h), (8.0, h)];
-        let plain = Identification::from_probes(&sides, 1.0, prior);
-        let widened = Identification::from_probes(&sides, 10.0, prior);
+    fn a_knob_probed_alone_is_identified_by_its_rises() {
+        let prior = Knob::FootFriction.prior();
+        let design = ProbeDesign::about(&[[5.0, 0.5]]);
+        // One sd below; above, only the half sd to the bound.
+        assert_eq!(design.displacements, vec![vec![-1.0], vec![0.5]]);
+        assert!(design.pairs.is_empty());
+        // A rise of 8 a sd away on both sides: rejected at face value, not
+        // when the fit misses its trials 10 times over (the rises are
+        // divided by the misfit ratio before they are read).
+        let read = |rises: &[f64]| design.read(rises, &[prior])[0];
+        let (plain, widened) = (read(&[8.0, 2.0]), read(&[0.8, 0.2]));
         assert!(plain.identified && !widened.identified);
-        // Precision = 2 rise / h² + 1 / sd², with h = sd: 17 / sd² and
-        // 2.6 / sd².
+        // Precision = mean of 2 rise / d² + 1 (in prior sds): 17 and 2.6.
         assert!((plain.posterior_sd - prior.sd / 17.0f64.sqrt()).abs() < 1e-12);
         assert!((widened.posterior_sd - prior.sd / 2.6f64.sqrt()).abs() < 1e-12);
-        // A side that falls identifies nothing; no probe, nothing either.
-        assert!(!Identification::from_probes(&[(8.0, h), (-1.0, h)], 1.0, prior).identified);
-        let none = Identification::from_probes(&[], 1.0, prior);
+        assert_eq!(plain.trades_with, None, "no other knob");
+        // A side that falls identifies nothing; a simulation that failed
+        // (an infinite misfit) is a rise, not a NaN.
+        assert!(!read(&[8.0, -1.0]).identified);
+        let failed = read(&[f64::INFINITY, 2.0]);
+        assert!(failed.identified && failed.posterior_sd.is_finite());
+        // No room on either side: no probe, and the prior's spread.
+        let none = ProbeDesign::about(&[[0.0, 0.0]]);
+        assert!(none.displacements.is_empty());
+        let none = none.read(&[], &[prior])[0];
         assert!(!none.identified && none.posterior_sd == prior.sd);
+    }
+
+    #[test]
+    fn two_knobs_the_data_tell_apart_only_together_are_not_identified() {
+        let priors = [Knob::FootFriction.prior(), Knob::ServoLatency.prior()];
+        let design = ProbeDesign::about(&[[5.0, 5.0], [5.0, 5.0]]);
+        assert_eq!(
+            design.displacements.len(),
+            4 + 1,
+            "two sides each, one pair"
+        );
+        let k = 10.0;
+        // Independent: each knob moved a sd costs k/2 = 5 > 1.92, with the
+        // other following or not.
+        let apart = design.read(
+            &rises_of(&design, |d| 0.5 * k * (d[0] * d[0] + d[1] * d[1])),
+            &priors,
+        );
+        for (i, id) in apart.iter().enumerate() {
+            assert!(id.identified, "{i}: {id:?}");
+            assert!((id.posterior_sd - priors[i].sd / (k + 1.0).sqrt()).abs() < 1e-12);
+            assert!(
+                id.trades_with.is_some_and(|(_, c)| c.abs() < 1e-9),
+                "{id:?}"
+            );
+        }
+        // A ridge: only the difference is seen (a later servo made up for
+        // by a grippier sole). Alone, each knob rises by 5 a sd away; with
+        // the other following, by nothing.
+        let ridge = design.read(
+            &rises_of(&design, |d| 0.5 * k * (d[0] - d[1]).powi(2)),
+            &priors,
+        );
+        for (i, id) in ridge.iter().enumerate() {
+            assert!(id.identified_alone && !id.identified, "{i}: {id:?}");
+            assert!(id.posterior_sd > 0.7 * priors[i].sd, "{i}: {id:?}");
+            let (partner, correlation) = id.trades_with.unwrap();
+            assert_eq!(partner, Knob::ALL[1 - i]);
+            assert!(correlation > 0.9, "{i}: {id:?}");
+        }
     }
 
     #[test]

@@ -1755,7 +1755,10 @@ fn grounding_section(
         let _ = write!(header, " fit {k} |");
         rule.push_str("---:|");
     }
-    let _ = write!(s, "{header} last fit's sd | identified |");
+    let _ = write!(
+        s,
+        "{header} last fit's sd | identified | most correlated with |"
+    );
     if let Some(truth) = truth {
         let model = match truth.model {
             gaitlab_sim::ModelDetail::Driven => "driven joints",
@@ -1765,7 +1768,7 @@ fn grounding_section(
     }
     let _ = writeln!(
         s,
-        "\n{rule}---:|---|{}",
+        "\n{rule}---:|---|---|{}",
         if truth.is_some() { "---:|" } else { "" }
     );
     for (i, estimate) in last.estimates.iter().enumerate() {
@@ -1785,11 +1788,20 @@ fn grounding_section(
         let _ = match estimate.identification {
             Some(i) => write!(
                 s,
-                " {:.4} | {} |",
+                " {:.4} | {} | {} |",
                 i.posterior_sd,
-                if i.identified { "yes" } else { "no" }
+                match (i.identified, i.identified_alone) {
+                    (true, _) => "yes",
+                    (false, true) => "alone only",
+                    (false, false) => "no",
+                },
+                i.trades_with
+                    .map_or("-".to_owned(), |(knob, correlation)| format!(
+                        "`{}` ({correlation:+.2})",
+                        knob.key()
+                    ))
             ),
-            None => write!(s, " - | not probed |"),
+            None => write!(s, " - | not probed | - |"),
         };
         match truth {
             Some(truth) => {
@@ -1797,6 +1809,16 @@ fn grounding_section(
             }
             None => s.push('\n'),
         }
+    }
+    if last.misfit_ratio.is_some() {
+        let _ = writeln!(
+            s,
+            "\nA knob is identified when its trials reject it a prior sd from the fit, moved \
+             alone on either side and with the other knobs following as far as their priors let \
+             them (\"alone only\": pinned alone, free along a ridge with another knob); the sd \
+             is its posterior with the others free, and the correlation names the knob it trades \
+             against most (two knobs seen only in combination correlate near ±1)."
+        );
     }
     if let Some(ratio) = last.misfit_ratio {
         let _ = writeln!(
