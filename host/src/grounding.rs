@@ -507,7 +507,7 @@ impl ProbeDesign {
 
     /// What the data term's rise at each probe (`rises`, in the order of
     /// `displacements`, already divided by the fit's misfit ratio) says of
-    /// each knob whose prior is `priors[i]`.
+    /// each knob, knob `i` being `Knob::ALL[i]` with prior `priors[i]`.
     ///
     /// The rises are read as a quadratic, `½ dᵀ H d` in prior sds: a
     /// knob's curvature `H_ii` is the mean over its sides of `2 rise / d²`
