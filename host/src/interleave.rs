@@ -191,8 +191,10 @@ pub struct InterleaveConfig {
     /// with `F_C` now carrying the robot's measurements (IPOP-CMA-ES,
     /// Auger and Hansen 2005, restarts on such a stall). 0 (the default):
     /// never; 0.1 walked 1.08-1.18x as far on the three stand-ins, 10 seeds
-    /// each (t = 1.98), and 0.95-1.32x on fresh seeds where it restarted
-    /// (t = 1.27): not yet established (`docs/experiments/restarts/`).
+    /// each (t = 1.98), and 1.12-1.32x on 27 runs of fresh seeds (t =
+    /// 2.05), but 0.72-1.25x on the three held-out robots (15 runs, t =
+    /// -0.48): a gain of the robots it was chosen on, so it stays off
+    /// (`docs/experiments/restarts/`).
     pub restart_step: f64,
     /// Measure CMA-ES's mean in every real evaluation, as its first new
     /// pick (simulated for its `F_S` as often as each gait of the

@@ -963,9 +963,10 @@ impl RunConfig {
                       default): never. Measured at the defaults (docs/experiments/restarts/, 10 \
                       seeds a robot): 0.1 restarted 7 of 10 seeds and walked 1.08x, 1.18x and \
                       1.12x as far on heavy-battery, slippery-floor and worn-servos (t = 1.98); \
-                      0.05 restarted 3 and walked 1.11x, 1.04x and 0.96x (t = 1.56); on fresh \
-                      seeds 0.1 walked 1.32x, 1.22x and 0.95x where it restarted (t = 1.27): \
-                      not yet established.",
+                      0.05 restarted 3 and walked 1.11x, 1.04x and 0.96x (t = 1.56); on 27 \
+                      runs of fresh seeds 0.1 walked 1.12x, 1.32x and 1.16x as far (t = 2.05), \
+                      but on the three held-out robots 1.25x, 0.72x and 0.95x (15 runs, t = \
+                      -0.48): a gain of the built-in robots only, so it stays off.",
             },
             Key {
                 name: "pick_mean",
