@@ -125,6 +125,10 @@ const S_POSITION: f64 = 50.0;
 /// degree of freedom (the loss is half a sum of squares).
 const LIKELIHOOD_RATIO_95: f64 = 0.5 * 3.841;
 
+/// The rise a probe whose simulation failed is read as: far beyond any
+/// bound, and finite for the algebra.
+const FAILED_RISE: f64 = 1e6;
+
 /// CMA-ES samples per generation of a fit.
 const LAMBDA: usize = 8;
 
@@ -438,8 +442,10 @@ pub struct Identification {
 }
 
 /// Where a fit's identification probes the loss, in prior standard
-/// deviations about the fit: each knob alone a prior sd each way (inside
-/// its bounds), and each pair of knobs together, each on its wider side.
+/// deviations about the fit: each knob alone a prior sd each way (or up to
+/// its bound, when nearer), and each pair of knobs together, each on its
+/// wider side. One diagonal of each pair is probed; the other is what the
+/// quadratic through the probes says of it.
 #[derive(Debug, Clone, PartialEq)]
 struct ProbeDesign {
     /// Each probe's displacement from the fit, knob by knob, in prior sds.
@@ -523,9 +529,16 @@ impl ProbeDesign {
     /// the two agree.
     fn read(&self, rises: &[f64], priors: &[Prior]) -> Vec<Identification> {
         let n = self.axial.len();
-        // A probe whose simulation failed has an infinite misfit: read as
-        // a rise far beyond any bound, not as a NaN in the algebra.
-        let rise = |p: usize| rises[p].min(1e6);
+        // A probe whose simulation failed has an infinite (or NaN) misfit:
+        // on the diagonal, a rise far beyond any bound; across a pair, no
+        // evidence (a cap's difference would invent a ridge).
+        let rise = |p: usize| {
+            if rises[p].is_nan() {
+                FAILED_RISE
+            } else {
+                rises[p].min(FAILED_RISE)
+            }
+        };
         let step = |p: usize, i: usize| self.displacements[p][i];
         let mut h = DMatrix::<f64>::zeros(n, n);
         for (i, probes) in self.axial.iter().enumerate() {
@@ -539,6 +552,9 @@ impl ProbeDesign {
         }
         for pair in &self.pairs {
             let ((i, j), (a, b), p) = (pair.knobs, pair.alone, pair.probe);
+            if [p, a, b].iter().any(|&q| !rises[q].is_finite()) {
+                continue;
+            }
             let cross = (rise(p) - rise(a) - rise(b)) / (step(p, i) * step(p, j));
             h[(i, j)] = cross;
             h[(j, i)] = cross;
@@ -570,6 +586,13 @@ impl ProbeDesign {
             })
             .collect()
     }
+}
+
+/// The data term's rise at each probe of misfit `misfits` over the fit's
+/// `fitted`, read `ratio` (the fit's misfit ratio) times weaker: half the
+/// misfit is the data term.
+fn data_term_rises(misfits: &[f64], fitted: f64, ratio: f64) -> Vec<f64> {
+    misfits.iter().map(|m| 0.5 * (m - fitted) / ratio).collect()
 }
 
 /// What one fit did.
@@ -927,7 +950,8 @@ impl Grounder {
     /// Fits the knobs to the most recent [`GroundingConfig::trials`] usable
     /// trials of `real` (given oldest first) and keeps the fit; with
     /// `identify`, probes what the trials identify too (two more losses per
-    /// knob: the learner asks it of its last fit only). With no usable
+    /// knob and one per pair of knobs, [`ProbeDesign`]: the learner asks it
+    /// of its last fit only). With no usable
     /// trial the fit stays where it was.
     pub fn fit(&mut self, real: &[RealTrial<'_>], identify: bool) -> Result<Fit, HostError> {
         let started = Instant::now();
@@ -1060,6 +1084,11 @@ impl Grounder {
         fitted: f64,
         trials: &[(Gait, Features)],
     ) -> (Vec<KnobEstimate>, f64, usize) {
+        if !fitted.is_finite() {
+            // No point of the fit reproduced the trials at all: nothing to
+            // probe about.
+            return (Self::priors_at(unit), 1.0, 0);
+        }
         // One prior sd of each knob, in its unit interval.
         let sd_unit: Vec<f64> = Knob::ALL
             .iter()
@@ -1090,12 +1119,12 @@ impl Grounder {
         // itself, half of it being the data term.
         let misfits = self.misfits(&points, trials);
         let expected = Self::expected_misfit(trials) - Knob::ALL.len() as f64;
-        let ratio = if expected > 0.0 && fitted.is_finite() {
+        let ratio = if expected > 0.0 {
             (fitted / expected).max(1.0)
         } else {
             1.0
         };
-        let rises: Vec<f64> = misfits.iter().map(|m| 0.5 * (m - fitted) / ratio).collect();
+        let rises = data_term_rises(&misfits, fitted, ratio);
         let priors: Vec<Prior> = Knob::ALL.iter().map(|k| k.prior()).collect();
         let identifications = design.read(&rises, &priors);
         let estimates = Self::estimates_at(unit, |i| Some(identifications[i]));
@@ -1413,7 +1442,11 @@ pub(crate) mod tests {
         // when the fit misses its trials 10 times over (the rises are
         // divided by the misfit ratio before they are read).
         let read = |rises: &[f64]| design.read(rises, &[prior])[0];
-        let (plain, widened) = (read(&[8.0, 2.0]), read(&[0.8, 0.2]));
+        // Misfits of 20 and 8 over a fit's 4: rises of 8 and 2, or 0.8 and
+        // 0.2 read 10 times weaker.
+        let rises = |ratio| data_term_rises(&[20.0, 8.0], 4.0, ratio);
+        assert_eq!(rises(1.0), vec![8.0, 2.0]);
+        let (plain, widened) = (read(&rises(1.0)), read(&rises(10.0)));
         assert!(plain.identified && !widened.identified);
         // Precision = mean of 2 rise / d² + 1 (in prior sds): 17 and 2.6.
         assert!((plain.posterior_sd - prior.sd / 17.0f64.sqrt()).abs() < 1e-12);
@@ -1431,9 +1464,75 @@ pub(crate) mod tests {
         assert!(!none.identified && none.posterior_sd == prior.sd);
     }
 
+    /// The posterior sds, in prior sds, and correlation of a data term of
+    /// curvature `h` (in prior sds) with the priors' identity.
+    fn posterior(h: [[f64; 2]; 2]) -> ([f64; 2], f64) {
+        let precision = DMatrix::from_fn(2, 2, |i, j| h[i][j] + if i == j { 1.0 } else { 0.0 });
+        let c = precision.try_inverse().unwrap();
+        let sds = [c[(0, 0)].sqrt(), c[(1, 1)].sqrt()];
+        (sds, c[(0, 1)] / (sds[0] * sds[1]))
+    }
+
+    #[test]
+    fn the_probes_recover_a_quadratic_data_term() {
+        let priors = [Knob::ALL[0].prior(), Knob::ALL[1].prior()];
+        let h = [[4.0, 1.5], [1.5, 3.0]];
+        let quadratic = |g: [f64; 2]| {
+            move |d: &[f64]| {
+                g[0] * d[0]
+                    + g[1] * d[1]
+                    + 0.5
+                        * (h[0][0] * d[0] * d[0]
+                            + 2.0 * h[0][1] * d[0] * d[1]
+                            + h[1][1] * d[1] * d[1])
+            }
+        };
+        let (want, correlation) = posterior(h);
+        assert!(correlation < -0.2, "{correlation}");
+        // Unequal room (a knob near a bound), the fit at the minimum; and
+        // equal room with the fit off it (the pair's cross term does not
+        // see the gradient, the central difference neither).
+        for (room, g) in [
+            ([[5.0, 0.5], [0.6, 5.0]], [0.0, 0.0]),
+            ([[5.0, 5.0], [5.0, 5.0]], [0.7, -0.4]),
+        ] {
+            let design = ProbeDesign::about(&room);
+            let got = design.read(&rises_of(&design, quadratic(g)), &priors);
+            for i in 0..2 {
+                let sd = got[i].posterior_sd / priors[i].sd;
+                assert!(
+                    (sd - want[i]).abs() < 1e-9,
+                    "{room:?} {g:?}: {i}: {sd} against {}",
+                    want[i]
+                );
+                let (partner, c) = got[i].trades_with.unwrap();
+                assert_eq!(partner, Knob::ALL[1 - i]);
+                assert!((c - correlation).abs() < 1e-9, "{room:?} {g:?}: {i}: {c}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_pair_probe_that_failed_invents_no_ridge() {
+        let priors = [Knob::ALL[0].prior(), Knob::ALL[1].prior()];
+        let design = ProbeDesign::about(&[[5.0, 5.0], [5.0, 5.0]]);
+        let mut rises = rises_of(&design, |d| 5.0 * (d[0] * d[0] + d[1] * d[1]));
+        let pair = design.pairs[0].probe;
+        for failed in [f64::INFINITY, f64::NAN] {
+            rises[pair] = failed;
+            for (i, id) in design.read(&rises, &priors).iter().enumerate() {
+                assert!(id.identified, "{failed}: {i}: {id:?}");
+                assert!(
+                    id.trades_with.is_some_and(|(_, c)| c.abs() < 1e-9),
+                    "{id:?}"
+                );
+            }
+        }
+    }
+
     #[test]
     fn two_knobs_the_data_tell_apart_only_together_are_not_identified() {
-        let priors = [Knob::FootFriction.prior(), Knob::ServoLatency.prior()];
+        let priors = [Knob::ALL[0].prior(), Knob::ALL[1].prior()];
         let design = ProbeDesign::about(&[[5.0, 5.0], [5.0, 5.0]]);
         assert_eq!(
             design.displacements.len(),
@@ -1455,9 +1554,9 @@ pub(crate) mod tests {
                 "{id:?}"
             );
         }
-        // A ridge: only the difference is seen (a later servo made up for
-        // by a grippier sole). Alone, each knob rises by 5 a sd away; with
-        // the other following, by nothing.
+        // A ridge: only the difference is seen (a grippier sole made up
+        // for by a stronger servo). Alone, each knob rises by 5 a sd away;
+        // with the other following, by nothing.
         let ridge = design.read(
             &rises_of(&design, |d| 0.5 * k * (d[0] - d[1]).powi(2)),
             &priors,

@@ -1815,7 +1815,7 @@ fn grounding_section(
         let _ = writeln!(
             s,
             "\nA knob is identified when its trials reject it a prior sd from the fit, moved \
-             alone on either side and with the other knobs following as far as their priors let \
+             alone on every side and with the other knobs following as far as their priors let \
              them (\"alone only\": pinned alone, free along a ridge with another knob); the sd \
              is its posterior with the others free, and the correlation names the knob it trades \
              against most (two knobs seen only in combination correlate near ±1)."
