@@ -513,7 +513,7 @@ impl ProbeDesign {
 
     /// What the data term's rise at each probe (`rises`, in the order of
     /// `displacements`, already divided by the fit's misfit ratio) says of
-    /// each knob, knob `i` being `Knob::ALL[i]` with prior `priors[i]`.
+    /// each knob, knob `i` being `knobs[i]`.
     ///
     /// The rises are read as a quadratic, `½ dᵀ H d` in prior sds: a
     /// knob's curvature `H_ii` is the mean over its sides of `2 rise / d²`
@@ -527,7 +527,7 @@ impl ProbeDesign {
     /// both rise by more than the 95 % likelihood-ratio bound a prior sd
     /// away: alone on every side, and followed. With no pair interacting,
     /// the two agree.
-    fn read(&self, rises: &[f64], priors: &[Prior]) -> Vec<Identification> {
+    fn read(&self, rises: &[f64], knobs: &[Knob]) -> Vec<Identification> {
         let n = self.axial.len();
         // A probe whose simulation failed has an infinite (or NaN) misfit:
         // on the diagonal, a rise far beyond any bound; across a pair, no
@@ -560,9 +560,9 @@ impl ProbeDesign {
             h[(j, i)] = cross;
         }
         let eigen = SymmetricEigen::new(h);
-        let clamped = eigen.eigenvalues.map(|l| l.max(0.0) + 1.0);
+        let posterior_variances = eigen.eigenvalues.map(|l| (l.max(0.0) + 1.0).recip());
         let covariance = &eigen.eigenvectors
-            * DMatrix::from_diagonal(&clamped.map(|l| l.recip()))
+            * DMatrix::from_diagonal(&posterior_variances)
             * eigen.eigenvectors.transpose();
         (0..n)
             .map(|i| {
@@ -574,11 +574,11 @@ impl ProbeDesign {
                     .filter(|&j| j != i)
                     .map(|j| {
                         let c = covariance[(i, j)] / (variance * covariance[(j, j)]).sqrt();
-                        (Knob::ALL[j], c)
+                        (knobs[j], c)
                     })
                     .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()));
                 Identification {
-                    posterior_sd: priors[i].sd * variance.sqrt(),
+                    posterior_sd: knobs[i].prior().sd * variance.sqrt(),
                     identified_alone: alone,
                     identified: alone && followed,
                     trades_with,
@@ -1100,7 +1100,10 @@ impl Grounder {
         let room: Vec<[f64; 2]> = unit
             .iter()
             .zip(&sd_unit)
-            .map(|(&u, &h)| [u.clamp(0.0, 1.0) / h, (1.0 - u.clamp(0.0, 1.0)) / h])
+            .map(|(&u, &h)| {
+                let u = u.clamp(0.0, 1.0);
+                [u / h, (1.0 - u) / h]
+            })
             .collect();
         let design = ProbeDesign::about(&room);
         let points: Vec<Vec<f64>> = design
@@ -1125,8 +1128,7 @@ impl Grounder {
             1.0
         };
         let rises = data_term_rises(&misfits, fitted, ratio);
-        let priors: Vec<Prior> = Knob::ALL.iter().map(|k| k.prior()).collect();
-        let identifications = design.read(&rises, &priors);
+        let identifications = design.read(&rises, &Knob::ALL);
         let estimates = Self::estimates_at(unit, |i| Some(identifications[i]));
         (estimates, ratio, points.len() * trials.len())
     }
@@ -1441,7 +1443,7 @@ pub(crate) mod tests {
         // A rise of 8 a sd away on both sides: rejected at face value, not
         // when the fit misses its trials 10 times over (the rises are
         // divided by the misfit ratio before they are read).
-        let read = |rises: &[f64]| design.read(rises, &[prior])[0];
+        let read = |rises: &[f64]| design.read(rises, &[Knob::FootFriction])[0];
         // Misfits of 20 and 8 over a fit's 4: rises of 8 and 2, or 0.8 and
         // 0.2 read 10 times weaker.
         let rises = |ratio| data_term_rises(&[20.0, 8.0], 4.0, ratio);
@@ -1460,7 +1462,7 @@ pub(crate) mod tests {
         // No room on either side: no probe, and the prior's spread.
         let none = ProbeDesign::about(&[[0.0, 0.0]]);
         assert!(none.displacements.is_empty());
-        let none = none.read(&[], &[prior])[0];
+        let none = none.read(&[], &[Knob::FootFriction])[0];
         assert!(!none.identified && none.posterior_sd == prior.sd);
     }
 
@@ -1475,7 +1477,8 @@ pub(crate) mod tests {
 
     #[test]
     fn the_probes_recover_a_quadratic_data_term() {
-        let priors = [Knob::ALL[0].prior(), Knob::ALL[1].prior()];
+        let knobs = [Knob::ALL[0], Knob::ALL[1]];
+        let priors = knobs.map(Knob::prior);
         let h = [[4.0, 1.5], [1.5, 3.0]];
         let quadratic = |g: [f64; 2]| {
             move |d: &[f64]| {
@@ -1497,7 +1500,7 @@ pub(crate) mod tests {
             ([[5.0, 5.0], [5.0, 5.0]], [0.7, -0.4]),
         ] {
             let design = ProbeDesign::about(&room);
-            let got = design.read(&rises_of(&design, quadratic(g)), &priors);
+            let got = design.read(&rises_of(&design, quadratic(g)), &knobs);
             for i in 0..2 {
                 let sd = got[i].posterior_sd / priors[i].sd;
                 assert!(
@@ -1514,13 +1517,13 @@ pub(crate) mod tests {
 
     #[test]
     fn a_pair_probe_that_failed_invents_no_ridge() {
-        let priors = [Knob::ALL[0].prior(), Knob::ALL[1].prior()];
+        let knobs = [Knob::ALL[0], Knob::ALL[1]];
         let design = ProbeDesign::about(&[[5.0, 5.0], [5.0, 5.0]]);
         let mut rises = rises_of(&design, |d| 5.0 * (d[0] * d[0] + d[1] * d[1]));
         let pair = design.pairs[0].probe;
         for failed in [f64::INFINITY, f64::NAN] {
             rises[pair] = failed;
-            for (i, id) in design.read(&rises, &priors).iter().enumerate() {
+            for (i, id) in design.read(&rises, &knobs).iter().enumerate() {
                 assert!(id.identified, "{failed}: {i}: {id:?}");
                 assert!(
                     id.trades_with.is_some_and(|(_, c)| c.abs() < 1e-9),
@@ -1532,7 +1535,8 @@ pub(crate) mod tests {
 
     #[test]
     fn two_knobs_the_data_tell_apart_only_together_are_not_identified() {
-        let priors = [Knob::ALL[0].prior(), Knob::ALL[1].prior()];
+        let knobs = [Knob::ALL[0], Knob::ALL[1]];
+        let priors = knobs.map(Knob::prior);
         let design = ProbeDesign::about(&[[5.0, 5.0], [5.0, 5.0]]);
         assert_eq!(
             design.displacements.len(),
@@ -1544,7 +1548,7 @@ pub(crate) mod tests {
         // other following or not.
         let apart = design.read(
             &rises_of(&design, |d| 0.5 * k * (d[0] * d[0] + d[1] * d[1])),
-            &priors,
+            &knobs,
         );
         for (i, id) in apart.iter().enumerate() {
             assert!(id.identified, "{i}: {id:?}");
@@ -1559,7 +1563,7 @@ pub(crate) mod tests {
         // with the other following, by nothing.
         let ridge = design.read(
             &rises_of(&design, |d| 0.5 * k * (d[0] - d[1]).powi(2)),
-            &priors,
+            &knobs,
         );
         for (i, id) in ridge.iter().enumerate() {
             assert!(id.identified_alone && !id.identified, "{i}: {id:?}");

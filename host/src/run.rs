@@ -1811,7 +1811,7 @@ fn grounding_section(
             None => s.push('\n'),
         }
     }
-    if last.misfit_ratio.is_some() {
+    if let Some(ratio) = last.misfit_ratio {
         let _ = writeln!(
             s,
             "\nA knob is identified when its trials reject it a prior sd from the fit, moved \
@@ -1820,8 +1820,6 @@ fn grounding_section(
              is its posterior with the others free, and the correlation names the knob it trades \
              against most (two knobs seen only in combination correlate near ±1)."
         );
-    }
-    if let Some(ratio) = last.misfit_ratio {
         let _ = writeln!(
             s,
             "\nThe last fit reproduces its trials {ratio:.1} times worse than the noise of a \
