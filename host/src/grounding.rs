@@ -129,6 +129,15 @@ const LIKELIHOOD_RATIO_95: f64 = 0.5 * 3.841;
 /// bound, and finite for the algebra.
 const FAILED_RISE: f64 = 1e6;
 
+/// The shortest step an identification probe takes, in prior sds: a side
+/// of a knob with less room before its bound is not probed. A step `d`
+/// reads the loss's curvature as `2 rise / d²`, so a short step magnifies
+/// what the rise owes to a rough loss (a trial's chaotic outcome moves
+/// with every physical constant) by `1 / d²`; at half a prior sd that is
+/// 4x, at the 0.04 sd a fit at its bound once had, 600x. Such a side says
+/// only what the bound already does.
+const MIN_PROBE_STEP: f64 = 0.5;
+
 /// CMA-ES samples per generation of a fit.
 const LAMBDA: usize = 8;
 
@@ -443,7 +452,8 @@ pub struct Identification {
 
 /// Where a fit's identification probes the loss, in prior standard
 /// deviations about the fit: each knob alone a prior sd each way (or up to
-/// its bound, when nearer), and each pair of knobs together, each on its
+/// its bound, when nearer; not at all on a side with less than
+/// [`MIN_PROBE_STEP`] of room), and each pair of knobs together, each on its
 /// wider side. One diagonal of each pair is probed; the other is what the
 /// quadratic through the probes says of it.
 #[derive(Debug, Clone, PartialEq)]
@@ -470,7 +480,8 @@ struct PairProbe {
 impl ProbeDesign {
     /// The probes about a fit for knobs that have, on each side, `room`
     /// prior sds before their bounds (`[below, above]`); a side is probed
-    /// one sd away, or up to its bound when that is nearer.
+    /// one sd away, or up to its bound when that is nearer, and not when
+    /// its bound is nearer than [`MIN_PROBE_STEP`].
     fn about(room: &[[f64; 2]]) -> ProbeDesign {
         let n = room.len();
         let mut design = ProbeDesign {
@@ -481,7 +492,7 @@ impl ProbeDesign {
         let mut wider = vec![None; n];
         for (i, &[below, above]) in room.iter().enumerate() {
             for step in [-below.min(1.0), above.min(1.0)] {
-                if step != 0.0 {
+                if step.abs() >= MIN_PROBE_STEP {
                     let mut d = vec![0.0; n];
                     d[i] = step;
                     design.axial[i].push(design.displacements.len());
@@ -515,10 +526,13 @@ impl ProbeDesign {
     /// `displacements`, already divided by the fit's misfit ratio) says of
     /// each knob, knob `i` being `knobs[i]`.
     ///
-    /// The rises are read as a quadratic, `½ dᵀ H d` in prior sds: a
-    /// knob's curvature `H_ii` is the mean over its sides of `2 rise / d²`
-    /// (a side whose rise is negative counts 0), and a pair's `H_ij` is
-    /// what the pair's rise has beyond its two knobs' own, over `d_i d_j`.
+    /// The rises are read as a quadratic, `g·d + ½ dᵀ H d` in prior sds
+    /// (the fit need not sit at the loss's minimum, so the slope `g` is
+    /// read too): a knob probed `a` above and `b` below has the curvature
+    /// `H_ii = 2 (r₊/a + r₋/b) / (a + b)`, which the slope does not bias
+    /// however unequal the steps (with one side, `2 r / d²`; a curvature
+    /// below 0 counts 0), and a pair's `H_ij` is what the pair's rise has
+    /// beyond its two knobs' own, over `d_i d_j`.
     /// `H`, made positive semi-definite (a rough loss can give it negative
     /// eigenvalues), plus the priors' identity is the posterior precision;
     /// its inverse's diagonal gives each knob's marginal posterior, whose
@@ -542,12 +556,12 @@ impl ProbeDesign {
         let step = |p: usize, i: usize| self.displacements[p][i];
         let mut h = DMatrix::<f64>::zeros(n, n);
         for (i, probes) in self.axial.iter().enumerate() {
-            if !probes.is_empty() {
-                h[(i, i)] = probes
-                    .iter()
-                    .map(|&p| 2.0 * rise(p).max(0.0) / step(p, i).powi(2))
-                    .sum::<f64>()
-                    / probes.len() as f64;
+            let (slopes, span) = probes.iter().fold((0.0, 0.0), |(slopes, span), &p| {
+                let d = step(p, i).abs();
+                (slopes + rise(p) / d, span + d)
+            });
+            if span > 0.0 {
+                h[(i, i)] = (2.0 * slopes / span).max(0.0);
             }
         }
         for pair in &self.pairs {
@@ -1450,7 +1464,8 @@ pub(crate) mod tests {
         assert_eq!(rises(1.0), vec![8.0, 2.0]);
         let (plain, widened) = (read(&rises(1.0)), read(&rises(10.0)));
         assert!(plain.identified && !widened.identified);
-        // Precision = mean of 2 rise / d² + 1 (in prior sds): 17 and 2.6.
+        // Precision = 2 (r₊/a + r₋/b) / (a + b) + 1 (in prior sds): 17 and
+        // 2.6.
         assert!((plain.posterior_sd - prior.sd / 17.0f64.sqrt()).abs() < 1e-12);
         assert!((widened.posterior_sd - prior.sd / 2.6f64.sqrt()).abs() < 1e-12);
         assert_eq!(plain.trades_with, None, "no other knob");
@@ -1459,9 +1474,17 @@ pub(crate) mod tests {
         assert!(!read(&[8.0, -1.0]).identified);
         let failed = read(&[f64::INFINITY, 2.0]);
         assert!(failed.identified && failed.posterior_sd.is_finite());
+        // A side nearer its bound than half a sd is not probed: a rough
+        // loss's rise over 0.04 sd would read as a curvature of 600 rises.
+        let at_bound = ProbeDesign::about(&[[0.04, 5.0]]);
+        assert_eq!(at_bound.displacements, vec![vec![1.0]]);
+        let at_bound = at_bound.read(&[0.5], &[Knob::FootFriction])[0];
+        assert!(!at_bound.identified);
+        assert!((at_bound.posterior_sd - prior.sd / 2.0f64.sqrt()).abs() < 1e-12);
         // No room on either side: no probe, and the prior's spread.
         let none = ProbeDesign::about(&[[0.0, 0.0]]);
         assert!(none.displacements.is_empty());
+        assert!(ProbeDesign::about(&[[0.3, 0.49]]).displacements.is_empty());
         let none = none.read(&[], &[Knob::FootFriction])[0];
         assert!(!none.identified && none.posterior_sd == prior.sd);
     }
@@ -1492,12 +1515,13 @@ pub(crate) mod tests {
         };
         let (want, correlation) = posterior(h);
         assert!(correlation < -0.2, "{correlation}");
-        // Unequal room (a knob near a bound), the fit at the minimum; and
-        // equal room with the fit off it (the pair's cross term does not
-        // see the gradient, the central difference neither).
+        // Unequal room (a knob near a bound) and equal room, the fit at
+        // the minimum and off it: neither a knob's own curvature nor the
+        // pair's cross term sees the slope.
         for (room, g) in [
             ([[5.0, 0.5], [0.6, 5.0]], [0.0, 0.0]),
             ([[5.0, 5.0], [5.0, 5.0]], [0.7, -0.4]),
+            ([[5.0, 0.5], [0.6, 5.0]], [0.7, -0.4]),
         ] {
             let design = ProbeDesign::about(&room);
             let got = design.read(&rises_of(&design, quadratic(g)), &knobs);
