@@ -59,7 +59,8 @@
 //! After the run's last fit (the earlier ones only move the simulation;
 //! probing them too would double each fit's cost and was never read),
 //! each knob is moved by one prior standard deviation each way (inside its
-//! bounds), and each pair of knobs together ([`ProbeDesign`]). Read as a
+//! bounds; a side with less than half a sd of room is left to its bound),
+//! and each pair of knobs together ([`ProbeDesign`]). Read as a
 //! quadratic, the probes give the data term's curvature in every
 //! direction; with the priors', its inverse is the knobs' posterior. A knob
 //! is *identified* when the data term rises by more than the 95 %
