@@ -30,7 +30,7 @@ use super::{mean_sd, write_text};
 use crate::HostError;
 use crate::evaluator::{Candidate, Evaluation, Evaluator};
 use crate::interleave::{NoObserver, sim_only, sim_only_resimulations, sim_only_trials};
-use crate::run::RunConfig;
+use crate::run::{RunConfig, param_file};
 use crate::search::Breeder;
 use crate::seed::{Stream, mix, trial_seed};
 use crate::space::SearchSpace;
@@ -159,6 +159,9 @@ pub struct Fidelity {
     pub default: FreshTrials,
     /// The sim-only optimum.
     pub sim_only: FreshTrials,
+    /// The sim-only optimum's gait (in the unit cube), so that what it does
+    /// on the robot can be watched and traced.
+    pub sim_only_x: Vec<f64>,
     /// The simulated trials each sim-only finalist was given before it was
     /// chosen ([`crate::interleave::sim_only`]; 0: by one trial each).
     pub sim_only_resimulations: usize,
@@ -358,14 +361,17 @@ pub fn measure(
             .collect(),
         default,
         sim_only,
+        sim_only_x: optimum.returned.x,
         sim_only_resimulations: sim_only_resimulations(&learner),
         sampled,
     })
 }
 
 /// Writes `fidelity` into `dir` (which must exist): `table.md`,
-/// `fidelity.json`, `drawn.csv` (every drawn gait's `F_S`, `F_R`) and a
-/// `README.md` naming `command`. Returns the files written.
+/// `fidelity.json`, `drawn.csv` (every drawn gait's `F_S`, `F_R`),
+/// `sim-only.toml` (the sim-only optimum, ready for `gaitlab trial
+/// --params`) and a `README.md` naming `command`. Returns the files
+/// written.
 pub fn write(
     fidelity: &Fidelity,
     behaviour: Behaviour,
@@ -380,16 +386,18 @@ pub fn write(
     }
     // Plain structs and numbers (NaN becomes null): cannot fail.
     let json = serde_json::to_string_pretty(fidelity).expect("the results serialise");
+    let gait = param_file(behaviour, &fidelity.sim_only_x)?.to_toml();
     let readme = format!(
         "# Simulation fidelity\n\nMade by `{command}`.\n\n{table}\n\
          Every F_R of a re-measured gait is the mean of fresh trials; the drawn gaits \
-         are tried once in each world (`drawn.csv`). See host/src/experiment/fidelity.rs \
-         for what each line means.\n"
+         are tried once in each world (`drawn.csv`); the sim-only optimum is \
+         `sim-only.toml`. See host/src/experiment/fidelity.rs for what each line means.\n"
     );
     Ok(vec![
         write_text(dir, "table.md", &table)?,
         write_text(dir, "drawn.csv", &csv)?,
         write_text(dir, "fidelity.json", &json)?,
+        write_text(dir, "sim-only.toml", &gait)?,
         write_text(dir, "README.md", &readme)?,
     ])
 }
@@ -398,6 +406,7 @@ pub fn write(
 mod tests {
     use super::*;
     use crate::evaluator::FnEvaluator;
+    use crate::param_file::ParamFile;
     use fuzzy_nostd::Behaviour;
 
     /// Counts the trials an evaluator is asked for.
@@ -459,6 +468,15 @@ mod tests {
             table.contains("| Spearman ρ(F_S, F_R), one trial each | 1.00 |"),
             "{table}"
         );
+        // The folder keeps the sim-only optimum's gait, as the robot runs it.
+        let dir = std::env::temp_dir().join(format!("gaitlab-fidelity-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        write(&fidelity, Behaviour::Walk, &dir, "test").unwrap();
+        let gait = ParamFile::read_as(Behaviour::Walk, &dir.join("sim-only.toml")).unwrap();
+        let optimum = param_file(Behaviour::Walk, &fidelity.sim_only_x).unwrap();
+        assert_eq!(gait.values(), optimum.values());
+        assert_ne!(fidelity.sim_only_x, space.default_unit(), "it searched");
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     /// A simulation whose robot falls (fitness 0) on trials with an odd
