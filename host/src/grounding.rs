@@ -135,7 +135,7 @@ const FAILED_RISE: f64 = 1e6;
 /// reads the loss's curvature as `2 rise / d²`, so a short step magnifies
 /// what the rise owes to a rough loss (a trial's chaotic outcome moves
 /// with every physical constant) by `1 / d²`; at half a prior sd that is
-/// 4x, at the 0.04 sd a fit at its bound once had, 600x. Such a side says
+/// 4x, at the 0.04 sd a fit at its bound once had, 625x. Such a side says
 /// only what the bound already does.
 const MIN_PROBE_STEP: f64 = 0.5;
 
@@ -1476,7 +1476,7 @@ pub(crate) mod tests {
         let failed = read(&[f64::INFINITY, 2.0]);
         assert!(failed.identified && failed.posterior_sd.is_finite());
         // A side nearer its bound than half a sd is not probed: a rough
-        // loss's rise over 0.04 sd would read as a curvature of 600 rises.
+        // loss's rise over 0.04 sd would read as a curvature of 1250 rises.
         let at_bound = ProbeDesign::about(&[[0.04, 5.0]]);
         assert_eq!(at_bound.displacements, vec![vec![1.0]]);
         let at_bound = at_bound.read(&[0.5], &[Knob::FootFriction])[0];
