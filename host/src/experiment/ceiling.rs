@@ -37,7 +37,7 @@ use std::path::{Path, PathBuf};
 use fuzzy_nostd::Behaviour;
 use serde::Serialize;
 
-use super::fidelity::FreshTrials;
+use super::fidelity::Trials;
 use super::plot::{self, Figure, Line, Marker, Panel, Series, Style};
 use super::write_text;
 use crate::HostError;
@@ -322,16 +322,22 @@ pub struct Ceiling {
     pub finalists: Vec<Finalist>,
     /// The chosen gait (in the unit cube).
     pub chosen: Vec<f64>,
-    /// The chosen gait on its final fresh trials (`sim` is its best single
-    /// measurement in the search, NaN for the final mean: this experiment
-    /// has no simulation).
-    pub result: FreshTrials,
+    /// The chosen gait on its final fresh trials.
+    pub result: Trials,
 }
 
 impl Ceiling {
+    /// The chosen gait's best single trial in the search (NaN when it is a
+    /// search's final mean, which the search never measured).
+    pub fn chosen_best_single(&self) -> f64 {
+        (self.finalists.iter())
+            .find(|f| f.x == self.chosen)
+            .map_or(f64::NAN, |f| f.best_single)
+    }
+
     /// The table, as Markdown.
     pub fn table(&self, unit: &str) -> String {
-        let (mean, sd) = self.result.real_mean_sd();
+        let (mean, sd) = self.result.mean_sd();
         let mut t = String::new();
         let steps: Vec<String> = (self.searches.iter())
             .filter_map(|s| s.sigma)
@@ -358,7 +364,7 @@ impl Ceiling {
         let _ = writeln!(
             t,
             "| ceiling: mean ± sd of {} fresh trials [{unit}] | {mean:.1} ± {sd:.1} |",
-            self.result.real.len()
+            self.result.fitness.len()
         );
         let _ = writeln!(t, "| falls in those trials | {} |", self.result.falls);
         let cv = self.result.cv();
@@ -366,7 +372,7 @@ impl Ceiling {
         let _ = writeln!(
             t,
             "| its best single trial during the search [{unit}] | {} |",
-            number(self.result.sim, 1)
+            number(self.chosen_best_single(), 1)
         );
         for (k, f) in self.finalists.iter().enumerate() {
             let from = match self.searches.get(f.search).and_then(|s| s.sigma) {
@@ -431,7 +437,7 @@ impl Ceiling {
                 series: all("CMA-ES sigma", plot::GREEN, &|g| g.sigma),
             });
         }
-        let (mean, sd) = self.result.real_mean_sd();
+        let (mean, sd) = self.result.mean_sd();
         Figure {
             title: format!(
                 "Ceiling {} on {} ({})",
@@ -445,7 +451,7 @@ impl Ceiling {
             ),
             caption: format!(
                 "ceiling {mean:.1} ± {sd:.1} {unit} over {} fresh trials; {} of {} search trials fell",
-                self.result.real.len(),
+                self.result.fitness.len(),
                 self.search_falls,
                 self.search_trials
             ),
@@ -553,11 +559,7 @@ pub fn search(
         search_trials,
         search_falls: searches.iter().map(|s| s.falls).sum(),
         searches,
-        result: FreshTrials {
-            sim: chosen.best_single,
-            real: trials.iter().map(|e| e.fitness).collect(),
-            falls: trials.iter().filter(|e| e.fell).count(),
-        },
+        result: Trials::of(&trials),
         chosen: chosen.x.clone(),
         finalists,
     })
@@ -778,7 +780,7 @@ mod tests {
             config.population = 10;
             config.final_trials = 3;
             let ceiling = search(&config, &space, &mut real, &mut NoObserver).unwrap();
-            assert_eq!(ceiling.result.real.len(), 3);
+            assert_eq!(ceiling.result.fitness.len(), 3);
             assert_eq!(count.get(), config.real_trials(), "{optimiser:?}");
             // CMA-ES searches from each of its two steps, the GA once;
             // each search brings its 5 finalists and (CMA-ES) its mean.
@@ -805,7 +807,7 @@ mod tests {
             let measured = |f: &Finalist| f.fresh.len() == config.finalist_trials;
             assert!(ceiling.finalists.iter().all(measured));
             assert_eq!(ceiling.chosen, best.x);
-            let (mean, _) = ceiling.result.real_mean_sd();
+            let (mean, _) = ceiling.result.mean_sd();
             assert!(
                 mean > default,
                 "{optimiser:?} improves: {mean} vs {default}"
@@ -816,6 +818,24 @@ mod tests {
                 "{table}"
             );
             assert!(table.contains(optimiser.title()), "{table}");
+            let single = ceiling.chosen_best_single();
+            assert_eq!(single.is_nan(), best.centre, "only a final mean has none");
+            // What `experiment walk --ceiling` reads back from its folder.
+            let dir = std::env::temp_dir().join(format!(
+                "gaitlab-ceiling-{}-{optimiser:?}",
+                std::process::id()
+            ));
+            std::fs::create_dir_all(&dir).unwrap();
+            write(&ceiling, Behaviour::Walk, &dir, "test").unwrap();
+            let reference = crate::experiment::robot::CeilingReference::read(
+                &dir.join("ceiling.json"),
+                Behaviour::Walk,
+                "fn:real",
+            )
+            .unwrap();
+            assert_eq!(reference.fresh, ceiling.result.fitness);
+            assert_eq!(reference.falls, ceiling.result.falls);
+            std::fs::remove_dir_all(&dir).unwrap();
             let figure = ceiling.figure("mm");
             assert_eq!(
                 figure.panels.len(),

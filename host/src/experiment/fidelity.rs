@@ -105,43 +105,64 @@ impl FidelityConfig {
 /// run seed.
 const REMEASURED_SIM: u64 = u64::MAX / 2;
 
-/// One gait re-measured on fresh trials in each world.
+/// A gait's fresh trials in one world.
 #[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct FreshTrials {
-    /// `F_S`: the mean of as many fresh simulated trials as real ones (all
-    /// alike in a deterministic simulation; in a randomised one each is
-    /// another robot of the class, and one trial is as noisy as a real
-    /// one: the sim-only optimum fell in the one trial it was once given).
-    pub sim: f64,
-    /// Each fresh real trial's fitness.
-    pub real: Vec<f64>,
+pub struct Trials {
+    /// Each trial's fitness (a fall scores as the evaluator scores it: 0
+    /// for walking).
+    pub fitness: Vec<f64>,
     /// How many of them fell.
     pub falls: usize,
 }
 
-impl FreshTrials {
-    /// Mean and sample standard deviation of the real trials.
-    pub fn real_mean_sd(&self) -> (f64, f64) {
-        mean_sd(&self.real)
-    }
-
-    /// `F_R / F_S` (mean real over simulated); NaN when `F_S` is not positive.
-    pub fn ratio(&self) -> f64 {
-        if self.sim > 0.0 {
-            self.real_mean_sd().0 / self.sim
-        } else {
-            f64::NAN
+impl Trials {
+    /// The fitness and falls of `evaluations`.
+    pub fn of(evaluations: &[Evaluation]) -> Self {
+        Trials {
+            fitness: evaluations.iter().map(|e| e.fitness).collect(),
+            falls: evaluations.iter().filter(|e| e.fell).count(),
         }
     }
 
-    /// Coefficient of variation of the real trials, sd / |mean|; NaN when
-    /// the mean is 0 (every trial fell).
+    /// Mean and sample standard deviation of the fitness.
+    pub fn mean_sd(&self) -> (f64, f64) {
+        mean_sd(&self.fitness)
+    }
+
+    /// Coefficient of variation, sd / |mean|; NaN when the mean is 0
+    /// (every trial fell).
     pub fn cv(&self) -> f64 {
-        let (mean, sd) = self.real_mean_sd();
+        let (mean, sd) = self.mean_sd();
         if mean == 0.0 {
             f64::NAN
         } else {
             sd / mean.abs()
+        }
+    }
+}
+
+/// One gait re-measured on as many fresh trials in each world.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FreshTrials {
+    /// The simulated trials, `F_S` their mean. All alike in a deterministic
+    /// simulation; in a randomised one each is another robot of the class,
+    /// and its falls say how much of the class the gait stands on (a gait
+    /// that falls on part of the class promises less than it walks on a
+    /// robot that stands it, hence `F_R / F_S` above 1).
+    pub sim: Trials,
+    /// The real trials, `F_R` their mean.
+    pub real: Trials,
+}
+
+impl FreshTrials {
+    /// `F_R / F_S` (mean real over mean simulated); NaN when `F_S` is not
+    /// positive.
+    pub fn ratio(&self) -> f64 {
+        let f_s = self.sim.mean_sd().0;
+        if f_s > 0.0 {
+            self.real.mean_sd().0 / f_s
+        } else {
+            f64::NAN
         }
     }
 }
@@ -182,7 +203,7 @@ impl Fidelity {
         let mut cvs: Vec<f64> = self
             .sampled
             .iter()
-            .map(FreshTrials::cv)
+            .map(|m| m.real.cv())
             .filter(|c| c.is_finite())
             .collect();
         cvs.sort_by(f64::total_cmp);
@@ -219,16 +240,21 @@ impl Fidelity {
             ("default gait", &self.default),
             ("sim-only optimum", &self.sim_only),
         ] {
-            let (mean, sd) = m.real_mean_sd();
+            let (f_s, _) = m.sim.mean_sd();
+            let (f_r, sd) = m.real.mean_sd();
             let _ = writeln!(
                 t,
-                "| {name}: F_S / F_R (means of {} fresh trials in each world; F_R ± sd, real falls) [{unit}] | {:.1} / {mean:.1} ± {sd:.1}, {} fell |",
-                m.real.len(),
-                m.sim,
-                m.falls
+                "| {name}: F_S, its falls / F_R ± sd, its falls (means of {} fresh trials in each world) [{unit}] | {f_s:.1}, {} fell / {f_r:.1} ± {sd:.1}, {} fell |",
+                m.real.fitness.len(),
+                m.sim.falls,
+                m.real.falls
             );
             let _ = writeln!(t, "| {name}: F_R / F_S | {} |", fmt_ratio(m.ratio()));
-            let _ = writeln!(t, "| {name}: re-measurement CV | {} |", fmt_ratio(m.cv()));
+            let _ = writeln!(
+                t,
+                "| {name}: re-measurement CV | {} |",
+                fmt_ratio(m.real.cv())
+            );
         }
         let _ = writeln!(
             t,
@@ -333,16 +359,11 @@ pub fn measure(
                 .map(|k| Candidate::new(x, trial_seed(seed, stream, word, k)))
                 .collect()
         };
-        let simulated: Vec<f64> = sim
-            .evaluate(&fresh(Stream::Simulated, REMEASURED_SIM + which))?
-            .iter()
-            .map(|e| e.fitness)
-            .collect();
-        let trials: Vec<Evaluation> = real.evaluate(&fresh(Stream::Real, 1 + which))?;
+        let simulated = sim.evaluate(&fresh(Stream::Simulated, REMEASURED_SIM + which))?;
+        let trials = real.evaluate(&fresh(Stream::Real, 1 + which))?;
         Ok(FreshTrials {
-            sim: mean_sd(&simulated).0,
-            real: trials.iter().map(|e| e.fitness).collect(),
-            falls: trials.iter().filter(|e| e.fell).count(),
+            sim: Trials::of(&simulated),
+            real: Trials::of(&trials),
         })
     };
     let default = remeasure(&space.default_unit(), 0)?;
@@ -459,7 +480,7 @@ mod tests {
         assert!((fidelity.spearman() - 1.0).abs() < 1e-12);
         assert!((fidelity.default.ratio() - 0.5).abs() < 1e-12);
         assert!((fidelity.sim_only.ratio() - 0.5).abs() < 1e-12);
-        assert_eq!(fidelity.default.cv(), 0.0, "a noiseless robot");
+        assert_eq!(fidelity.default.real.cv(), 0.0, "a noiseless robot");
         assert_eq!(fidelity.sampled.len(), 3);
         let (sim_trials, real_trials) = config.trials(&space).unwrap();
         assert_eq!((sim.trials, real.trials), (sim_trials, real_trials));
@@ -515,10 +536,21 @@ mod tests {
         config.learner.h = 1;
         let fidelity = measure(&config, &space, &mut FallsOnOddSeeds, &mut real).unwrap();
         // The mean of 10 all-or-nothing trials: neither one trial's 0 nor
-        // its 1.
+        // its 1, and the falls among them counted.
         for m in [&fidelity.default, &fidelity.sim_only] {
-            assert!(m.sim > 0.0 && m.sim < 1.0, "{m:?}");
+            let (f_s, _) = m.sim.mean_sd();
+            assert!(f_s > 0.0 && f_s < 1.0, "{m:?}");
+            assert_eq!(m.sim.fitness.len(), config.repeats);
+            let zeros = m.sim.fitness.iter().filter(|&&f| f == 0.0).count();
+            assert_eq!(m.sim.falls, zeros, "{m:?}");
+            assert_eq!(m.real.falls, 0, "{m:?}");
         }
+        let table = fidelity.table("mm");
+        let falls = fidelity.default.sim.falls;
+        assert!(
+            table.contains(&format!(", {falls} fell / 1.0 ± 0.0, 0 fell |")),
+            "{table}"
+        );
     }
 
     #[test]

@@ -102,7 +102,10 @@ impl CeilingReference {
         }
         #[derive(Deserialize)]
         struct Fresh {
-            real: Vec<f64>,
+            // `real` in the files of gaitlab before the ceiling's trials
+            // became `Trials`.
+            #[serde(alias = "real")]
+            fitness: Vec<f64>,
             falls: usize,
         }
         let refuse = |message: String| HostError::ConfigFile {
@@ -127,7 +130,7 @@ impl CeilingReference {
             )));
         }
         let dims = behaviour.schema().len();
-        if file.chosen.len() != dims || file.result.real.is_empty() {
+        if file.chosen.len() != dims || file.result.fitness.is_empty() {
             return Err(refuse(format!(
                 "is not a ceiling of {} ({dims} parameters): its gait has {}",
                 behaviour.name(),
@@ -138,7 +141,7 @@ impl CeilingReference {
             source: path.display().to_string(),
             optimiser: file.optimiser,
             search_trials: file.search_trials,
-            fresh: file.result.real,
+            fresh: file.result.fitness,
             falls: file.result.falls,
         })
     }
