@@ -83,7 +83,6 @@ fn a_run_writes_its_folder_and_the_same_seed_gives_the_same_run() {
         "config.toml",
         "journal.jsonl",
         "best.toml",
-        "best-real.toml",
         "summary.md",
         "curve.png",
         "curve.svg",
@@ -95,11 +94,30 @@ fn a_run_writes_its_folder_and_the_same_seed_gives_the_same_run() {
         assert!(len > 50, "{file}: {len} bytes");
     }
     ParamFile::read_as(Behaviour::Walk, &a.join("best.toml")).unwrap();
-    ParamFile::read_as(Behaviour::Walk, &a.join("best-real.toml")).unwrap();
+    // best-real.toml is the best real trial that stood; when every one
+    // fell there is none, and the summary and the command say so.
+    let stood = (std::fs::read_to_string(a.join("real.csv")).unwrap().lines())
+        .skip(1)
+        .any(|row| row.ends_with(",false"));
+    let summary = std::fs::read_to_string(a.join("summary.md")).unwrap();
+    let none = "none: every real trial fell (no `best-real.toml` written)";
+    if stood {
+        ParamFile::read_as(Behaviour::Walk, &a.join("best-real.toml")).unwrap();
+        assert!(summary.contains("`best-real.toml` (the best measured for real)"));
+    } else {
+        assert!(!a.join("best-real.toml").exists());
+        assert!(
+            summary.contains(none) && out.contains(none),
+            "{summary}\n{out}"
+        );
+        assert!(
+            !summary.contains("`best-real.toml` (the best measured"),
+            "{summary}"
+        );
+    }
     let effective = RunConfig::read(&a.join("config.toml")).unwrap();
     assert_eq!((effective.population, effective.seed), (4, 3));
     assert_eq!(effective.real, "reality:heavy-battery");
-    let summary = std::fs::read_to_string(a.join("summary.md")).unwrap();
     assert!(summary.contains("best real fitness F_R"), "{summary}");
     assert!(
         summary.contains(
@@ -517,7 +535,8 @@ fn model_paper_runs_table_i_in_full_and_says_so() {
     assert!(
         told.contains(
             "model = \"paper\" is Table I in full: it runs with search = \"ga\", \
-                       distinct_radius = 0.0, repeat_share = 0.0, noise = \"ignored\""
+                       distinct_radius = 0.0, repeat_share = 0.0, recentre = \"never\", \
+                       restart_step = 0.0, noise = \"ignored\""
         ),
         "{told}"
     );

@@ -26,11 +26,13 @@
 //! told [`Noise::Estimated`] smooths with
 //! ([`crate::correction::Measured::noise_sd`]).
 //!
-//! With [`Recentre::BestMeasured`] (a third departure, off by default),
+//! With [`Recentre::BestMeasured`] (a third departure, the default of
+//! `gaitlab learn` with [`InterleaveConfig::restart_step`] = 0.1),
 //! CMA-ES's mean moves after each real evaluation to the measured gait
-//! that would be the result then, so that the next generations search
-//! around the robot's best gait so far rather than wherever `F_C` drew
-//! them.
+//! that would be the result then, once the robot has stood on one, so
+//! that the next generations search around the robot's best gait so far
+//! rather than wherever `F_C` drew them; a search that has converged
+//! restarts wide there.
 //!
 //! With [`InterleaveConfig::pick_mean`] (a fourth, off by default), each
 //! real evaluation's first new pick is CMA-ES's mean, simulated as often as
@@ -189,11 +191,11 @@ pub struct InterleaveConfig {
     /// (`docs/experiments/search-or-selection/`). A restart breeds the
     /// second round as widely as the first, from where the first ended,
     /// with `F_C` now carrying the robot's measurements (IPOP-CMA-ES,
-    /// Auger and Hansen 2005, restarts on such a stall). 0 (the default):
-    /// never; 0.1 walked 1.08-1.18x as far on the three stand-ins, 10 seeds
-    /// each (t = 1.98), and 1.12-1.32x on 27 runs of fresh seeds (t =
-    /// 2.05), but 0.72-1.25x on the three held-out robots (15 runs, t =
-    /// -0.48): a gain of the robots it was chosen on, so it stays off
+    /// Auger and Hansen 2005, restarts on such a stall). 0: never. Alone,
+    /// 0.1 walked 1.12-1.32x as far on the three stand-ins but 0.72x on a
+    /// held-out robot; with [`Recentre::BestMeasured`] (0.1 and it are
+    /// `gaitlab learn`'s defaults) 1.01-1.28x on fresh seeds (30 runs, t =
+    /// 2.40) and +370 mm over 78 runs with the held-out robots (t = 3.25)
     /// (`docs/experiments/restarts/`).
     pub restart_step: f64,
     /// Measure CMA-ES's mean in every real evaluation, as its first new
@@ -469,7 +471,6 @@ impl Choice for RepeatRule {
 pub enum Recentre {
     /// Around its own mean, wherever `F_C` drew it (Table I's GA has no
     /// centre at all): the real trials act only through `ΔF`.
-    #[default]
     Never,
     /// Around the measured gait the result would be now (the best lower
     /// bound of its real mean, [`BestFrom::LowerBound`]'s rule), keeping the
@@ -477,7 +478,8 @@ pub enum Recentre {
     /// robot's best gait so far, as a trust region is centred on the best
     /// observation (TuRBO, Eriksson et al. 2019), rather than the
     /// simulation's optimum, whose `ΔF` is only as good as the kernels
-    /// reach.
+    /// reach. The default (docs/experiments/restarts/).
+    #[default]
     BestMeasured,
 }
 
@@ -1075,10 +1077,13 @@ fn interleaved_in(
         };
         steer = Steer {
             centre: match config.recentre {
-                Recentre::BestMeasured => {
+                // Only once the robot has stood on some gait: a fall says
+                // where not to search, and the surest of falls alone is the
+                // first one measured.
+                Recentre::BestMeasured if best_real.is_some() => {
                     surest(model.as_ref()).map(|i| model.measured().points[i].clone())
                 }
-                Recentre::Never => None,
+                Recentre::BestMeasured | Recentre::Never => None,
             },
             restart_below: config.restart_step,
         };
@@ -2024,6 +2029,41 @@ mod tests {
             );
         }
         assert_ne!(a, own_a, "recentred, the generation moved");
+    }
+
+    #[test]
+    fn a_search_is_not_recentred_on_falls() {
+        // A robot that falls in every trial: the surest measured gait is
+        // then only the first one measured, and the search stays where
+        // `F_C` drew it.
+        struct FallsAlways;
+        impl Evaluator for FallsAlways {
+            fn label(&self) -> String {
+                "falls".to_owned()
+            }
+            fn evaluate(&mut self, batch: &[Candidate<'_>]) -> Result<Vec<Evaluation>, HostError> {
+                let fall = || Evaluation {
+                    fitness: 0.0,
+                    fell: true,
+                    record: Default::default(),
+                };
+                Ok(batch.iter().map(|_| fall()).collect())
+            }
+        }
+        let bred_after_the_first_real_evaluation = |recentre| {
+            let mut c = cmaes_from_the_defaults(40);
+            (c.h, c.rounds, c.recentre) = (1, 2, recentre);
+            let mut seen = Batches::default();
+            let mut sim = FnEvaluator::new("F_S", space(), f_s);
+            let start = space().default_unit();
+            interleaved(&c, start, &mut sim, &mut FallsAlways, &mut seen).unwrap();
+            let first_real = seen.0.iter().position(|b| b.0 == Role::Real).unwrap();
+            seen.0[first_real + 1].1.clone()
+        };
+        assert_eq!(
+            bred_after_the_first_real_evaluation(Recentre::BestMeasured),
+            bred_after_the_first_real_evaluation(Recentre::Never)
+        );
     }
 
     #[test]

@@ -6,7 +6,7 @@
 //! which runs Table I with a journal and resumes a killed run from it.
 //!
 //! **The configuration.** Every key has a default; the defaults are the
-//! paper's robot experiment (population 20, 40 real trials) with four
+//! paper's robot experiment (population 20, 40 real trials) with
 //! departures that measurements chose: CMA-ES breeds (`search`), the
 //! simulated trials run on robots drawn from the class (`simulation =
 //! "randomised"`; both `docs/experiments/learn-defaults/`), and the 40 real
@@ -14,9 +14,13 @@
 //! generations (`rounds`, `real_count`, `h`), where the paper has 4 of the
 //! best 10 after 5: a late real trial sees a gait the simulated search has
 //! climbed further (`docs/experiments/recentre-and-rounds/`,
-//! `docs/experiments/more-generations/`). `search =
-//! "ga"`, `simulation = "nominal"`, `rounds = 4`, `real_count = 10` and
-//! `h = 5` are the paper's. [`RunConfig::to_toml`]
+//! `docs/experiments/more-generations/`); after the first, CMA-ES moves to
+//! the gait the robot measured best and, if it has converged, restarts
+//! wide there (`recentre`, `restart_step`; `docs/experiments/restarts/`).
+//! `search = "ga"`, `simulation = "nominal"`, `rounds = 4`, `real_count =
+//! 10` and `h = 5` are the paper's (a file choosing the GA has `recentre`
+//! and `restart_step` off unless it gives them, and is refused if it
+//! does). [`RunConfig::to_toml`]
 //! writes every key with its documentation; `gaitlab learn walk
 //! --print-config` prints it. Unknown keys are refused, and so are wrong
 //! types and impossible values, naming the key and its line.
@@ -307,7 +311,7 @@ impl Default for RunConfig {
             repeat_rule: RepeatRule::default().name().to_owned(),
             pick_resimulations: 0,
             recentre: Recentre::default().name().to_owned(),
-            restart_step: 0.0,
+            restart_step: RESTART_STEP_DEFAULT,
             pick_mean: false,
             common_random_numbers: false,
             noise: NoiseKey::Name("estimated".to_owned()),
@@ -330,6 +334,11 @@ impl Default for RunConfig {
 /// still but take `learn walk` past 2 minutes on this 2-core machine
 /// (docs/experiments/more-generations/).
 const H_DEFAULT: usize = 60;
+
+/// The default `restart_step`: CMA-ES restarts with a step of 0.1 of each
+/// parameter's range when its widest axis has shrunk below it
+/// (docs/experiments/restarts/).
+const RESTART_STEP_DEFAULT: f64 = 0.1;
 
 /// The most fresh trials `remeasure` may ask for.
 const MAX_REMEASURE: usize = 100;
@@ -371,7 +380,26 @@ impl RunConfig {
     /// Unknown keys, wrong types and impossible values are refused, naming
     /// the key (and its line when the file has it).
     pub fn parse(text: &str, source: &str) -> Result<RunConfig, HostError> {
-        let config: RunConfig = toml::from_str(text).map_err(|e| {
+        let (mut config, table) = RunConfig::deserialise(text, source)?;
+        if config.search() == Some(Search::Ga) {
+            // The defaults of `recentre` and `restart_step` act on CMA-ES's
+            // mean and step, which the GA has none of: a file that chooses
+            // the GA and leaves them unset has them off. Given, they are
+            // refused by `validate` with the reason.
+            if !table.contains_key("recentre") {
+                config.recentre = Recentre::Never.name().to_owned();
+            }
+            if !table.contains_key("restart_step") {
+                config.restart_step = 0.0;
+            }
+        }
+        config.validated(text, source)
+    }
+
+    /// The file's keys into a configuration, every missing one at its
+    /// default, not yet validated; and the keys the file gives.
+    fn deserialise(text: &str, source: &str) -> Result<(RunConfig, toml::Table), HostError> {
+        let refuse = |e: toml::de::Error| {
             let line = e.span().map(|span| line_of(text, span.start));
             let key = line.and_then(|l| key_on_line(text, l));
             // toml's message is one line; its `Display` adds a snippet.
@@ -387,8 +415,17 @@ impl RunConfig {
                 line,
                 message,
             }
-        })?;
-        config.validate().map_err(|e| match e {
+        };
+        let config: RunConfig = toml::from_str(text).map_err(refuse)?;
+        let table: toml::Table = toml::from_str(text).map_err(refuse)?;
+        Ok((config, table))
+    }
+
+    /// `self` if every value is possible; else the error naming the key and
+    /// its line in `text`, or saying that the key's default is what the
+    /// file's other keys rule out.
+    fn validated(self, text: &str, source: &str) -> Result<RunConfig, HostError> {
+        self.validate().map_err(|e| match e {
             HostError::InvalidConfig { key, message } => {
                 let line = text
                     .lines()
@@ -409,20 +446,17 @@ impl RunConfig {
             }
             other => other,
         })?;
-        Ok(config)
+        Ok(self)
     }
 
     /// Parses a configuration that a run recorded (a run folder's
     /// `config.toml`, an experiment's learner): a key it lacks takes the
     /// value it had before the key existed, so that an old run resumes, and
-    /// compares, as it was made.
+    /// compares, as it was made. The values are checked after that, so a
+    /// default of today that the recorded keys rule out does not refuse a
+    /// run that never had it.
     pub fn parse_recorded(text: &str, source: &str) -> Result<RunConfig, HostError> {
-        let mut config = RunConfig::parse(text, source)?;
-        let table: toml::Table = toml::from_str(text).map_err(|e| HostError::ConfigFile {
-            file: source.to_owned(),
-            line: None,
-            message: e.message().trim().to_owned(),
-        })?;
+        let (mut config, table) = RunConfig::deserialise(text, source)?;
         let recorded = |key: &str| table.contains_key(key);
         if !recorded("remeasure") {
             // Made before runs re-measured their result: without the fresh
@@ -472,7 +506,7 @@ impl RunConfig {
             // Made before the correction knew a simulated trial's noise.
             config.simulation_noise = NoiseKey::Name("ignored".to_owned());
         }
-        Ok(config)
+        config.validated(text, source)
     }
 
     /// Reads and parses a configuration file.
@@ -941,14 +975,15 @@ impl RunConfig {
                 value: quoted(&self.recentre),
                 doc: "Where CMA-ES searches after each real evaluation: \"never\" (around \
                       its own mean, wherever F_C drew it; the real trials act through the \
-                      correction alone) or \"best-measured\" (its mean moves to the gait \
-                      that best_from's lower bound ranks first among those measured, its \
-                      shape and step kept: the next generations refine the robot's best gait \
-                      so far, as a trust region is centred on the best observation). Needs \
-                      search = \"cmaes\". Measured at the defaults (docs/experiments/\
-                      recentre-and-rounds/, 3-5 seeds): best-measured walked 0.83x, 1.34x \
-                      and 0.91x as far on heavy-battery, slippery-floor and worn-servos, \
-                      with a narrower spread and 1 re-measure fall in 55 against 6.",
+                      correction alone) or \"best-measured\" (the default: once some real \
+                      trial has stood, its mean moves to the gait that best_from's lower \
+                      bound ranks first among those measured, its shape and step kept: the \
+                      next generations refine the robot's best gait so far, as a trust \
+                      region is centred on the best observation). Needs search = \"cmaes\"; \
+                      a file choosing the GA has \"never\" unless it gives this key. Alone it \
+                      walked 0.83x, 1.34x and 0.91x as far on heavy-battery, slippery-floor \
+                      and worn-servos (docs/experiments/recentre-and-rounds/, 3-5 seeds); \
+                      with restart_step = 0.1 (the pair of defaults) see restart_step.",
             },
             Key {
                 name: "restart_step",
@@ -959,14 +994,15 @@ impl RunConfig {
                       distribution has shrunk below it: a search that converged in the first \
                       round would breed the second around the gaits just measured, whose \
                       near copies the distinct radius turns into repeats (IPOP-CMA-ES \
-                      restarts on such a stall). Needs search = \"cmaes\". In [0, 1); 0 (the \
-                      default): never. Measured at the defaults (docs/experiments/restarts/, 10 \
-                      seeds a robot): 0.1 restarted 7 of 10 seeds and walked 1.08x, 1.18x and \
-                      1.12x as far on heavy-battery, slippery-floor and worn-servos (t = 1.98); \
-                      0.05 restarted 3 and walked 1.11x, 1.04x and 0.96x (t = 1.56); on 27 \
-                      runs of fresh seeds 0.1 walked 1.12x, 1.32x and 1.16x as far (t = 2.05), \
-                      but on the three held-out robots 1.25x, 0.72x and 0.95x (15 runs, t = \
-                      -0.48): a gain of the built-in robots only, so it stays off.",
+                      restarts on such a stall). Needs search = \"cmaes\"; a file choosing \
+                      the GA has 0 unless it gives this key. In [0, 1); 0: never; 0.1 (the \
+                      default). With recentre = \"best-measured\", against both off \
+                      (docs/experiments/restarts/): on fresh seeds 10-19 1.27x, 1.01x and \
+                      1.28x as far on heavy-battery, slippery-floor and worn-servos (30 runs, \
+                      t = 2.40), and over 78 runs on those and three held-out robots +370 mm \
+                      (t = 3.25). 0.1 without the recentre walked 1.12-1.32x as far on the \
+                      built-in robots but 0.72x on a held-out one (round 2 searched away from \
+                      round 1's leader); 0.05 restarted 3 seeds of 10 (t = 1.56).",
             },
             Key {
                 name: "pick_mean",
@@ -1408,7 +1444,8 @@ pub struct Headline {
     pub best_corrected: f64,
     /// `X*`'s real trials during the run, when it was measured for real.
     pub returned: Option<Remeasured>,
-    /// The best `F_R` measured.
+    /// The best `F_R` of a real trial that stood (`None`: every one fell,
+    /// and the run wrote no `best-real.toml`).
     pub best_real: Option<f64>,
     /// `X*` on fresh real trials after the run.
     pub remeasured: Option<Remeasured>,
@@ -1509,6 +1546,18 @@ impl Headline {
             ))
         } else {
             None
+        }
+    }
+
+    /// The best real trial that stood, as the summary and `learn` state
+    /// it: its fitness, or that every real trial fell.
+    pub fn describe_best_real(&self, unit: &str) -> String {
+        match self.best_real {
+            Some(best) => format!("{best:.1} {unit}"),
+            None => format!(
+                "none: every real trial fell (no `{}` written)",
+                files::BEST_REAL
+            ),
         }
     }
 
@@ -1975,7 +2024,6 @@ fn summary(
             r.simulated, r.real, r.real_ran
         );
     }
-    let opt = |v: Option<f64>| v.map_or("not measured".to_owned(), |v| format!("{v:.1} {unit}"));
     let _ = writeln!(s, "\n| result | fitness |\n|---|---|");
     let _ = writeln!(
         s,
@@ -1999,7 +2047,7 @@ fn summary(
     let _ = writeln!(
         s,
         "| best real fitness F_R measured (`best-real.toml`) | {} |",
-        opt(headline.best_real)
+        headline.describe_best_real(unit)
     );
     if let Some(advice) = headline.advice() {
         let _ = writeln!(s, "\n**Note:** {advice}.");
@@ -2066,13 +2114,15 @@ fn summary(
          {dir}/{}\n```",
         files::BEST
     );
+    let best_real = match headline.best_real {
+        Some(_) => format!(" `{}` (the best measured for real),", files::BEST_REAL),
+        None => String::new(),
+    };
     let _ = writeln!(
         s,
-        "\nFiles: `{}` (X*), `{}` (the best measured for real), `{}` (the effective \
-         configuration; `--resume` reads it), `{}` (every evaluation), `{}` and `{}` (data), \
-         `{}` and `{}` (the learning curve).",
+        "\nFiles: `{}` (X*),{best_real} `{}` (the effective configuration; `--resume` reads \
+         it), `{}` (every evaluation), `{}` and `{}` (data), `{}` and `{}` (the learning curve).",
         files::BEST,
-        files::BEST_REAL,
         files::CONFIG,
         files::JOURNAL,
         files::CURVE_CSV,
@@ -2172,6 +2222,8 @@ mod tests {
             "search",
             "distinct_radius",
             "repeat_share",
+            "recentre",
+            "restart_step",
             "noise",
             "best_from",
         ];
@@ -2292,6 +2344,14 @@ mod tests {
             assert!(error.contains(&format!("`{key}`")), "{text}: {error}");
             assert!(error.starts_with("my.toml:"), "{text}: {error}");
         }
+        // `recentre` and `restart_step` act on CMA-ES: a file that chooses
+        // the GA and leaves them unset has them off (given, they are
+        // refused above).
+        let cmaes = RunConfig::parse("", "my.toml").unwrap();
+        let moves = |c: &RunConfig| (c.recentre.clone(), c.restart_step);
+        assert_eq!(moves(&cmaes), ("best-measured".to_owned(), 0.1));
+        let ga = RunConfig::parse("search = \"ga\"\n", "my.toml").unwrap();
+        assert_eq!(moves(&ga), ("never".to_owned(), 0.0));
         let known = RunConfig::parse("noise = 12\n", "my.toml").unwrap();
         assert_eq!(known.noise.noise(), Some(Noise::Known(12.0)));
         let error = RunConfig::parse("seed = 1\nh = 0\n", "my.toml")
@@ -2407,10 +2467,13 @@ mod tests {
         let without = open_without(&["measure"]);
         assert_eq!(without.measure, "robot");
         assert_eq!(without, recorded);
-        // Made before `search`: bred by the paper's GA, as then (the
-        // default is CMA-ES now).
+        // Made before `search` (and so before the keys that move CMA-ES's
+        // mean and step): bred by the paper's GA, as then (the default is
+        // CMA-ES now), with neither.
         assert_eq!(recorded.search(), Some(Search::Cmaes));
-        assert_eq!(open_without(&["search"]).search(), Some(Search::Ga));
+        let ga = open_without(&["search", "recentre", "restart_step"]);
+        assert_eq!(ga.search(), Some(Search::Ga));
+        assert_eq!((ga.recentre.as_str(), ga.restart_step), ("never", 0.0));
         std::fs::remove_dir_all(&dir).unwrap();
         let error = RunFolder::open(&dir).unwrap_err().to_string();
         assert!(error.contains("not a gaitlab learn run folder"), "{error}");

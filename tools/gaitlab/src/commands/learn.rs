@@ -460,15 +460,17 @@ fn learn(
     let headline = run::write_results(folder, &learned, &context)?;
     let unit = behaviour.fitness_unit();
     let dir = folder.dir().display();
-    let opt = |v: Option<f64>| v.map_or("not measured".to_owned(), |v| format!("{v:.1} {unit}"));
+    let best_real = match headline.best_real {
+        Some(_) => format!(" ({dir}/{})", files::BEST_REAL),
+        None => String::new(),
+    };
     let mut text = format!(
         "best corrected fitness F_C {:.1} {unit} ({dir}/{}; its real fitness: {})\n\
-         best real fitness F_R {} ({dir}/{})\n",
+         best real fitness F_R {}{best_real}\n",
         headline.best_corrected,
         files::BEST,
         headline.describe_returned(unit, "not measured"),
-        opt(headline.best_real),
-        files::BEST_REAL,
+        headline.describe_best_real(unit),
     );
     if let Some(fresh) = &headline.remeasured {
         text += &format!("best.toml re-measured: {}\n", fresh.describe(unit));
