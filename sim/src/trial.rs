@@ -590,16 +590,17 @@ impl Scene {
             let Some((multibody, link)) = self.world.multibody_joints.get_mut(*handle) else {
                 continue;
             };
-            let Some(dof) = multibody.link(link).map(|l| l.assembly_id()) else {
+            let Some((dof, angle)) = multibody
+                .link(link)
+                .map(|l| (l.assembly_id(), l.joint.coords()[3]))
+            else {
                 continue;
             };
             let velocity = multibody.generalized_velocity()[dof];
-            let Some(link) = multibody.link_mut(link) else {
-                continue;
-            };
-            let angle = link.joint.coords()[3];
             let spring = servo.spring(step, angle, velocity);
-            link.joint.set_spring(3, spring.stiffness, spring.rest);
+            // Not through `link_mut`: a spring moves no link, and the step
+            // then skips its opening forward kinematics (vendor patch 5).
+            multibody.set_link_spring(link, 3, spring.stiffness, spring.rest);
         }
     }
 
