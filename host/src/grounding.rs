@@ -60,7 +60,7 @@
 //! probing them too would double each fit's cost and was never read),
 //! each knob is moved by one prior standard deviation each way (inside its
 //! bounds; a side with less than half a sd of room is left to its bound),
-//! and each pair of knobs together ([`ProbeDesign`]). Read as a
+//! and each pair of knobs together (a `ProbeDesign`). Read as a
 //! quadratic, the probes give the data term's curvature in every
 //! direction; with the priors', its inverse is the knobs' posterior. A knob
 //! is *identified* when the data term rises by more than the 95 %
@@ -965,7 +965,7 @@ impl Grounder {
     /// Fits the knobs to the most recent [`GroundingConfig::trials`] usable
     /// trials of `real` (given oldest first) and keeps the fit; with
     /// `identify`, probes what the trials identify too (two more losses per
-    /// knob and one per pair of knobs, [`ProbeDesign`]: the learner asks it
+    /// knob and one per pair of knobs, a `ProbeDesign`: the learner asks it
     /// of its last fit only). With no usable
     /// trial the fit stays where it was.
     pub fn fit(&mut self, real: &[RealTrial<'_>], identify: bool) -> Result<Fit, HostError> {
