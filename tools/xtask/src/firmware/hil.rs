@@ -25,7 +25,8 @@ use fuzzy_nostd::{Behaviour, WalkParams};
 use gaitlab_sim::{Environment, FallRule, Gait, Settings, Simulator, TrialResult};
 use onboard_protocol::host::Client;
 
-use super::{first_joint_difference, golden, host_targets};
+use super::golden;
+use super::link::{first_joint_difference, host_targets};
 
 /// Random parameter sets per behaviour (the first indices of check 1's).
 pub const RANDOM_SETS: u32 = 12;

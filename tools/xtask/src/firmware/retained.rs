@@ -29,7 +29,9 @@ use onboard_protocol::host::Client;
 use onboard_protocol::record::{self, ENTRY_LEN, HEADER_LEN};
 use onboard_protocol::{DEFAULT_SLOTS, Error, ErrorCode, Request, Response, SlotEntry, Values};
 
-use super::{QemuRobot, golden, value_bits};
+use super::golden;
+use super::link::value_bits;
+use super::qemu::QemuRobot;
 
 /// The firmware's slot count (`firmware/src/board/mps2_an386.rs`).
 const SLOTS: usize = DEFAULT_SLOTS;
@@ -330,7 +332,7 @@ fn finish<T>(robot: QemuRobot, result: Result<T>) -> Result<T> {
 
 /// The address and size of section `name` of a 32-bit little-endian ELF.
 fn section(elf: &[u8], name: &str) -> Result<(u32, u32)> {
-    super::elf_sections(elf)?
+    super::bench::elf_sections(elf)?
         .into_iter()
         .find(|section| section.name == name)
         .map(|section| (section.address, section.size))

@@ -39,7 +39,9 @@ use onboard_protocol::host::Client;
 use onboard_protocol::record;
 use onboard_protocol::{DEFAULT_SLOTS, Error, ErrorCode, SlotEntry};
 
-use super::{QemuRobot, golden, value_bits};
+use super::golden;
+use super::link::value_bits;
+use super::qemu::QemuRobot;
 
 /// The firmware binary of the STM32F405 board.
 pub const BIN: &str = "stm32f405";
