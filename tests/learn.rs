@@ -290,6 +290,16 @@ fn a_grounded_run_writes_its_fitted_simulation_and_resumes_exactly() {
     ] {
         assert!(summary.contains(needle), "{needle} in\n{summary}");
     }
+    // The stand-in's own knobs checked on the fit's trials, from the fit's
+    // own loss (the same as the fits' line says).
+    let (_, checked) = summary
+        .split_once("on the 2 trials of the last fit: loss ")
+        .unwrap_or_else(|| panic!("the check against the stand-in's knobs in\n{summary}"));
+    let at_fit = checked.split(' ').next().unwrap();
+    assert!(
+        summary.contains(&format!(" → {at_fit} (2 trials)")),
+        "the fit's loss {at_fit} in\n{summary}"
+    );
     // What the fits cost, as a share of the learning's wall time.
     let (before, _) = summary
         .split_once(" % of the learning's ")

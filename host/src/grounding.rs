@@ -142,6 +142,10 @@ const MIN_PROBE_STEP: f64 = 0.5;
 /// CMA-ES samples per generation of a fit.
 const LAMBDA: usize = 8;
 
+/// The most simulated trials a fit runs per real trial and point
+/// ([`GroundingConfig::replicates`]): each multiplies the fit's cost.
+pub const MAX_REPLICATES: usize = 16;
+
 /// A physical constant of the simulation that grounding fits: the knobs a
 /// reality profile has.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -336,6 +340,11 @@ pub struct GroundingConfig {
     pub trials: usize,
     /// The misfit's scales: assumed, or estimated with the knobs.
     pub scales: MisfitScales,
+    /// Simulated trials per real trial at each point of a fit: 1, one
+    /// trial without trial-to-trial changes; more, each placed by hand as
+    /// the learning simulation places its robots, the real trial judged
+    /// by their mean and spread (a synthetic likelihood).
+    pub replicates: usize,
 }
 
 impl Default for GroundingConfig {
@@ -349,6 +358,7 @@ impl Default for GroundingConfig {
             seconds: 20.0,
             trials: 4,
             scales: MisfitScales::Assumed,
+            replicates: 1,
         }
     }
 }
@@ -380,6 +390,15 @@ impl GroundingConfig {
             return bad(
                 "grounding_trials",
                 "must be at least 1 real trial".to_owned(),
+            );
+        }
+        if !(1..=MAX_REPLICATES).contains(&self.replicates) {
+            return bad(
+                "grounding_replicates",
+                format!(
+                    "must be 1 to {MAX_REPLICATES} simulated trials per real trial, found {}",
+                    self.replicates
+                ),
             );
         }
         Ok(())
@@ -648,6 +667,70 @@ impl Fit {
     }
 }
 
+/// A fit's loss at one point of a [`TruthCheck`], and the part of it the
+/// trials make.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct LossAt {
+    /// The loss the fit minimises: half the data term plus the priors'.
+    pub loss: f64,
+    /// The trials' misfit alone (the data term before [`MisfitScales`]
+    /// weighs it), summed over the trials.
+    pub misfit: f64,
+}
+
+impl From<Loss> for LossAt {
+    fn from(l: Loss) -> Self {
+        LossAt {
+            loss: l.total,
+            misfit: l.misfit,
+        }
+    }
+}
+
+/// The last fit of a run against the stand-in's own knob values
+/// ([`Grounder::against`]).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TruthCheck {
+    /// Trials of the last fit, on which every loss here is measured.
+    pub trials: usize,
+    /// The loss at each of [`TruthCheck::PATH`]'s steps from the fit (0)
+    /// to the truth (1), straight in the knobs' unit cube: the first is the
+    /// fit's own loss, the last the truth's.
+    pub path: Vec<LossAt>,
+    /// The loss at the fit with one knob moved to its true value.
+    pub one_at_a_time: Vec<(Knob, LossAt)>,
+    /// Knobs whose true value is outside the fit's bounds (taken at the
+    /// bound).
+    pub outside: Vec<&'static str>,
+}
+
+impl TruthCheck {
+    /// The steps of [`TruthCheck::path`], from the fit to the truth.
+    pub const PATH: [f64; 5] = [0.0, 0.25, 0.5, 0.75, 1.0];
+
+    /// The loss at the fit.
+    pub fn at_fit(&self) -> LossAt {
+        self.path[0]
+    }
+
+    /// The loss at the truth's knob values.
+    pub fn at_truth(&self) -> LossAt {
+        self.path[self.path.len() - 1]
+    }
+
+    /// The highest loss strictly between the fit and the truth when it is
+    /// above both ends: a barrier a local search from the fit would not
+    /// cross.
+    pub fn barrier(&self) -> Option<LossAt> {
+        let ends = self.at_fit().loss.max(self.at_truth().loss);
+        self.path[1..self.path.len() - 1]
+            .iter()
+            .copied()
+            .filter(|l| l.loss > ends)
+            .max_by(|a, b| a.loss.total_cmp(&b.loss))
+    }
+}
+
 /// Phase bins of a gait cycle in the accelerometer signature a fit compares.
 pub const PHASE_BINS: usize = 8;
 
@@ -786,6 +869,56 @@ impl Features {
     fn ending_at(self, end_mm: Option<[f64; 2]>) -> Features {
         Features { end_mm, ..self }
     }
+
+    /// This real trial's loss term against several simulated trials of
+    /// its gait: a synthetic likelihood (Wood 2010, for chaotic dynamics).
+    /// Each statistic's residual is the real value's distance from the
+    /// simulated trials' mean, over its scale widened by their spread
+    /// (`s² = S² + v`, `v` their sample variance), plus `ln(s² / S²)`, so
+    /// that knobs which make the simulation erratic do not buy a fit. A
+    /// statistic counts over the trials that have it (a cycle, those that
+    /// stood a whole one; an end position, those whose span reached it).
+    fn misfit_against(real: &Features, replicates: &[Features]) -> f64 {
+        let mut total = 0.0;
+        let mut residual = |values: &[f64], real: f64, scale: f64, weight: f64| {
+            if values.is_empty() {
+                return;
+            }
+            let n = values.len() as f64;
+            let mean = values.iter().sum::<f64>() / n;
+            let variance = if values.len() > 1 {
+                values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0)
+            } else {
+                0.0
+            };
+            let widened = scale * scale + variance;
+            total += weight * ((mean - real).powi(2) / widened + (widened / (scale * scale)).ln());
+        };
+        let stood: Vec<f64> = replicates.iter().map(|f| f.stood_s).collect();
+        residual(&stood, real.stood_s, S_FALL, 1.0);
+        for a in 0..2 {
+            let spread: Vec<f64> = replicates.iter().map(|f| f.spread[a]).collect();
+            residual(&spread, real.spread[a], S_ACCEL, 1.0);
+        }
+        if let Some(cycle) = &real.cycle {
+            let cycles: Vec<&[[f64; 2]; PHASE_BINS]> =
+                replicates.iter().filter_map(|f| f.cycle.as_ref()).collect();
+            for (bin, reading) in cycle.iter().enumerate() {
+                for a in 0..2 {
+                    let values: Vec<f64> = cycles.iter().map(|c| c[bin][a]).collect();
+                    residual(&values, reading[a], S_ACCEL, 1.0 / PHASE_BINS as f64);
+                }
+            }
+        }
+        if let Some(end) = real.end_mm {
+            let ends: Vec<[f64; 2]> = replicates.iter().filter_map(|f| f.end_mm).collect();
+            for a in 0..2 {
+                let values: Vec<f64> = ends.iter().map(|e| e[a]).collect();
+                residual(&values, end[a], S_POSITION, 1.0);
+            }
+        }
+        total
+    }
 }
 
 /// The oscillator frequency of a gait, in Hz: its cycle.
@@ -808,6 +941,8 @@ pub struct Grounder {
     unit: Vec<f64>,
     seed: u64,
     fits: usize,
+    /// The trials the last fit reproduced, with their features.
+    fitted: Vec<(Gait, Features)>,
 }
 
 impl Grounder {
@@ -845,6 +980,7 @@ impl Grounder {
             unit,
             seed,
             fits: 0,
+            fitted: Vec::new(),
         })
     }
 
@@ -921,45 +1057,75 @@ impl Grounder {
 
     /// The trials' summed [`Features::misfit`] at every unit point in
     /// `points`, simulated in one parallel batch.
+    ///
+    /// Each real trial is compared with [`GroundingConfig::replicates`]
+    /// simulated ones (by [`Features::misfit_against`] when there are
+    /// several); trial `k`'s replicate `r`
+    /// has the seed `k R + r` at every point, so that two points differ by
+    /// their knobs and not by their draws.
     fn misfits(&self, points: &[Vec<f64>], trials: &[(Gait, Features)]) -> Vec<f64> {
-        let environments: Vec<Environment> = points.iter().map(|u| self.at(u)).collect();
+        let replicates = self.config.replicates;
+        let environments: Vec<Environment> = points.iter().map(|u| self.replicated_at(u)).collect();
         let jobs: Vec<Job<'_>> = environments
             .iter()
             .flat_map(|environment| {
-                trials.iter().enumerate().map(move |(k, (gait, _))| Job {
-                    gait: *gait,
-                    environment,
-                    seed: k as u64,
+                trials.iter().enumerate().flat_map(move |(k, (gait, _))| {
+                    (0..replicates).map(move |r| Job {
+                        gait: *gait,
+                        environment,
+                        seed: (k * replicates + r) as u64,
+                    })
                 })
             })
             .collect();
         let runs = self.simulator.run_batch_traced(&jobs);
         let period_s = self.simulator.settings().control_period_s();
         let span_s = self.simulator.settings().trial_seconds(self.behaviour);
-        runs.chunks(trials.len())
+        runs.chunks(trials.len() * replicates)
             .map(|runs| {
-                runs.iter()
+                runs.chunks(replicates)
                     .zip(trials)
-                    .map(|((result, trace), (gait, real))| {
-                        let accelerometer: Vec<[f32; 2]> =
-                            trace.rows.iter().map(|r| r.accelerometer).collect();
-                        let simulated = Features::of(
-                            &accelerometer,
-                            period_s,
-                            result.fell_at_s,
-                            span_s.min(result.duration_s),
-                            frequency(gait),
-                        );
-                        let simulated =
-                            simulated.map(|f| f.ending_at(Some([result.x_mm, result.y_mm])));
-                        match simulated {
-                            Some(simulated) => simulated.misfit(real),
+                    .map(|(runs, (gait, real))| {
+                        let simulated: Option<Vec<Features>> = runs
+                            .iter()
+                            .map(|(result, trace)| {
+                                let accelerometer: Vec<[f32; 2]> =
+                                    trace.rows.iter().map(|r| r.accelerometer).collect();
+                                Features::of(
+                                    &accelerometer,
+                                    period_s,
+                                    result.fell_at_s,
+                                    span_s.min(result.duration_s),
+                                    frequency(gait),
+                                )
+                                .map(|f| f.ending_at(Some([result.x_mm, result.y_mm])))
+                            })
+                            .collect();
+                        match simulated.as_deref() {
+                            Some([one]) => one.misfit(real),
+                            Some(many) => Features::misfit_against(real, many),
                             None => f64::INFINITY,
                         }
                     })
                     .sum()
             })
             .collect()
+    }
+
+    /// The world a fit simulates its trials in at a unit point: [`at`]
+    /// for one trial per real trial; for more, each also placed by hand as
+    /// the learning simulation places its robots (its placement noise,
+    /// none of its changes of physics).
+    ///
+    /// [`at`]: Grounder::at
+    fn replicated_at(&self, unit: &[f64]) -> Environment {
+        let mut environment = self.at(unit);
+        if self.config.replicates > 1 {
+            let base = &self.base.trial_noise;
+            environment.trial_noise.start_yaw = base.start_yaw;
+            environment.trial_noise.start_xy = base.start_xy;
+        }
+        environment
     }
 
     /// Fits the knobs to the most recent [`GroundingConfig::trials`] usable
@@ -970,6 +1136,65 @@ impl Grounder {
     /// trial the fit stays where it was.
     pub fn fit(&mut self, real: &[RealTrial<'_>], identify: bool) -> Result<Fit, HostError> {
         let started = Instant::now();
+        let (trials, dropped) = self.usable(real)?;
+        self.fits += 1;
+        let start = self.unit.clone();
+        let mut fit = Fit {
+            estimates: Vec::new(),
+            start_loss: 0.0,
+            loss: 0.0,
+            trials: trials.len(),
+            dropped,
+            simulated: 0,
+            misfit_ratio: None,
+            seconds: 0.0,
+        };
+        if trials.is_empty() {
+            fit.estimates = Self::priors_at(&start);
+            return Ok(fit);
+        }
+        let mut best_loss = self.losses(std::slice::from_ref(&start), &trials)[0];
+        fit.start_loss = best_loss.total;
+        let per_point = trials.len() * self.config.replicates;
+        fit.simulated += per_point;
+        let mut best = start.clone();
+        // The first fit searches the prior's breadth (its spreads are about
+        // a fifth of each knob's range); later ones refine the last.
+        let sigma = if self.fits == 1 { 0.2 } else { 0.1 };
+        let mut cma = CmaEs::new(start, sigma, LAMBDA)?;
+        let mut rng = ChaCha8Rng::seed_from_u64(mix(&[self.seed, self.fits as u64]));
+        for _ in 0..self.config.evaluations / LAMBDA {
+            let samples = cma.ask(&mut rng);
+            let points: Vec<Vec<f64>> = samples.iter().map(|s| fold_into_unit(s)).collect();
+            let losses = self.losses(&points, &trials);
+            fit.simulated += points.len() * per_point;
+            let mut order: Vec<usize> = (0..points.len()).collect();
+            order.sort_by(|&a, &b| losses[a].total.total_cmp(&losses[b].total));
+            if losses[order[0]].total < best_loss.total {
+                best_loss = losses[order[0]];
+                best = points[order[0]].clone();
+            }
+            cma.tell(&order)?;
+        }
+        if identify {
+            let (estimates, ratio, probes) = self.estimates(&best, best_loss.misfit, &trials);
+            fit.estimates = estimates;
+            fit.misfit_ratio = Some(ratio);
+            fit.simulated += probes;
+        } else {
+            fit.estimates = Self::estimates_at(&best, |_| None);
+        }
+        self.unit = best;
+        self.fitted = trials;
+        fit.loss = best_loss.total;
+        fit.seconds = started.elapsed().as_secs_f64();
+        Ok(fit)
+    }
+
+    /// The most recent [`GroundingConfig::trials`] usable trials of `real`
+    /// (given oldest first), newest first, with their features; and how
+    /// many were left out for missing or non-finite telemetry.
+    fn usable(&self, real: &[RealTrial<'_>]) -> Result<(Vec<(Gait, Features)>, usize), HostError> {
         let span_s = self.simulator.settings().trial_seconds(self.behaviour);
         let mut dropped = 0;
         let mut trials: Vec<(Gait, Features)> = Vec::new();
@@ -995,56 +1220,68 @@ impl Grounder {
                 None => dropped += 1,
             }
         }
-        self.fits += 1;
-        let start = self.unit.clone();
-        let mut fit = Fit {
-            estimates: Vec::new(),
-            start_loss: 0.0,
-            loss: 0.0,
-            trials: trials.len(),
-            dropped,
-            simulated: 0,
-            misfit_ratio: None,
-            seconds: 0.0,
-        };
-        if trials.is_empty() {
-            fit.estimates = Self::priors_at(&start);
-            return Ok(fit);
+        Ok((trials, dropped))
+    }
+
+    /// The last fit against a stand-in robot whose knobs are known: the
+    /// loss on the trials it reproduced at the fit, at `truth`'s knob
+    /// values (in the learning simulation, simulated as the fit simulates
+    /// its points), on the straight line between, and with one knob at a time moved to its
+    /// true value. `None` before a fit with trials.
+    ///
+    /// This is for the report, never the learner (which may not know what
+    /// it faces): it tells a fit that stopped short of a better point (the
+    /// optimiser's budget, a local minimum) from trials that prefer the
+    /// fit to the truth (what they cannot identify).
+    pub fn against(&self, truth: &Environment) -> Option<TruthCheck> {
+        if self.fitted.is_empty() {
+            return None;
         }
-        let mut best_loss = self.losses(std::slice::from_ref(&start), &trials)[0];
-        fit.start_loss = best_loss.total;
-        fit.simulated += trials.len();
-        let mut best = start.clone();
-        // The first fit searches the prior's breadth (its spreads are about
-        // a fifth of each knob's range); later ones refine the last.
-        let sigma = if self.fits == 1 { 0.2 } else { 0.1 };
-        let mut cma = CmaEs::new(start, sigma, LAMBDA)?;
-        let mut rng = ChaCha8Rng::seed_from_u64(mix(&[self.seed, self.fits as u64]));
-        for _ in 0..self.config.evaluations / LAMBDA {
-            let samples = cma.ask(&mut rng);
-            let points: Vec<Vec<f64>> = samples.iter().map(|s| fold_into_unit(s)).collect();
-            let losses = self.losses(&points, &trials);
-            fit.simulated += points.len() * trials.len();
-            let mut order: Vec<usize> = (0..points.len()).collect();
-            order.sort_by(|&a, &b| losses[a].total.total_cmp(&losses[b].total));
-            if losses[order[0]].total < best_loss.total {
-                best_loss = losses[order[0]];
-                best = points[order[0]].clone();
-            }
-            cma.tell(&order)?;
-        }
-        if identify {
-            let (estimates, ratio, probes) = self.estimates(&best, best_loss.misfit, &trials);
-            fit.estimates = estimates;
-            fit.misfit_ratio = Some(ratio);
-            fit.simulated += probes;
-        } else {
-            fit.estimates = Self::estimates_at(&best, |_| None);
-        }
-        self.unit = best;
-        fit.loss = best_loss.total;
-        fit.seconds = started.elapsed().as_secs_f64();
-        Ok(fit)
+        let true_unit: Vec<f64> = Knob::ALL
+            .iter()
+            .map(|k| {
+                let p = k.prior();
+                (k.get(truth) - p.min) / (p.max - p.min)
+            })
+            .collect();
+        let outside = Knob::ALL
+            .iter()
+            .zip(&true_unit)
+            .filter(|(_, u)| !(0.0..=1.0).contains(*u))
+            .map(|(k, _)| k.key())
+            .collect();
+        let true_unit: Vec<f64> = true_unit.iter().map(|u| u.clamp(0.0, 1.0)).collect();
+        let along: Vec<Vec<f64>> = TruthCheck::PATH
+            .iter()
+            .map(|t| {
+                self.unit
+                    .iter()
+                    .zip(&true_unit)
+                    .map(|(f, u)| f + t * (u - f))
+                    .collect()
+            })
+            .collect();
+        let one_knob: Vec<Vec<f64>> = (0..Knob::ALL.len())
+            .map(|i| {
+                let mut point = self.unit.clone();
+                point[i] = true_unit[i];
+                point
+            })
+            .collect();
+        let points: Vec<Vec<f64>> = along.iter().chain(&one_knob).cloned().collect();
+        let mut losses = self.losses(&points, &self.fitted).into_iter();
+        let path = losses.by_ref().take(along.len()).map(Into::into).collect();
+        let one_at_a_time = Knob::ALL
+            .iter()
+            .copied()
+            .zip(losses.map(Into::into))
+            .collect();
+        Some(TruthCheck {
+            trials: self.fitted.len(),
+            path,
+            one_at_a_time,
+            outside,
+        })
     }
 
     /// The knobs' values at `unit`, knob `Knob::ALL[i]` with
@@ -1145,7 +1382,11 @@ impl Grounder {
         let rises = data_term_rises(&misfits, fitted, ratio);
         let identifications = design.read(&rises, &Knob::ALL);
         let estimates = Self::estimates_at(unit, |i| Some(identifications[i]));
-        (estimates, ratio, points.len() * trials.len())
+        (
+            estimates,
+            ratio,
+            points.len() * trials.len() * self.config.replicates,
+        )
     }
 
     fn gait(&self, x: &[f64]) -> Result<Gait, HostError> {
@@ -1235,6 +1476,34 @@ pub(crate) mod tests {
     }
 
     #[test]
+    fn a_trial_is_judged_by_its_replicates_mean_and_spread() {
+        let readings: Vec<[f32; 2]> = (0..400).map(|k| [(k as f32 * 0.1).sin(), 0.5]).collect();
+        let of = |fell| Features::of(&readings, PERIOD, fell, 5.0, 1.0).unwrap();
+        let real = of(None).ending_at(Some([300.0, 0.0]));
+        let at = |x: f64| of(None).ending_at(Some([x, 0.0]));
+        // Replicates that agree are one trial: the misfit without them.
+        let same = [at(400.0), at(400.0), at(400.0)];
+        let one = at(400.0).misfit(&real);
+        assert!((one - 4.0).abs() < 1e-9, "{one}");
+        assert!((Features::misfit_against(&real, &same) - one).abs() < 1e-9);
+        // Spread by 200 mm about the same mean, they make a 100-mm miss
+        // cheap, at the price of the log of the widened scale.
+        let spread = [at(200.0), at(400.0), at(600.0)];
+        let widened: f64 = 1.0 + 200.0f64.powi(2) / S_POSITION.powi(2);
+        let expected = 4.0 / widened + widened.ln();
+        let misfit = Features::misfit_against(&real, &spread);
+        assert!(
+            (misfit - expected).abs() < 1e-9,
+            "{misfit} against {expected}"
+        );
+        // A statistic counts over the replicates that have it: one that
+        // fell before a whole cycle adds its standing time only.
+        let fell = of(Some(0.6)).ending_at(None);
+        let with_fall = Features::misfit_against(&real, &[at(400.0), at(400.0), fell]);
+        assert!(with_fall > one, "{with_fall}");
+    }
+
+    #[test]
     fn bad_grounding_constants_are_refused_naming_their_key() {
         let bad = [
             (
@@ -1264,6 +1533,13 @@ pub(crate) mod tests {
                     ..Default::default()
                 },
                 "grounding_trials",
+            ),
+            (
+                GroundingConfig {
+                    replicates: 0,
+                    ..Default::default()
+                },
+                "grounding_replicates",
             ),
         ];
         for (config, key) in bad {
@@ -1364,6 +1640,73 @@ pub(crate) mod tests {
     }
 
     #[test]
+    fn the_truth_check_runs_from_the_fits_own_loss_to_the_robots_knobs() {
+        // The truth is the learning simulation itself with weaker servos
+        // and a heavier torso, without trial noise: at its knobs the fit's
+        // trials are reproduced exactly.
+        let simulator = walking_simulator(2.0);
+        let mut base = Environment::nominal();
+        base.model = ModelDetail::Driven;
+        let mut truth = base.clone();
+        Knob::ServoStrength.set(&mut truth, 0.7);
+        Knob::TorsoMass.set(&mut truth, 1.35);
+        let (xs, evaluations) = trials_on(&simulator, &truth, 3);
+        let trials: Vec<RealTrial<'_>> = xs
+            .iter()
+            .zip(&evaluations)
+            .map(|(x, e)| RealTrial::of(x, e))
+            .collect();
+        let config = GroundingConfig {
+            evaluations: 8,
+            seconds: 2.0,
+            trials: 8,
+            scales: MisfitScales::Assumed,
+            replicates: 1,
+        };
+        let mut grounder = Grounder::new(&simulator, &base, Behaviour::Walk, config, 1).unwrap();
+        assert!(grounder.against(&truth).is_none(), "no fit yet");
+        let fit = grounder.fit(&trials, false).unwrap();
+        let check = grounder.against(&truth).unwrap();
+        assert_eq!(check.trials, 3);
+        assert_eq!(check.path.len(), TruthCheck::PATH.len());
+        assert_eq!(
+            check.at_fit().loss,
+            fit.loss,
+            "the fit's own loss, to the bit"
+        );
+        assert_eq!(check.at_truth().misfit, 0.0, "{check:?}");
+        // One generation of CMA-ES stops short of the truth.
+        assert!(check.at_truth().loss < check.at_fit().loss, "{check:?}");
+        assert_eq!(check.one_at_a_time.len(), Knob::ALL.len());
+        assert!(check.outside.is_empty());
+        // A robot beyond a knob's bounds is named, and checked at the bound.
+        let mut beyond = truth.clone();
+        Knob::ServoStrength.set(&mut beyond, Knob::ServoStrength.prior().max + 0.5);
+        let check = grounder.against(&beyond).unwrap();
+        assert_eq!(check.outside, vec![Knob::ServoStrength.key()]);
+        assert!(check.at_truth().loss.is_finite());
+
+        // With two replicates placed by hand, each real trial is simulated
+        // twice per point, and the check measures what the fit minimised.
+        let mut placed = base.clone();
+        placed.trial_noise.start_yaw = 0.02;
+        placed.trial_noise.start_xy = 0.003;
+        let config = GroundingConfig {
+            replicates: 2,
+            ..config
+        };
+        let mut grounder = Grounder::new(&simulator, &placed, Behaviour::Walk, config, 1).unwrap();
+        let fit = grounder.fit(&trials, false).unwrap();
+        assert_eq!(fit.simulated, (1 + 8) * 3 * 2);
+        let check = grounder.against(&truth).unwrap();
+        assert_eq!(check.at_fit().loss, fit.loss);
+        assert!(
+            check.at_truth().misfit > 0.0,
+            "placed otherwise than the real trials: {check:?}"
+        );
+    }
+
+    #[test]
     fn a_fit_moves_the_simulation_toward_a_robot_whose_knobs_are_known() {
         // The truth is the learning model itself with weaker servos and a
         // heavier torso, so that a perfect fit exists; trials of 3 s.
@@ -1394,6 +1737,7 @@ pub(crate) mod tests {
             seconds: 3.0,
             trials: 8,
             scales: MisfitScales::Assumed,
+            replicates: 1,
         };
         let nominal = Environment::nominal();
         let mut grounder = Grounder::new(&simulator, &nominal, Behaviour::Walk, config, 1).unwrap();
@@ -1623,6 +1967,7 @@ pub(crate) mod tests {
             seconds: 3.0,
             trials: 4,
             scales,
+            replicates: 1,
         };
         let fitted = |trials: &[RealTrial<'_>], scales| {
             let nominal = Environment::nominal();

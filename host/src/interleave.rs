@@ -648,10 +648,18 @@ pub struct Outcome {
     /// The fits of the simulation's physics, one per real evaluation but
     /// the last (the `grounded` model; empty otherwise).
     pub grounding: Vec<Fit>,
-    /// The simulation the last generations ran on, when it was grounded.
-    pub grounded: Option<gaitlab_sim::Environment>,
+    /// The grounder holding the last fit, when the simulation was
+    /// grounded ([`Outcome::grounded`] is the simulation it made).
+    pub grounder: Option<Grounder>,
     /// CMA-ES's restarts (`restart_step`; empty otherwise).
     pub restarts: Vec<Restart>,
+}
+
+impl Outcome {
+    /// The simulation the last generations ran on, when it was grounded.
+    pub fn grounded(&self) -> Option<gaitlab_sim::Environment> {
+        self.grounder.as_ref().map(Grounder::environment)
+    }
 }
 
 impl std::fmt::Debug for Outcome {
@@ -1101,7 +1109,7 @@ fn interleaved_in(
         real_trials,
         divergence,
         correction: model,
-        grounded: grounder.map(|g| g.environment()),
+        grounder,
         restarts,
         grounding: fits,
     })
@@ -1437,7 +1445,7 @@ pub fn real_only(
         divergence: None,
         correction: config.model.build(config.sigma, Noise::Ignored),
         grounding: Vec::new(),
-        grounded: None,
+        grounder: None,
         restarts: Vec::new(),
     })
 }
@@ -1543,7 +1551,7 @@ pub fn sim_only(
         divergence: None,
         correction: config.model.build(config.sigma, Noise::Ignored),
         grounding: Vec::new(),
-        grounded: None,
+        grounder: None,
         restarts: Vec::new(),
     })
 }
@@ -1723,7 +1731,7 @@ mod tests {
             fit.simulated >= (1 + 8) * 2 && fit.loss <= fit.start_loss,
             "{fit:?}"
         );
-        let grounded = out.grounded.expect("the run grounded its simulation");
+        let grounded = out.grounded().expect("the run grounded its simulation");
         assert_eq!(
             (grounded.name.as_str(), grounded.model),
             ("grounded", nominal.model)

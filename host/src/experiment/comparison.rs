@@ -458,7 +458,7 @@ mod tests {
             divergence: None,
             correction: ModelKind::Paper.build(0.5, crate::correction::Noise::Ignored),
             grounding: Vec::new(),
-            grounded: None,
+            grounder: None,
             restarts: Vec::new(),
         }
     }

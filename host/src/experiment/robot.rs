@@ -372,10 +372,10 @@ fn afterwards(
     let x = &outcome.returned.x;
     let returned_real = measure(real, Role::Real, run, x, (0, 1), observer)?[0];
     // F_S in the simulation the run ended on: a grounded run's own fit.
-    let nominal = match (&outcome.grounded, sim.simulation()) {
+    let nominal = match (outcome.grounded(), sim.simulation()) {
         (Some(grounded), Some(simulation)) => {
             let nominal = simulation.environment().clone();
-            simulation.set_environment(grounded.clone());
+            simulation.set_environment(grounded);
             Some(nominal)
         }
         _ => None,

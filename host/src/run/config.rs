@@ -171,6 +171,8 @@ pub struct RunConfig {
     /// scales as they are) or `estimated` (times a factor fitted with the
     /// knobs).
     pub grounding_scales: String,
+    /// Simulated trials per real trial at each point of a grounding fit.
+    pub grounding_replicates: usize,
 }
 
 /// The `noise` key's value: a name, or a known standard deviation in the
@@ -249,6 +251,7 @@ impl Default for RunConfig {
             grounding_seconds: GroundingConfig::default().seconds,
             grounding_trials: GroundingConfig::default().trials,
             grounding_scales: GroundingConfig::default().scales.name().to_owned(),
+            grounding_replicates: GroundingConfig::default().replicates,
         }
     }
 }
@@ -628,6 +631,7 @@ impl RunConfig {
                 seconds: self.grounding_seconds,
                 trials: self.grounding_trials,
                 scales: choice("grounding_scales", &self.grounding_scales)?,
+                replicates: self.grounding_replicates,
             },
         })
     }
@@ -1046,6 +1050,17 @@ impl RunConfig {
                       the priors instead of chasing the misfit.",
             },
             Key {
+                name: "grounding_replicates",
+                value: self.grounding_replicates.to_string(),
+                doc: "With model = \"grounded\": simulated trials per real trial at each \
+                      point of a fit. 1: one trial of the knobs without trial-to-trial \
+                      changes. More: each placed by hand as the learning simulation places \
+                      its robots, and the real trial judged by their mean and spread (a \
+                      synthetic likelihood): a walk is chaotic, so one trial's fall time and \
+                      sway move by a step with a hair's change of a knob, and the loss of \
+                      one simulated trial is rough. Each multiplies the fit's cost. 1 to 16.",
+            },
+            Key {
                 name: "remeasure",
                 value: self.remeasure.to_string(),
                 doc: "Fresh real trials of best.toml after the run, reported as mean ± sd apart \
@@ -1265,6 +1280,8 @@ mod tests {
             ("search = \"ga\"\nrestart_step = 0.05\n", "restart_step"),
             ("pick_mean = 1\n", "pick_mean"),
             ("grounding_scales = \"loud\"\n", "grounding_scales"),
+            ("grounding_replicates = 0\n", "grounding_replicates"),
+            ("grounding_replicates = 17\n", "grounding_replicates"),
             ("noise = -3.0\n", "noise"),
             ("simulation_noise = -3.0\n", "simulation_noise"),
             ("simulation_noise = \"loud\"\n", "simulation_noise"),

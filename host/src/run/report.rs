@@ -12,6 +12,7 @@ use crate::choice::Choice;
 use crate::evaluator::Evaluation;
 use crate::experiment::mean_sd;
 use crate::experiment::plot::{self, Figure, Line, Marker, Panel, Series, Style};
+use crate::grounding::TruthCheck;
 use crate::interleave::{BestFrom, Outcome, Recentre, Restart};
 use crate::search::Search;
 
@@ -347,7 +348,7 @@ pub fn write_results(
     for extra in &context.figures {
         folder.write_new(&extra.file, &extra.bytes)?;
     }
-    if let Some(grounded) = &outcome.grounded {
+    if let Some(grounded) = outcome.grounded() {
         let header = grounded_header(outcome, folder);
         folder.write_new(files::GROUNDED, grounded.to_toml(&header).as_bytes())?;
     }
@@ -486,6 +487,9 @@ fn grounding_section(
              identification above are widened by it."
         );
     }
+    if let Some(check) = truth.and_then(|t| outcome.grounder.as_ref()?.against(t)) {
+        s.push_str(&truth_check_in_words(&check));
+    }
     let seconds: f64 = fits.iter().map(|f| f.seconds).sum();
     let simulated: usize = fits.iter().map(|f| f.simulated).sum();
     // Each fit looks at every real trial so far: the last one's count is
@@ -502,6 +506,67 @@ fn grounding_section(
             .join(", "),
         100.0 * seconds / learning_seconds.max(f64::MIN_POSITIVE),
     );
+    s
+}
+
+/// The summary's paragraph on the last fit against the stand-in's own
+/// knobs: whose loss is lower, and whether a barrier lies between.
+fn truth_check_in_words(check: &TruthCheck) -> String {
+    let (fit, truth) = (check.at_fit(), check.at_truth());
+    let mut s = format!(
+        "\nAgainst the stand-in's own knob values (the last column, simulated as the fit \
+         simulates its points), on the {} trials of the last fit: loss {:.2} (misfit {:.2}) at \
+         the fit, {:.2} (misfit {:.2}) at the stand-in's values. ",
+        check.trials, fit.loss, fit.misfit, truth.loss, truth.misfit
+    );
+    s += if truth.loss < fit.loss {
+        "The trials prefer the stand-in's values: the fit stopped short of them (too few \
+         evaluations, or a local minimum)."
+    } else if truth.misfit < fit.misfit {
+        "The trials alone prefer the stand-in's values, and the priors the fit: the priors \
+         hold the fit off them."
+    } else {
+        "The trials prefer the fit: where it differs from the stand-in, these trials do not \
+         pin the knobs, and no larger fit budget would find them from these trials."
+    };
+    if let Some(barrier) = check.barrier() {
+        let _ = write!(
+            s,
+            " On the straight line between, the loss rises to {:.2}: a local search from the fit \
+             would not cross it.",
+            barrier.loss
+        );
+    }
+    let _ = write!(
+        s,
+        " Loss along that line ({}): {}. One knob at a time moved from the fit to the \
+         stand-in's value: {}.",
+        TruthCheck::PATH
+            .iter()
+            .map(|t| format!("{t}"))
+            .collect::<Vec<_>>()
+            .join(", "),
+        check
+            .path
+            .iter()
+            .map(|l| format!("{:.2}", l.loss))
+            .collect::<Vec<_>>()
+            .join(", "),
+        check
+            .one_at_a_time
+            .iter()
+            .map(|(k, l)| format!("`{}` {:+.2}", k.key(), l.loss - fit.loss))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    if !check.outside.is_empty() {
+        let _ = write!(
+            s,
+            " Outside the fit's bounds, taken at the bound: {}.",
+            check.outside.join(", ")
+        );
+    }
+    s.push('\n');
     s
 }
 
