@@ -332,7 +332,8 @@ impl MisfitScales {
 /// How much a fit may spend, and how it weighs its trials.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GroundingConfig {
-    /// Loss evaluations per fit (each simulates every fitted trial).
+    /// Loss evaluations per fit (each simulates every fitted trial,
+    /// [`GroundingConfig::replicates`] times).
     pub evaluations: usize,
     /// The span of each trial that is fitted, in s (the first seconds).
     pub seconds: f32,
@@ -343,7 +344,9 @@ pub struct GroundingConfig {
     /// Simulated trials per real trial at each point of a fit: 1, one
     /// trial without trial-to-trial changes; more, each placed by hand as
     /// the learning simulation places its robots, the real trial judged
-    /// by their mean and spread (a synthetic likelihood).
+    /// by their mean and spread (a synthetic likelihood). The misfit ratio
+    /// and [`MisfitScales::Estimated`] assume one trial's χ² (1 per
+    /// residual), so with replicates they are approximate.
     pub replicates: usize,
 }
 
@@ -667,24 +670,14 @@ impl Fit {
     }
 }
 
-/// A fit's loss at one point of a [`TruthCheck`], and the part of it the
-/// trials make.
+/// A fit's loss at a point, and the part of it the trials make.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct LossAt {
-    /// The loss the fit minimises: half the data term plus the priors'.
+    /// The loss the fit minimises: `0.5 (data term + prior term)`.
     pub loss: f64,
     /// The trials' misfit alone (the data term before [`MisfitScales`]
     /// weighs it), summed over the trials.
     pub misfit: f64,
-}
-
-impl From<Loss> for LossAt {
-    fn from(l: Loss) -> Self {
-        LossAt {
-            loss: l.total,
-            misfit: l.misfit,
-        }
-    }
 }
 
 /// The last fit of a run against the stand-in's own knob values
@@ -701,7 +694,7 @@ pub struct TruthCheck {
     pub one_at_a_time: Vec<(Knob, LossAt)>,
     /// Knobs whose true value is outside the fit's bounds (taken at the
     /// bound).
-    pub outside: Vec<&'static str>,
+    pub outside: Vec<Knob>,
 }
 
 impl TruthCheck {
@@ -718,9 +711,10 @@ impl TruthCheck {
         self.path[self.path.len() - 1]
     }
 
-    /// The highest loss strictly between the fit and the truth when it is
-    /// above both ends: a barrier a local search from the fit would not
-    /// cross.
+    /// The highest loss strictly between the fit and the truth on the
+    /// straight line, when it is above both ends: a rise between them (a
+    /// search need not go that way, but a rough or two-basin loss shows
+    /// here).
     pub fn barrier(&self) -> Option<LossAt> {
         let ends = self.at_fit().loss.max(self.at_truth().loss);
         self.path[1..self.path.len() - 1]
@@ -733,14 +727,6 @@ impl TruthCheck {
 
 /// Phase bins of a gait cycle in the accelerometer signature a fit compares.
 pub const PHASE_BINS: usize = 8;
-
-/// A fit's loss at a point, and the trials' misfit in it (its data term
-/// before [`MisfitScales`] weighs it).
-#[derive(Debug, Clone, Copy)]
-struct Loss {
-    total: f64,
-    misfit: f64,
-}
 
 /// A trial's features: how long it stood within the span, and its
 /// accelerometer's signature while it stood: the mean reading in each
@@ -964,12 +950,9 @@ impl Grounder {
             .clone()
             .with_settings(settings)
             .map_err(|source| HostError::Simulation { source })?;
-        let unit = Knob::ALL
+        let unit = Self::unit_of(base)
             .iter()
-            .map(|k| {
-                let p = k.prior();
-                ((k.get(base).clamp(p.min, p.max) - p.min) / (p.max - p.min)).clamp(0.0, 1.0)
-            })
+            .map(|u| u.clamp(0.0, 1.0))
             .collect();
         Ok(Grounder {
             simulator,
@@ -997,6 +980,19 @@ impl Grounder {
             self.base.name, self.fits
         );
         environment
+    }
+
+    /// The unit point of `environment`'s knob values, each `[min, max] →
+    /// [0, 1]` of its prior's bounds (outside `[0, 1]` when a value is
+    /// outside them).
+    fn unit_of(environment: &Environment) -> Vec<f64> {
+        Knob::ALL
+            .iter()
+            .map(|k| {
+                let p = k.prior();
+                (k.get(environment) - p.min) / (p.max - p.min)
+            })
+            .collect()
     }
 
     /// Knob values of a unit point.
@@ -1036,13 +1032,13 @@ impl Grounder {
 
     /// The loss of every unit point in `points` over `trials`, simulated in
     /// one parallel batch.
-    fn losses(&self, points: &[Vec<f64>], trials: &[(Gait, Features)]) -> Vec<Loss> {
+    fn losses(&self, points: &[Vec<f64>], trials: &[(Gait, Features)]) -> Vec<LossAt> {
         let expected = Self::expected_misfit(trials);
         self.misfits(points, trials)
             .into_iter()
             .zip(points)
-            .map(|(misfit, unit)| Loss {
-                total: 0.5
+            .map(|(misfit, unit)| LossAt {
+                loss: 0.5
                     * (self.config.scales.data_term(misfit, expected) + Self::prior_term(unit)),
                 misfit,
             })
@@ -1060,9 +1056,9 @@ impl Grounder {
     ///
     /// Each real trial is compared with [`GroundingConfig::replicates`]
     /// simulated ones (by [`Features::misfit_against`] when there are
-    /// several); trial `k`'s replicate `r`
-    /// has the seed `k R + r` at every point, so that two points differ by
-    /// their knobs and not by their draws.
+    /// several), with the same seeds at every point
+    /// ([`Grounder::replicate_seed`]), so that two points differ by their
+    /// knobs and not by their draws.
     fn misfits(&self, points: &[Vec<f64>], trials: &[(Gait, Features)]) -> Vec<f64> {
         let replicates = self.config.replicates;
         let environments: Vec<Environment> = points.iter().map(|u| self.replicated_at(u)).collect();
@@ -1073,7 +1069,7 @@ impl Grounder {
                     (0..replicates).map(move |r| Job {
                         gait: *gait,
                         environment,
-                        seed: (k * replicates + r) as u64,
+                        seed: self.replicate_seed(k, r),
                     })
                 })
             })
@@ -1110,6 +1106,14 @@ impl Grounder {
                     .sum()
             })
             .collect()
+    }
+
+    /// The seed of replicate `r` of fitted trial `k`: `k R + r`, so `k`
+    /// for a fit of one trial each (as every fit was before replicates).
+    /// Like those, it does not depend on the run's seed: what differs
+    /// between runs is the real trials fitted, not how they are simulated.
+    fn replicate_seed(&self, k: usize, r: usize) -> u64 {
+        (k * self.config.replicates + r) as u64
     }
 
     /// The world a fit simulates its trials in at a unit point: [`at`]
@@ -1150,11 +1154,12 @@ impl Grounder {
             seconds: 0.0,
         };
         if trials.is_empty() {
+            self.fitted.clear();
             fit.estimates = Self::priors_at(&start);
             return Ok(fit);
         }
         let mut best_loss = self.losses(std::slice::from_ref(&start), &trials)[0];
-        fit.start_loss = best_loss.total;
+        fit.start_loss = best_loss.loss;
         let per_point = trials.len() * self.config.replicates;
         fit.simulated += per_point;
         let mut best = start.clone();
@@ -1169,8 +1174,8 @@ impl Grounder {
             let losses = self.losses(&points, &trials);
             fit.simulated += points.len() * per_point;
             let mut order: Vec<usize> = (0..points.len()).collect();
-            order.sort_by(|&a, &b| losses[a].total.total_cmp(&losses[b].total));
-            if losses[order[0]].total < best_loss.total {
+            order.sort_by(|&a, &b| losses[a].loss.total_cmp(&losses[b].loss));
+            if losses[order[0]].loss < best_loss.loss {
                 best_loss = losses[order[0]];
                 best = points[order[0]].clone();
             }
@@ -1186,7 +1191,7 @@ impl Grounder {
         }
         self.unit = best;
         self.fitted = trials;
-        fit.loss = best_loss.total;
+        fit.loss = best_loss.loss;
         fit.seconds = started.elapsed().as_secs_f64();
         Ok(fit)
     }
@@ -1237,18 +1242,12 @@ impl Grounder {
         if self.fitted.is_empty() {
             return None;
         }
-        let true_unit: Vec<f64> = Knob::ALL
-            .iter()
-            .map(|k| {
-                let p = k.prior();
-                (k.get(truth) - p.min) / (p.max - p.min)
-            })
-            .collect();
+        let true_unit = Self::unit_of(truth);
         let outside = Knob::ALL
             .iter()
             .zip(&true_unit)
             .filter(|(_, u)| !(0.0..=1.0).contains(*u))
-            .map(|(k, _)| k.key())
+            .map(|(&k, _)| k)
             .collect();
         let true_unit: Vec<f64> = true_unit.iter().map(|u| u.clamp(0.0, 1.0)).collect();
         let along: Vec<Vec<f64>> = TruthCheck::PATH
@@ -1270,12 +1269,8 @@ impl Grounder {
             .collect();
         let points: Vec<Vec<f64>> = along.iter().chain(&one_knob).cloned().collect();
         let mut losses = self.losses(&points, &self.fitted).into_iter();
-        let path = losses.by_ref().take(along.len()).map(Into::into).collect();
-        let one_at_a_time = Knob::ALL
-            .iter()
-            .copied()
-            .zip(losses.map(Into::into))
-            .collect();
+        let path = losses.by_ref().take(along.len()).collect();
+        let one_at_a_time = Knob::ALL.iter().copied().zip(losses).collect();
         Some(TruthCheck {
             trials: self.fitted.len(),
             path,
@@ -1683,7 +1678,7 @@ pub(crate) mod tests {
         let mut beyond = truth.clone();
         Knob::ServoStrength.set(&mut beyond, Knob::ServoStrength.prior().max + 0.5);
         let check = grounder.against(&beyond).unwrap();
-        assert_eq!(check.outside, vec![Knob::ServoStrength.key()]);
+        assert_eq!(check.outside, vec![Knob::ServoStrength]);
         assert!(check.at_truth().loss.is_finite());
 
         // With two replicates placed by hand, each real trial is simulated

@@ -487,8 +487,11 @@ fn grounding_section(
              identification above are widened by it."
         );
     }
-    if let Some(check) = truth.and_then(|t| outcome.grounder.as_ref()?.against(t)) {
-        s.push_str(&truth_check_in_words(&check));
+    if let (Some(truth), Some(grounder)) = (truth, outcome.grounder.as_ref())
+        && let Some(check) = grounder.against(truth)
+    {
+        let other_model = grounder.environment().model != truth.model;
+        s.push_str(&truth_check_in_words(&check, other_model));
     }
     let seconds: f64 = fits.iter().map(|f| f.seconds).sum();
     let simulated: usize = fits.iter().map(|f| f.simulated).sum();
@@ -510,8 +513,10 @@ fn grounding_section(
 }
 
 /// The summary's paragraph on the last fit against the stand-in's own
-/// knobs: whose loss is lower, and whether a barrier lies between.
-fn truth_check_in_words(check: &TruthCheck) -> String {
+/// knobs: which of the two the trials and the priors prefer, and whether
+/// the loss rises between them. `other_model` says the stand-in is not of
+/// the learning simulation's model, whose best knobs then need not be its.
+fn truth_check_in_words(check: &TruthCheck, other_model: bool) -> String {
     let (fit, truth) = (check.at_fit(), check.at_truth());
     let mut s = format!(
         "\nAgainst the stand-in's own knob values (the last column, simulated as the fit \
@@ -519,28 +524,44 @@ fn truth_check_in_words(check: &TruthCheck) -> String {
          the fit, {:.2} (misfit {:.2}) at the stand-in's values. ",
         check.trials, fit.loss, fit.misfit, truth.loss, truth.misfit
     );
-    s += if truth.loss < fit.loss {
-        "The trials prefer the stand-in's values: the fit stopped short of them (too few \
-         evaluations, or a local minimum)."
-    } else if truth.misfit < fit.misfit {
-        "The trials alone prefer the stand-in's values, and the priors the fit: the priors \
-         hold the fit off them."
-    } else {
-        "The trials prefer the fit: where it differs from the stand-in, these trials do not \
-         pin the knobs, and no larger fit budget would find them from these trials."
+    let barrier = check.barrier();
+    s += match (truth.loss < fit.loss, truth.misfit < fit.misfit) {
+        (true, true) if barrier.is_some() => {
+            "The trials prefer the stand-in's values, and the loss rises between the two: the \
+             fit stopped in another basin."
+        }
+        (true, true) => {
+            "The trials prefer the stand-in's values: the fit stopped short of them (too few \
+             evaluations, or a rough loss)."
+        }
+        (true, false) => {
+            "The stand-in's values have the lower loss by their priors alone; the trials prefer \
+             the fit."
+        }
+        (false, true) => {
+            "The trials alone prefer the stand-in's values, and the priors the fit: the priors \
+             hold the fit off them."
+        }
+        (false, false) => {
+            "The trials prefer the fit: where it differs from the stand-in, these trials do not \
+             pin the knobs, and no fit of this loss would find them from these trials."
+        }
     };
-    if let Some(barrier) = check.barrier() {
+    if other_model {
+        s += " The stand-in is not of the learning simulation's model, so its knob values need \
+              not be that model's best.";
+    }
+    if let Some(barrier) = barrier {
         let _ = write!(
             s,
-            " On the straight line between, the loss rises to {:.2}: a local search from the fit \
-             would not cross it.",
+            " On the straight line between, the loss rises to {:.2}.",
             barrier.loss
         );
     }
     let _ = write!(
         s,
-        " Loss along that line ({}): {}. One knob at a time moved from the fit to the \
-         stand-in's value: {}.",
+        " Loss along that line ({}): {}. The loss's change with one knob at a time moved from \
+         the fit to the stand-in's value: {}.",
         TruthCheck::PATH
             .iter()
             .map(|t| format!("{t}"))
@@ -563,7 +584,12 @@ fn truth_check_in_words(check: &TruthCheck) -> String {
         let _ = write!(
             s,
             " Outside the fit's bounds, taken at the bound: {}.",
-            check.outside.join(", ")
+            check
+                .outside
+                .iter()
+                .map(|k| format!("`{}`", k.key()))
+                .collect::<Vec<_>>()
+                .join(", ")
         );
     }
     s.push('\n');
