@@ -524,15 +524,10 @@ fn truth_check_in_words(check: &TruthCheck, other_model: bool) -> String {
          the fit, {:.2} (misfit {:.2}) at the stand-in's values. ",
         check.trials, fit.loss, fit.misfit, truth.loss, truth.misfit
     );
-    let barrier = check.barrier();
     s += match (truth.loss < fit.loss, truth.misfit < fit.misfit) {
-        (true, true) if barrier.is_some() => {
-            "The trials prefer the stand-in's values, and the loss rises between the two: the \
-             fit stopped in another basin."
-        }
         (true, true) => {
             "The trials prefer the stand-in's values: the fit stopped short of them (too few \
-             evaluations, or a rough loss)."
+             evaluations, a rough loss, or another basin)."
         }
         (true, false) => {
             "The stand-in's values have the lower loss by their priors alone; the trials prefer \
@@ -551,7 +546,7 @@ fn truth_check_in_words(check: &TruthCheck, other_model: bool) -> String {
         s += " The stand-in is not of the learning simulation's model, so its knob values need \
               not be that model's best.";
     }
-    if let Some(barrier) = barrier {
+    if let Some(barrier) = check.barrier() {
         let _ = write!(
             s,
             " On the straight line between, the loss rises to {:.2}.",
