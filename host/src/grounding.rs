@@ -66,12 +66,17 @@
 //! is *identified* when the data term rises by more than the 95 %
 //! likelihood-ratio bound (1.92) a prior sd away, both moved alone on
 //! every side and with the other knobs following it as far as their priors
-//! let them (the profile). Moved alone, a knob that trades against another
-//! along a ridge of the loss looks pinned; followed, it is not, and the
-//! strongest posterior correlation names its partner. The run's summary
-//! names the knobs not identified. A chaotic robot's loss is rough at small
-//! scales; a probe narrower than the prior's spread would read the
-//! roughness as certainty.
+//! let them (the profile), and its 95 % posterior interval is within
+//! [`IDENTIFIED_WITHIN`] (a fifth) of its fitted value; a knob rejected so
+//! but known more loosely is *coarse* ([`Verdict`]). Moved alone, a knob
+//! that trades against another along a ridge of the loss looks pinned;
+//! followed, it is not, and the strongest posterior correlation names its
+//! partner. The run's summary names the knobs not identified. A sd-wide
+//! rejection alone called a knob identified that the fit had 70 % off
+//! (an added latency of 17.0 ± 3.3 ms, ± 38 % at 95 %, where the
+//! stand-in's is 10 ms; `docs/experiments/grounding-recovery`). A
+//! chaotic robot's loss is rough at small scales; a probe narrower than
+//! the prior's spread would read the roughness as certainty.
 //!
 //! For the same reason the rises are first divided by the fit's misfit
 //! ratio, the data term's reduced χ² ([`Fit::misfit_ratio`]): on the
@@ -453,6 +458,74 @@ pub struct KnobEstimate {
     pub identification: Option<Identification>,
 }
 
+impl KnobEstimate {
+    /// The half width of the knob's 95 % posterior interval as a fraction
+    /// of its fitted value (infinite at a value of 0): how finely the fit
+    /// knows it. `None` when the fit did not probe it.
+    pub fn relative_half_width(&self) -> Option<f64> {
+        self.identification
+            .map(|i| Z_95 * i.posterior_sd / self.value.abs())
+    }
+
+    /// What the data say of the knob, in one word of the summary.
+    pub fn verdict(&self) -> Verdict {
+        let Some(identification) = self.identification else {
+            return Verdict::NotProbed;
+        };
+        let fine = self
+            .relative_half_width()
+            .is_some_and(|w| w <= IDENTIFIED_WITHIN);
+        match (identification.pinned, identification.identified_alone) {
+            (true, _) if fine => Verdict::Identified,
+            (true, _) => Verdict::Coarse,
+            (false, true) => Verdict::AloneOnly,
+            (false, false) => Verdict::Unidentified,
+        }
+    }
+}
+
+/// The finest a knob's 95 % posterior interval must be, as a fraction of
+/// its value, for a fit to call the knob identified: a servo known to be
+/// 0.8 ± 0.16 of nominal strength tells a user which servo is worn; one
+/// known to ± 50 %, or a latency of 2 ms ± 5, does not, however firmly the
+/// trials reject a move a whole prior sd away.
+pub const IDENTIFIED_WITHIN: f64 = 0.2;
+
+/// The 95 % point of the standard normal: a posterior interval's half
+/// width in sds.
+const Z_95: f64 = 1.959_964;
+
+/// What a fit's trials say of one knob ([`KnobEstimate::verdict`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum Verdict {
+    /// Pinned (rejected a prior sd away, alone and with the others
+    /// following) and known within [`IDENTIFIED_WITHIN`] of its value.
+    Identified,
+    /// Pinned, but its 95 % interval is wider than [`IDENTIFIED_WITHIN`]
+    /// of its value: the data bound it, not finely.
+    Coarse,
+    /// Rejected a prior sd away only when moved alone: free along a ridge
+    /// with another knob.
+    AloneOnly,
+    /// Not rejected a prior sd away: the prior, not the data, holds it.
+    Unidentified,
+    /// The fit did not probe it (only the run's last fit does).
+    NotProbed,
+}
+
+impl Verdict {
+    /// The verdict as the summary's table writes it.
+    pub fn label(self) -> &'static str {
+        match self {
+            Verdict::Identified => "yes",
+            Verdict::Coarse => "coarsely",
+            Verdict::AloneOnly => "alone only",
+            Verdict::Unidentified => "no",
+            Verdict::NotProbed => "not probed",
+        }
+    }
+}
+
 /// What the fitted trials say of one knob.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Identification {
@@ -464,8 +537,9 @@ pub struct Identification {
     /// every side.
     pub identified_alone: bool,
     /// Whether they also reject it with the others following it as far as
-    /// their priors let them: identified.
-    pub identified: bool,
+    /// their priors let them: the data pin it (how finely is the posterior
+    /// sd's to say, [`KnobEstimate::verdict`]).
+    pub pinned: bool,
     /// The knob whose posterior is most correlated with this one's, and the
     /// correlation: a pair the data tell apart only in combination (a later
     /// servo and a grippier sole both change a step's slide) correlates
@@ -617,7 +691,7 @@ impl ProbeDesign {
                 Identification {
                     posterior_sd: knobs[i].prior().sd * variance.sqrt(),
                     identified_alone: alone,
-                    identified: alone && followed,
+                    pinned: alone && followed,
                     trades_with,
                 }
             })
@@ -659,12 +733,12 @@ pub struct Fit {
 }
 
 impl Fit {
-    /// The knobs the data could not identify (or that this fit did not
-    /// probe), by key.
+    /// The knobs the data could not identify within [`IDENTIFIED_WITHIN`]
+    /// (or that this fit did not probe), by key.
     pub fn unidentified(&self) -> Vec<&'static str> {
         self.estimates
             .iter()
-            .filter(|e| e.identification.is_none_or(|i| !i.identified))
+            .filter(|e| e.verdict() != Verdict::Identified)
             .map(|e| e.knob.key())
             .collect()
     }
@@ -1305,7 +1379,7 @@ impl Grounder {
             Some(Identification {
                 posterior_sd: Knob::ALL[i].prior().sd,
                 identified_alone: false,
-                identified: false,
+                pinned: false,
                 trades_with: None,
             })
         })
@@ -1803,7 +1877,7 @@ pub(crate) mod tests {
         let rises = |ratio| data_term_rises(&[20.0, 8.0], 4.0, ratio);
         assert_eq!(rises(1.0), vec![8.0, 2.0]);
         let (plain, widened) = (read(&rises(1.0)), read(&rises(10.0)));
-        assert!(plain.identified && !widened.identified);
+        assert!(plain.pinned && !widened.pinned);
         // Precision = 2 (r₊/a + r₋/b) / (a + b) + 1 (in prior sds): 17 and
         // 2.6.
         assert!((plain.posterior_sd - prior.sd / 17.0f64.sqrt()).abs() < 1e-12);
@@ -1811,22 +1885,22 @@ pub(crate) mod tests {
         assert_eq!(plain.trades_with, None, "no other knob");
         // A side that falls identifies nothing; a simulation that failed
         // (an infinite misfit) is a rise, not a NaN.
-        assert!(!read(&[8.0, -1.0]).identified);
+        assert!(!read(&[8.0, -1.0]).pinned);
         let failed = read(&[f64::INFINITY, 2.0]);
-        assert!(failed.identified && failed.posterior_sd.is_finite());
+        assert!(failed.pinned && failed.posterior_sd.is_finite());
         // A side nearer its bound than half a sd is not probed: a rough
         // loss's rise over 0.04 sd would read as a curvature of 1250 rises.
         let at_bound = ProbeDesign::about(&[[0.04, 5.0]]);
         assert_eq!(at_bound.displacements, vec![vec![1.0]]);
         let at_bound = at_bound.read(&[0.5], &[Knob::FootFriction])[0];
-        assert!(!at_bound.identified);
+        assert!(!at_bound.pinned);
         assert!((at_bound.posterior_sd - prior.sd / 2.0f64.sqrt()).abs() < 1e-12);
         // No room on either side: no probe, and the prior's spread.
         let none = ProbeDesign::about(&[[0.0, 0.0]]);
         assert!(none.displacements.is_empty());
         assert!(ProbeDesign::about(&[[0.3, 0.49]]).displacements.is_empty());
         let none = none.read(&[], &[Knob::FootFriction])[0];
-        assert!(!none.identified && none.posterior_sd == prior.sd);
+        assert!(!none.pinned && none.posterior_sd == prior.sd);
     }
 
     /// The posterior sds, in prior sds, and correlation of a data term of
@@ -1888,13 +1962,64 @@ pub(crate) mod tests {
         for failed in [f64::INFINITY, f64::NAN] {
             rises[pair] = failed;
             for (i, id) in design.read(&rises, &knobs).iter().enumerate() {
-                assert!(id.identified, "{failed}: {i}: {id:?}");
+                assert!(id.pinned, "{failed}: {i}: {id:?}");
                 assert!(
                     id.trades_with.is_some_and(|(_, c)| c.abs() < 1e-9),
                     "{id:?}"
                 );
             }
         }
+    }
+
+    #[test]
+    fn a_pinned_knob_is_identified_only_when_known_within_a_fifth_of_its_value() {
+        let knob = Knob::ServoStrength;
+        let estimate = |value: f64, posterior_sd: f64, pinned: bool, alone: bool| KnobEstimate {
+            knob,
+            value,
+            prior: knob.prior(),
+            identification: Some(Identification {
+                posterior_sd,
+                identified_alone: alone,
+                pinned,
+                trades_with: None,
+            }),
+        };
+        // 0.8 ± 1.96 × 0.08 = ± 19.6 %: identified; ± 0.09 is 22 %: coarse.
+        let fine = estimate(0.8, 0.08, true, true);
+        assert!((fine.relative_half_width().unwrap() - 0.1 * Z_95).abs() < 1e-12);
+        assert_eq!(fine.verdict(), Verdict::Identified);
+        assert_eq!(estimate(0.8, 0.09, true, true).verdict(), Verdict::Coarse);
+        // A value of 0 is known to no fraction of itself.
+        let zero = estimate(0.0, 1e-4, true, true);
+        assert!(zero.relative_half_width().unwrap().is_infinite());
+        assert_eq!(zero.verdict(), Verdict::Coarse);
+        // However fine the interval, a ridge or no rejection is not identified.
+        assert_eq!(
+            estimate(0.8, 0.01, false, true).verdict(),
+            Verdict::AloneOnly
+        );
+        assert_eq!(
+            estimate(0.8, 0.01, false, false).verdict(),
+            Verdict::Unidentified
+        );
+        let unprobed = KnobEstimate {
+            identification: None,
+            ..fine
+        };
+        assert_eq!(unprobed.verdict(), Verdict::NotProbed);
+        assert_eq!(unprobed.relative_half_width(), None);
+        let fit = Fit {
+            estimates: vec![fine, unprobed, estimate(0.8, 0.09, true, true)],
+            start_loss: 0.0,
+            loss: 0.0,
+            trials: 1,
+            dropped: 0,
+            simulated: 0,
+            misfit_ratio: Some(1.0),
+            seconds: 0.0,
+        };
+        assert_eq!(fit.unidentified(), vec![knob.key(), knob.key()]);
     }
 
     #[test]
@@ -1915,7 +2040,7 @@ pub(crate) mod tests {
             &knobs,
         );
         for (i, id) in apart.iter().enumerate() {
-            assert!(id.identified, "{i}: {id:?}");
+            assert!(id.pinned, "{i}: {id:?}");
             assert!((id.posterior_sd - priors[i].sd / (k + 1.0).sqrt()).abs() < 1e-12);
             assert!(
                 id.trades_with.is_some_and(|(_, c)| c.abs() < 1e-9),
@@ -1930,7 +2055,7 @@ pub(crate) mod tests {
             &knobs,
         );
         for (i, id) in ridge.iter().enumerate() {
-            assert!(id.identified_alone && !id.identified, "{i}: {id:?}");
+            assert!(id.identified_alone && !id.pinned, "{i}: {id:?}");
             assert!(id.posterior_sd > 0.7 * priors[i].sd, "{i}: {id:?}");
             let (partner, correlation) = id.trades_with.unwrap();
             assert_eq!(partner, Knob::ALL[1 - i]);

@@ -12,7 +12,7 @@ use crate::choice::Choice;
 use crate::evaluator::Evaluation;
 use crate::experiment::mean_sd;
 use crate::experiment::plot::{self, Figure, Line, Marker, Panel, Series, Style};
-use crate::grounding::TruthCheck;
+use crate::grounding::{IDENTIFIED_WITHIN, KnobEstimate, TruthCheck, Verdict};
 use crate::interleave::{BestFrom, Outcome, Recentre, Restart};
 use crate::search::Search;
 
@@ -358,6 +358,18 @@ pub fn write_results(
     Ok(headline)
 }
 
+/// A knob's verdict for the summary's table, with its 95 % interval's
+/// half width where the data bound it.
+fn verdict_in_words(estimate: &KnobEstimate) -> String {
+    let verdict = estimate.verdict();
+    match (verdict, estimate.relative_half_width()) {
+        (Verdict::Identified | Verdict::Coarse, Some(w)) if w.is_finite() => {
+            format!("{} (±{:.0} %)", verdict.label(), 100.0 * w)
+        }
+        _ => verdict.label().to_owned(),
+    }
+}
+
 /// The comment atop `grounded.toml`: what it is and how to reuse it.
 fn grounded_header(outcome: &Outcome, folder: &RunFolder) -> String {
     let last = outcome.grounding.last();
@@ -366,10 +378,11 @@ fn grounded_header(outcome: &Outcome, folder: &RunFolder) -> String {
         .unwrap_or_default();
     format!(
         "The learning simulation grounded in this run's real trials: {} fit(s), the last\n\
-         to {} trial(s). Knobs the data could not identify (near their prior): {}.\n\
+         to {} trial(s). Knobs the data could not identify within {:.0} %: {}.\n\
          Reuse it as the learning simulation: simulation = \"{}\"",
         outcome.grounding.len(),
         last.map_or(0, |f| f.trials),
+        100.0 * IDENTIFIED_WITHIN,
         if unidentified.is_empty() {
             "none"
         } else {
@@ -451,11 +464,7 @@ fn grounding_section(
                 s,
                 " {:.4} | {} | {} |",
                 i.posterior_sd,
-                match (i.identified, i.identified_alone) {
-                    (true, _) => "yes",
-                    (false, true) => "alone only",
-                    (false, false) => "no",
-                },
+                verdict_in_words(estimate),
                 i.trades_with
                     .map_or("-".to_owned(), |(knob, correlation)| format!(
                         "`{}` ({correlation:+.2})",
@@ -476,9 +485,12 @@ fn grounding_section(
             s,
             "\nA knob is identified when its trials reject it a prior sd from the fit, moved \
              alone on every side and with the other knobs following as far as their priors let \
-             them (\"alone only\": pinned alone, free along a ridge with another knob); the sd \
-             is its posterior with the others free, and the correlation names the knob it trades \
-             against most (two knobs seen only in combination correlate near ±1)."
+             them, and its 95 % posterior interval (the ± after the verdict) is within {:.0} % \
+             of its value (\"coarsely\": rejected so, but known more loosely; \"alone only\": \
+             pinned alone, free along a ridge with another knob); the sd is its posterior with \
+             the others free, and the correlation names the knob it trades against most (two \
+             knobs seen only in combination correlate near ±1).",
+            100.0 * IDENTIFIED_WITHIN
         );
         let _ = writeln!(
             s,
