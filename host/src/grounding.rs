@@ -90,20 +90,29 @@
 //! and two knobs of seven fewer are "identified": better, and still far
 //! from the truth, because a probe a prior sd away meets the loss's
 //! roughness too.
+//!
+//! So the probes also measure that roughness ([`Roughness`]): the trials'
+//! misfit at a few points scattered [`JITTER_SD`] prior sds about the fit,
+//! where a smooth loss would not move and a chaotic walk's does. The fit,
+//! the best of its many evaluations, sits below their mean by luck; the
+//! rises are read from the mean, and a knob's own rises at their one-sided
+//! 95 % lower bound given the jitter.
 
 use std::time::Instant;
 
 use fuzzy_nostd::Behaviour;
 use gaitlab_sim::{Environment, Gait, Job, Settings, Simulator};
 use nalgebra::{DMatrix, SymmetricEigen};
-use rand::SeedableRng;
+use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use rand_distr::StandardNormal;
 use serde::Serialize;
 
 use crate::HostError;
 use crate::choice::Choice;
 use crate::cma::{CmaEs, fold_into_unit};
 use crate::evaluator::{Evaluation, Telemetry};
+use crate::experiment::mean_sd;
 use crate::seed::mix;
 use crate::space::SearchSpace;
 
@@ -638,7 +647,13 @@ impl ProbeDesign {
     /// both rise by more than the 95 % likelihood-ratio bound a prior sd
     /// away: alone on every side, and followed. With no pair interacting,
     /// the two agree.
-    fn read(&self, rises: &[f64], knobs: &[Knob]) -> Vec<Identification> {
+    ///
+    /// `noise` is the sd of a rise owed to the loss's roughness alone
+    /// ([`Roughness`]): a knob's own rises are read at their one-sided 95 %
+    /// lower bound, `r - 1.645 noise`, in its curvature and its rejection,
+    /// so that a rough loss's jitter is not read as certainty (a pair's
+    /// cross term, a difference of rises, is read as measured).
+    fn read(&self, rises: &[f64], noise: f64, knobs: &[Knob]) -> Vec<Identification> {
         let n = self.axial.len();
         // A probe whose simulation failed has an infinite (or NaN) misfit:
         // on the diagonal, a rise far beyond any bound; across a pair, no
@@ -650,12 +665,13 @@ impl ProbeDesign {
                 rises[p].min(FAILED_RISE)
             }
         };
+        let own_rise = |p: usize| rise(p) - Z_ONE_SIDED_95 * noise;
         let step = |p: usize, i: usize| self.displacements[p][i];
         let mut h = DMatrix::<f64>::zeros(n, n);
         for (i, probes) in self.axial.iter().enumerate() {
             let (slopes, span) = probes.iter().fold((0.0, 0.0), |(slopes, span), &p| {
                 let d = step(p, i).abs();
-                (slopes + rise(p) / d, span + d)
+                (slopes + own_rise(p) / d, span + d)
             });
             if span > 0.0 {
                 h[(i, i)] = (2.0 * slopes / span).max(0.0);
@@ -679,7 +695,9 @@ impl ProbeDesign {
             .map(|i| {
                 let variance = covariance[(i, i)];
                 let alone = !self.axial[i].is_empty()
-                    && self.axial[i].iter().all(|&p| rise(p) > LIKELIHOOD_RATIO_95);
+                    && self.axial[i]
+                        .iter()
+                        .all(|&p| own_rise(p) > LIKELIHOOD_RATIO_95);
                 let followed = 0.5 * (variance.recip() - 1.0) > LIKELIHOOD_RATIO_95;
                 let trades_with = (0..n)
                     .filter(|&j| j != i)
@@ -699,12 +717,66 @@ impl ProbeDesign {
     }
 }
 
-/// The data term's rise at each probe of misfit `misfits` over the fit's
-/// `fitted`, read `ratio` (the fit's misfit ratio) times weaker: half the
-/// misfit is the data term.
-fn data_term_rises(misfits: &[f64], fitted: f64, ratio: f64) -> Vec<f64> {
-    misfits.iter().map(|m| 0.5 * (m - fitted) / ratio).collect()
+/// The data term's rise at each probe of misfit `misfits` over the
+/// misfit `level` about the fit, read `ratio` (the fit's misfit ratio)
+/// times weaker: half the misfit is the data term.
+fn data_term_rises(misfits: &[f64], level: f64, ratio: f64) -> Vec<f64> {
+    misfits.iter().map(|m| 0.5 * (m - level) / ratio).collect()
 }
+
+/// The loss's jitter about a fit: the trials' misfit at [`JITTER_POINTS`]
+/// points scattered [`JITTER_SD`] prior sds about it, where a smooth loss
+/// would not move. A chaotic walk's misfit moves there by a fall's second
+/// or a sway's phase, and the fit itself, the best of many such draws, sits
+/// below their mean by luck; its probes' rises are read from the mean, and
+/// their jitter is what a rise must exceed.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Roughness {
+    /// The misfit's mean over the scattered points.
+    pub level: f64,
+    /// Its standard deviation over them.
+    pub sd: f64,
+    /// How many of them reproduced the trials at all.
+    pub points: usize,
+}
+
+impl Roughness {
+    /// The jitter of `misfits` (the scattered points'), or the fit's own
+    /// `fitted` with none when fewer than two of them are finite.
+    fn of(misfits: &[f64], fitted: f64) -> Roughness {
+        let finite: Vec<f64> = misfits.iter().copied().filter(|m| m.is_finite()).collect();
+        let (level, sd) = match finite.len() {
+            0 | 1 => (fitted, 0.0),
+            _ => mean_sd(&finite),
+        };
+        Roughness {
+            level,
+            sd,
+            points: finite.len(),
+        }
+    }
+
+    /// The sd of a probe's rise (data term, `ratio` times weaker) owed to
+    /// the jitter: the probe's own and the level's.
+    fn rise_noise(&self, ratio: f64) -> f64 {
+        if self.points < 2 {
+            return 0.0;
+        }
+        0.5 * self.sd * (1.0 + 1.0 / self.points as f64).sqrt() / ratio
+    }
+}
+
+/// Points of a fit's [`Roughness`]: one CMA-ES generation's worth.
+const JITTER_POINTS: usize = LAMBDA;
+
+/// How far a [`Roughness`] point is scattered about the fit, in prior sds
+/// per knob (a normal draw's sd): far enough to draw the chaotic trials
+/// anew, near enough that a quadratic bowl a rise of 50 deep a sd away
+/// moves the misfit by under 0.1.
+pub const JITTER_SD: f64 = 0.02;
+
+/// The one-sided 95 % point of the standard normal.
+const Z_ONE_SIDED_95: f64 = 1.644_854;
 
 /// What one fit did.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -723,11 +795,16 @@ pub struct Fit {
     /// Trials simulated by the fit (each [`GroundingConfig::seconds`] long).
     pub simulated: usize,
     /// With the identification: how many times larger than the loss's
-    /// scales assume the fitted trials' misfit is (the data term's reduced
+    /// scales assume the fitted trials' misfit about the fit is
+    /// ([`Roughness::level`]; the data term's reduced
     /// χ², at least 1). The probes' rises and curvatures are divided by it,
     /// so a fit that reproduces its trials no better than this is not read
     /// as certain.
     pub misfit_ratio: Option<f64>,
+    /// With the identification: the loss's jitter about the fit, from
+    /// which (not the fit's own, luckiest, misfit) the probes' rises are
+    /// read, and which they must exceed.
+    pub roughness: Option<Roughness>,
     /// Wall time of the fit, in s.
     pub seconds: f64,
 }
@@ -1225,6 +1302,7 @@ impl Grounder {
             dropped,
             simulated: 0,
             misfit_ratio: None,
+            roughness: None,
             seconds: 0.0,
         };
         if trials.is_empty() {
@@ -1256,9 +1334,11 @@ impl Grounder {
             cma.tell(&order)?;
         }
         if identify {
-            let (estimates, ratio, probes) = self.estimates(&best, best_loss.misfit, &trials);
+            let (estimates, ratio, roughness, probes) =
+                self.estimates(&best, best_loss.misfit, &trials);
             fit.estimates = estimates;
             fit.misfit_ratio = Some(ratio);
+            fit.roughness = Some(roughness);
             fit.simulated += probes;
         } else {
             fit.estimates = Self::estimates_at(&best, |_| None);
@@ -1404,11 +1484,11 @@ impl Grounder {
         unit: &[f64],
         fitted: f64,
         trials: &[(Gait, Features)],
-    ) -> (Vec<KnobEstimate>, f64, usize) {
+    ) -> (Vec<KnobEstimate>, f64, Roughness, usize) {
         if !fitted.is_finite() {
             // No point of the fit reproduced the trials at all: nothing to
             // probe about.
-            return (Self::priors_at(unit), 1.0, 0);
+            return (Self::priors_at(unit), 1.0, Roughness::of(&[], fitted), 0);
         }
         // One prior sd of each knob, in its unit interval.
         let sd_unit: Vec<f64> = Knob::ALL
@@ -1427,33 +1507,40 @@ impl Grounder {
             })
             .collect();
         let design = ProbeDesign::about(&room);
-        let points: Vec<Vec<f64>> = design
-            .displacements
-            .iter()
-            .map(|d| {
-                unit.iter()
-                    .zip(d)
-                    .zip(&sd_unit)
-                    .map(|((&u, &d), &h)| (u + d * h).clamp(0.0, 1.0))
-                    .collect()
-            })
-            .collect();
+        let at = |d: &[f64]| -> Vec<f64> {
+            unit.iter()
+                .zip(d)
+                .zip(&sd_unit)
+                .map(|((&u, &d), &h)| (u + d * h).clamp(0.0, 1.0))
+                .collect()
+        };
+        let mut rng =
+            ChaCha8Rng::seed_from_u64(mix(&[self.seed, self.fits as u64, JITTER_POINTS as u64]));
+        let mut points: Vec<Vec<f64>> = design.displacements.iter().map(|d| at(d)).collect();
+        for _ in 0..JITTER_POINTS {
+            let d: Vec<f64> = (0..unit.len())
+                .map(|_| JITTER_SD * rng.sample::<f64, _>(StandardNormal))
+                .collect();
+            points.push(at(&d));
+        }
         // The data say what they say whatever the fit's weighting
         // ([`MisfitScales`]), so the probes compare the trials' misfit
         // itself, half of it being the data term.
-        let misfits = self.misfits(&points, trials);
+        let mut misfits = self.misfits(&points, trials);
+        let roughness = Roughness::of(&misfits.split_off(design.displacements.len()), fitted);
         let expected = Self::expected_misfit(trials) - Knob::ALL.len() as f64;
         let ratio = if expected > 0.0 {
-            (fitted / expected).max(1.0)
+            (roughness.level / expected).max(1.0)
         } else {
             1.0
         };
-        let rises = data_term_rises(&misfits, fitted, ratio);
-        let identifications = design.read(&rises, &Knob::ALL);
+        let rises = data_term_rises(&misfits, roughness.level, ratio);
+        let identifications = design.read(&rises, roughness.rise_noise(ratio), &Knob::ALL);
         let estimates = Self::estimates_at(unit, |i| Some(identifications[i]));
         (
             estimates,
             ratio,
+            roughness,
             points.len() * trials.len() * self.config.replicates,
         )
     }
@@ -1815,15 +1902,21 @@ pub(crate) mod tests {
         assert_eq!((first.trials, first.dropped), (4, 1));
         // Only the fit asked to identify probes the knobs, two losses each
         // and one per pair over the 4 trials (fewer where a knob sits on a
-        // bound).
+        // bound), and the loss's jitter at JITTER_POINTS more.
         assert!(first.estimates.iter().all(|e| e.identification.is_none()));
         assert!(second.estimates.iter().all(|e| e.identification.is_some()));
         let n = Knob::ALL.len();
         let probes = second.simulated - first.simulated;
         assert!(
-            probes > 0 && probes <= (2 * n + n * (n - 1) / 2) * 4,
+            probes > JITTER_POINTS * 4 && probes <= (2 * n + n * (n - 1) / 2 + JITTER_POINTS) * 4,
             "{probes}"
         );
+        assert!(
+            second
+                .roughness
+                .is_some_and(|r| r.points == JITTER_POINTS && r.sd >= 0.0)
+        );
+        assert_eq!(first.roughness, None, "only an identifying fit measures it");
         assert_eq!(first.unidentified().len(), Knob::ALL.len());
         assert!(
             second.loss <= first.loss && first.loss < 0.7 * first.start_loss,
@@ -1871,7 +1964,7 @@ pub(crate) mod tests {
         // A rise of 8 a sd away on both sides: rejected at face value, not
         // when the fit misses its trials 10 times over (the rises are
         // divided by the misfit ratio before they are read).
-        let read = |rises: &[f64]| design.read(rises, &[Knob::FootFriction])[0];
+        let read = |rises: &[f64]| design.read(rises, 0.0, &[Knob::FootFriction])[0];
         // Misfits of 20 and 8 over a fit's 4: rises of 8 and 2, or 0.8 and
         // 0.2 read 10 times weaker.
         let rises = |ratio| data_term_rises(&[20.0, 8.0], 4.0, ratio);
@@ -1892,14 +1985,14 @@ pub(crate) mod tests {
         // loss's rise over 0.04 sd would read as a curvature of 1250 rises.
         let at_bound = ProbeDesign::about(&[[0.04, 5.0]]);
         assert_eq!(at_bound.displacements, vec![vec![1.0]]);
-        let at_bound = at_bound.read(&[0.5], &[Knob::FootFriction])[0];
+        let at_bound = at_bound.read(&[0.5], 0.0, &[Knob::FootFriction])[0];
         assert!(!at_bound.pinned);
         assert!((at_bound.posterior_sd - prior.sd / 2.0f64.sqrt()).abs() < 1e-12);
         // No room on either side: no probe, and the prior's spread.
         let none = ProbeDesign::about(&[[0.0, 0.0]]);
         assert!(none.displacements.is_empty());
         assert!(ProbeDesign::about(&[[0.3, 0.49]]).displacements.is_empty());
-        let none = none.read(&[], &[Knob::FootFriction])[0];
+        let none = none.read(&[], 0.0, &[Knob::FootFriction])[0];
         assert!(!none.pinned && none.posterior_sd == prior.sd);
     }
 
@@ -1938,7 +2031,7 @@ pub(crate) mod tests {
             ([[5.0, 0.5], [0.6, 5.0]], [0.7, -0.4]),
         ] {
             let design = ProbeDesign::about(&room);
-            let got = design.read(&rises_of(&design, quadratic(g)), &knobs);
+            let got = design.read(&rises_of(&design, quadratic(g)), 0.0, &knobs);
             for i in 0..2 {
                 let sd = got[i].posterior_sd / priors[i].sd;
                 assert!(
@@ -1961,7 +2054,7 @@ pub(crate) mod tests {
         let pair = design.pairs[0].probe;
         for failed in [f64::INFINITY, f64::NAN] {
             rises[pair] = failed;
-            for (i, id) in design.read(&rises, &knobs).iter().enumerate() {
+            for (i, id) in design.read(&rises, 0.0, &knobs).iter().enumerate() {
                 assert!(id.pinned, "{failed}: {i}: {id:?}");
                 assert!(
                     id.trades_with.is_some_and(|(_, c)| c.abs() < 1e-9),
@@ -1969,6 +2062,38 @@ pub(crate) mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn a_rough_loss_must_rise_beyond_its_jitter_to_pin_a_knob() {
+        let prior = Knob::FootFriction.prior();
+        let design = ProbeDesign::about(&[[5.0, 5.0]]);
+        let read = |noise| design.read(&[3.0, 3.0], noise, &[Knob::FootFriction])[0];
+        // A rise of 3 a sd away each way: pinned on a smooth loss
+        // (precision 2 (3 + 3) / 2 + 1 = 7 prior sds⁻²) ...
+        let smooth = read(0.0);
+        assert!(smooth.pinned);
+        assert!((smooth.posterior_sd - prior.sd / 7.0f64.sqrt()).abs() < 1e-12);
+        // ... not when the loss jitters by 1 at a point: each rise is read
+        // at 3 - 1.645, under the 1.92 bound, and the posterior widens.
+        let rough = read(1.0);
+        assert!(!rough.pinned && !rough.identified_alone);
+        let precision = 2.0 * (3.0 - Z_ONE_SIDED_95) + 1.0;
+        assert!((rough.posterior_sd - prior.sd / precision.sqrt()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_roughness_is_the_scattered_points_spread_and_skips_failed_ones() {
+        let r = Roughness::of(&[10.0, 12.0, f64::INFINITY, 14.0, f64::NAN], 5.0);
+        assert_eq!((r.level, r.sd, r.points), (12.0, 2.0, 3));
+        // A rise's noise: half the misfit's sd (the data term), with the
+        // level's own uncertainty, read as the rises are (ratio times weaker).
+        let noise = 0.5 * 2.0 * (1.0f64 + 1.0 / 3.0).sqrt() / 2.0;
+        assert!((r.rise_noise(2.0) - noise).abs() < 1e-12);
+        // Fewer than two finite points: the fit's own misfit, no jitter.
+        let lone = Roughness::of(&[f64::INFINITY, 9.0], 5.0);
+        assert_eq!((lone.level, lone.sd, lone.points), (5.0, 0.0, 1));
+        assert_eq!(lone.rise_noise(1.0), 0.0);
     }
 
     #[test]
@@ -2017,6 +2142,7 @@ pub(crate) mod tests {
             dropped: 0,
             simulated: 0,
             misfit_ratio: Some(1.0),
+            roughness: None,
             seconds: 0.0,
         };
         assert_eq!(fit.unidentified(), vec![knob.key(), knob.key()]);
@@ -2037,6 +2163,7 @@ pub(crate) mod tests {
         // other following or not.
         let apart = design.read(
             &rises_of(&design, |d| 0.5 * k * (d[0] * d[0] + d[1] * d[1])),
+            0.0,
             &knobs,
         );
         for (i, id) in apart.iter().enumerate() {
@@ -2052,6 +2179,7 @@ pub(crate) mod tests {
         // with the other following, by nothing.
         let ridge = design.read(
             &rises_of(&design, |d| 0.5 * k * (d[0] - d[1]).powi(2)),
+            0.0,
             &knobs,
         );
         for (i, id) in ridge.iter().enumerate() {

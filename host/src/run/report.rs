@@ -12,7 +12,7 @@ use crate::choice::Choice;
 use crate::evaluator::Evaluation;
 use crate::experiment::mean_sd;
 use crate::experiment::plot::{self, Figure, Line, Marker, Panel, Series, Style};
-use crate::grounding::{IDENTIFIED_WITHIN, KnobEstimate, TruthCheck, Verdict};
+use crate::grounding::{IDENTIFIED_WITHIN, JITTER_SD, KnobEstimate, TruthCheck, Verdict};
 use crate::interleave::{BestFrom, Outcome, Recentre, Restart};
 use crate::search::Search;
 
@@ -497,6 +497,16 @@ fn grounding_section(
             "\nThe last fit reproduces its trials {ratio:.1} times worse than the noise of a \
              repeated trial would explain (its data term's reduced χ², at least 1): the sd and \
              identification above are widened by it."
+        );
+    }
+    if let Some(r) = last.roughness.filter(|r| r.points >= 2) {
+        let _ = writeln!(
+            s,
+            "\nThe trials' misfit about the fit, at {} points scattered {JITTER_SD} prior sd from \
+             it, is {:.2} ± {:.2} (a walk is chaotic: its loss is rough at every scale); \
+             each probe's rise is read from that mean, not from the fit's own luckiest misfit, \
+             and must exceed that jitter.",
+            r.points, r.level, r.sd
         );
     }
     if let (Some(truth), Some(grounder)) = (truth, outcome.grounder.as_ref())
