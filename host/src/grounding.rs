@@ -767,7 +767,7 @@ impl Roughness {
 }
 
 /// Points of a fit's [`Roughness`]: one CMA-ES generation's worth.
-const JITTER_POINTS: usize = LAMBDA;
+pub const JITTER_POINTS: usize = LAMBDA;
 
 /// How far a [`Roughness`] point is scattered about the fit, in prior sds
 /// per knob (a normal draw's sd): far enough to draw the chaotic trials
