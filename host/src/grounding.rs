@@ -819,6 +819,21 @@ impl Fit {
             .map(|e| e.knob.key())
             .collect()
     }
+
+    /// The knobs not identified, in words: "within 20 %: a, b" or "within
+    /// 20 %: none".
+    pub fn unidentified_in_words(&self) -> String {
+        let knobs = self.unidentified();
+        format!(
+            "within {:.0} %: {}",
+            100.0 * IDENTIFIED_WITHIN,
+            if knobs.is_empty() {
+                "none".to_owned()
+            } else {
+                knobs.join(", ")
+            }
+        )
+    }
 }
 
 /// A fit's loss at a point, and the part of it the trials make.
@@ -2146,6 +2161,15 @@ pub(crate) mod tests {
             seconds: 0.0,
         };
         assert_eq!(fit.unidentified(), vec![knob.key(), knob.key()]);
+        assert_eq!(
+            fit.unidentified_in_words(),
+            "within 20 %: servo.strength, servo.strength"
+        );
+        let all_identified = Fit {
+            estimates: vec![fine],
+            ..fit
+        };
+        assert_eq!(all_identified.unidentified_in_words(), "within 20 %: none");
     }
 
     #[test]

@@ -373,21 +373,13 @@ fn verdict_in_words(estimate: &KnobEstimate) -> String {
 /// The comment atop `grounded.toml`: what it is and how to reuse it.
 fn grounded_header(outcome: &Outcome, folder: &RunFolder) -> String {
     let last = outcome.grounding.last();
-    let unidentified = last
-        .map(|f| f.unidentified().join(", "))
-        .unwrap_or_default();
     format!(
         "The learning simulation grounded in this run's real trials: {} fit(s), the last\n\
-         to {} trial(s). Knobs the data could not identify within {:.0} %: {}.\n\
+         to {} trial(s). Knobs the data could not identify {}.\n\
          Reuse it as the learning simulation: simulation = \"{}\"",
         outcome.grounding.len(),
         last.map_or(0, |f| f.trials),
-        100.0 * IDENTIFIED_WITHIN,
-        if unidentified.is_empty() {
-            "none"
-        } else {
-            &unidentified
-        },
+        last.map_or_else(|| "(no fit ran)".to_owned(), |f| f.unidentified_in_words()),
         folder.path(files::GROUNDED).display()
     )
 }

@@ -489,20 +489,14 @@ fn learn(
         let unidentified = outcome
             .grounding
             .last()
-            .map(|f| f.unidentified().join(", "))
+            .map(|f| f.unidentified_in_words())
             .unwrap_or_default();
         text += &format!(
             "grounding: {} fits in {seconds:.1} s of the learning's {:.1} s; the simulation as \
-             fitted: {dir}/{}; not identified by the data within {:.0} %: {}\n",
+             fitted: {dir}/{}; not identified by the data {unidentified}\n",
             outcome.grounding.len(),
             learning_seconds,
             files::GROUNDED,
-            100.0 * gaitlab_host::grounding::IDENTIFIED_WITHIN,
-            if unidentified.is_empty() {
-                "none".to_owned()
-            } else {
-                unidentified
-            },
         );
     }
     text += &format!(
