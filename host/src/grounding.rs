@@ -771,8 +771,9 @@ pub const JITTER_POINTS: usize = LAMBDA;
 
 /// How far a [`Roughness`] point is scattered about the fit, in prior sds
 /// per knob (a normal draw's sd): far enough to draw the chaotic trials
-/// anew, near enough that a quadratic bowl a rise of 50 deep a sd away
-/// moves the misfit by under 0.1.
+/// anew, near enough that a bowl whose data term rises by 50 a sd away
+/// along every knob moves the misfit by 0.3 on average (7 knobs × 100 ×
+/// 0.02²), where the whole trials' jitter is tens to hundreds.
 pub const JITTER_SD: f64 = 0.02;
 
 /// The one-sided 95 % point of the standard normal.
@@ -1529,6 +1530,8 @@ impl Grounder {
                 .map(|((&u, &d), &h)| (u + d * h).clamp(0.0, 1.0))
                 .collect()
         };
+        // A stream of its own, salted apart from the fit's CMA-ES one: the
+        // fit and what the learner does with it are as without it.
         let mut rng =
             ChaCha8Rng::seed_from_u64(mix(&[self.seed, self.fits as u64, JITTER_POINTS as u64]));
         let mut points: Vec<Vec<f64>> = design.displacements.iter().map(|d| at(d)).collect();
