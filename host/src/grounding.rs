@@ -643,10 +643,10 @@ impl ProbeDesign {
     /// eigenvalues), plus the priors' identity is the posterior precision;
     /// its inverse's diagonal gives each knob's marginal posterior, whose
     /// precision beyond the prior's is the curvature of the data term with
-    /// the other knobs following (the profile). A knob is identified when
-    /// both rise by more than the 95 % likelihood-ratio bound a prior sd
-    /// away: alone on every side, and followed. With no pair interacting,
-    /// the two agree.
+    /// the other knobs following (the profile). A knob is pinned when both
+    /// rise by more than the 95 % likelihood-ratio bound a prior sd away:
+    /// alone on every side, and followed. With no pair interacting, the two
+    /// agree.
     ///
     /// `noise` is the sd of a rise owed to the loss's roughness alone
     /// ([`Roughness`]): a knob's own rises are read at their one-sided 95 %
@@ -729,7 +729,8 @@ fn data_term_rises(misfits: &[f64], level: f64, ratio: f64) -> Vec<f64> {
 /// would not move. A chaotic walk's misfit moves there by a fall's second
 /// or a sway's phase, and the fit itself, the best of many such draws, sits
 /// below their mean by luck; its probes' rises are read from the mean, and
-/// their jitter is what a rise must exceed.
+/// a knob's own rises at their one-sided 95 % lower bound given the jitter
+/// ([`Roughness::rise_noise`]).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Roughness {
     /// The misfit's mean over the scattered points.
@@ -1302,8 +1303,9 @@ impl Grounder {
     /// Fits the knobs to the most recent [`GroundingConfig::trials`] usable
     /// trials of `real` (given oldest first) and keeps the fit; with
     /// `identify`, probes what the trials identify too (two more losses per
-    /// knob and one per pair of knobs, a `ProbeDesign`: the learner asks it
-    /// of its last fit only). With no usable
+    /// knob and one per pair of knobs, a `ProbeDesign`, and
+    /// [`JITTER_POINTS`] for its [`Roughness`]: the learner asks it of its
+    /// last fit only). With no usable
     /// trial the fit stays where it was.
     pub fn fit(&mut self, real: &[RealTrial<'_>], identify: bool) -> Result<Fit, HostError> {
         let started = Instant::now();
@@ -1354,7 +1356,7 @@ impl Grounder {
                 self.estimates(&best, best_loss.misfit, &trials);
             fit.estimates = estimates;
             fit.misfit_ratio = Some(ratio);
-            fit.roughness = Some(roughness);
+            fit.roughness = roughness;
             fit.simulated += probes;
         } else {
             fit.estimates = Self::estimates_at(&best, |_| None);
@@ -1484,8 +1486,11 @@ impl Grounder {
     /// Each knob's identification at the fit `unit` (where the trials'
     /// misfit is `fitted`): the knobs probed a prior sd about the fit,
     /// alone and in pairs ([`ProbeDesign`]), and what the data term of the
-    /// loss says of them, widened by the fit's misfit ratio (returned
-    /// second; the third value is the trials the probes simulated).
+    /// loss says of them, read from the loss's [`Roughness`] about the fit
+    /// (`fitted` when none of its points reproduced the trials) and
+    /// widened by the fit's misfit ratio. Returned with them: the ratio,
+    /// the roughness (`None` when nothing was probed) and the trials the
+    /// probes simulated.
     ///
     /// The loss's scales are the noise of a repeated trial; a simulation
     /// that cannot reproduce its trials that closely (a model of merged
@@ -1500,11 +1505,11 @@ impl Grounder {
         unit: &[f64],
         fitted: f64,
         trials: &[(Gait, Features)],
-    ) -> (Vec<KnobEstimate>, f64, Roughness, usize) {
+    ) -> (Vec<KnobEstimate>, f64, Option<Roughness>, usize) {
         if !fitted.is_finite() {
             // No point of the fit reproduced the trials at all: nothing to
             // probe about.
-            return (Self::priors_at(unit), 1.0, Roughness::of(&[], fitted), 0);
+            return (Self::priors_at(unit), 1.0, None, 0);
         }
         // One prior sd of each knob, in its unit interval.
         let sd_unit: Vec<f64> = Knob::ALL
@@ -1558,7 +1563,7 @@ impl Grounder {
         (
             estimates,
             ratio,
-            roughness,
+            Some(roughness),
             points.len() * trials.len() * self.config.replicates,
         )
     }

@@ -486,9 +486,10 @@ fn grounding_section(
         );
         let _ = writeln!(
             s,
-            "\nThe last fit reproduces its trials {ratio:.1} times worse than the noise of a \
-             repeated trial would explain (its data term's reduced χ², at least 1): the sd and \
-             identification above are widened by it."
+            "\nAbout the last fit, the simulation reproduces its trials {ratio:.1} times worse \
+             than the noise of a repeated trial would explain (the data term's reduced χ² at \
+             the misfit's mean below, at least 1): the sd and identification above are widened \
+             by it."
         );
     }
     if let Some(r) = last.roughness.filter(|r| r.points >= 2) {
@@ -497,7 +498,8 @@ fn grounding_section(
             "\nThe trials' misfit about the fit, at {} points scattered {JITTER_SD} prior sd from \
              it, is {:.2} ± {:.2} (a walk is chaotic: its loss is rough at every scale); \
              each probe's rise is read from that mean, not from the fit's own luckiest misfit, \
-             and must exceed that jitter.",
+             and a knob's own rises at their one-sided 95 % lower bound given that spread \
+             (1.645 times half of it, with the mean's own uncertainty, over the misfit ratio).",
             r.points, r.level, r.sd
         );
     }

@@ -484,13 +484,9 @@ fn learn(
             round + 1
         );
     }
-    if !outcome.grounding.is_empty() {
+    if let Some(last) = outcome.grounding.last() {
         let seconds: f64 = outcome.grounding.iter().map(|f| f.seconds).sum();
-        let unidentified = outcome
-            .grounding
-            .last()
-            .map(|f| f.unidentified_in_words())
-            .unwrap_or_default();
+        let unidentified = last.unidentified_in_words();
         text += &format!(
             "grounding: {} fits in {seconds:.1} s of the learning's {:.1} s; the simulation as \
              fitted: {dir}/{}; not identified by the data {unidentified}\n",
