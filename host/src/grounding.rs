@@ -729,8 +729,8 @@ fn data_term_rises(misfits: &[f64], level: f64, ratio: f64) -> Vec<f64> {
 /// would not move. A chaotic walk's misfit moves there by a fall's second
 /// or a sway's phase, and the fit itself, the best of many such draws, sits
 /// below their mean by luck; its probes' rises are read from the mean, and
-/// a knob's own rises at their one-sided 95 % lower bound given the jitter
-/// ([`Roughness::rise_noise`]).
+/// a knob's own rises at their one-sided 95 % lower bound given the
+/// jitter.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Roughness {
     /// The misfit's mean over the scattered points.
