@@ -286,7 +286,8 @@ fn a_grounded_run_writes_its_fitted_simulation_and_resumes_exactly() {
         "## Grounding",
         "`servo.strength`",
         "`body.mass_scale.torso`",
-        "its data term's reduced χ²",
+        "the data term's reduced χ² at the misfit's mean",
+        "The trials' misfit about the fit, at 8 points scattered 0.02 prior sd",
     ] {
         assert!(summary.contains(needle), "{needle} in\n{summary}");
     }
