@@ -14,8 +14,8 @@
 //! # The loss
 //!
 //! For knob values `θ`, each fitted real trial `j` is simulated (its gait,
-//! the first [`GroundingConfig::seconds`] of it, by default the whole
-//! trial) in the learning simulation with `θ` applied, and compared with
+//! the first [`GroundingConfig::seconds`] of it, by default 2 s) in the
+//! learning simulation with `θ` applied, and compared with
 //! the real trial over the same span:
 //!
 //! ```text
@@ -44,15 +44,24 @@
 //! multiplied by one factor fitted with the knobs (the profile likelihood:
 //! the data term becomes `N/2 (ln(D/N) + 1)` for a misfit `D` above its
 //! expectation `N`), so that a simulation that cannot reproduce its trials
-//! leans on the priors rather than chasing the misfit. A shorter span is
-//! cheaper but does not reach the end position: fitted to 8 trials' first
-//! 5 s only (falls and accelerometer), the
-//! grounded learner's `X*` walked 857 mm where the interpolating one's
-//! walked 1009 (`gaitlab experiment walk`, 3 seeds on heavy-battery), its
-//! simulation sure of the sway and wrong about the progress; fitted to 4
-//! whole trials with their end positions, `best.toml` walks 998 mm against
-//! the interpolating learner's 1020 (`gaitlab learn walk --seed 0..2`, each
-//! re-measured on 5 trials).
+//! leans on the priors rather than chasing the misfit.
+//!
+//! # Which span
+//!
+//! A span shorter than the trial is cheaper but does not reach the end
+//! position. The whole trial fits the fitness itself, and its loss is the
+//! roughest: a walk is chaotic, and a fiftieth of a prior sd from a fit of
+//! 4 whole trials their misfit is 1.9 to 5 times the fit's on 7 seeds of
+//! 10, so such a fit is the luckiest of its draws and identifies nothing
+//! once its probes must beat that jitter. The first 2 s of 20 trials (the
+//! default) give a loss smooth enough near the fit (its jitter 3-23 % of
+//! the misfit, where the whole trials' is 10-98 %) that the knobs it names
+//! are right: servo strength on 6 seeds of 10 and torso mass on 2, all
+//! within 20 % of the stand-in's (`docs/experiments/grounding-recovery`).
+//! Both learn alike on the built-in robots (-9 mm, t = -0.03, 9 paired
+//! runs), and neither better than the interpolating learner (0.81x-0.98x
+//! with 2 s): the learning model merges their 22 joints, and what grounds
+//! the knobs does not ground that.
 //!
 //! # What the data identify
 //!
@@ -365,15 +374,20 @@ pub struct GroundingConfig {
 }
 
 impl Default for GroundingConfig {
-    /// Whole trials (the end position is the fitness), so only the 4 most
-    /// recent, and 32 evaluations: a fit simulates 132 trials' worth (the
-    /// last fit 140 more for the identification's 35 probes), against the 420
-    /// trials of a run's generations with the paper's h = 5.
+    /// The first 2 s of the 20 most recent trials (a real evaluation's
+    /// worth), 128 evaluations: a fit simulates 129 × 40 s, about 260
+    /// whole trials' worth, and the last fit's identification 43 × 40 s
+    /// more. On the recovery stand-in every knob this fit calls identified
+    /// was within 20 % of the truth (8 of 8 over 10 seeds), where 4 whole
+    /// trials with their end position, 32 evaluations (the default until
+    /// 2026-12-25), identified none once read with their loss's roughness;
+    /// it learns as they did on the built-in robots, in 14-22 % of a run
+    /// (`docs/experiments/grounding-recovery`).
     fn default() -> Self {
         GroundingConfig {
-            evaluations: 32,
-            seconds: 20.0,
-            trials: 4,
+            evaluations: 128,
+            seconds: 2.0,
+            trials: 20,
             scales: MisfitScales::Assumed,
             replicates: 1,
         }

@@ -1027,9 +1027,12 @@ impl RunConfig {
                       start, that the fitted simulation must reproduce (when the robot fell, \
                       its accelerometer's spread and its mean in each eighth of the gait \
                       cycle, and where it ended when the span reaches the trial's end), in s. \
-                      The default, the whole 20-s walk, fits the end position, the fitness \
-                      itself; 5 s fits four times faster and learned worse (857 against \
-                      1009 mm on heavy-battery). At least 1.",
+                      The default, the first 2 s, misses the end position and is smooth \
+                      enough to identify knobs: the whole 20-s walk fits the fitness itself, \
+                      but a walk is chaotic and its loss so rough that its fit identified \
+                      none on the recovery stand-in, where 2 s named servo strength or torso \
+                      mass within 20 % on 8 seeds of 10 (docs/experiments/grounding-recovery). \
+                      At least 1.",
             },
             Key {
                 name: "grounding_trials",
