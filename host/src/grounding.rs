@@ -662,12 +662,13 @@ impl ProbeDesign {
     /// alone on every side, and followed. With no pair interacting, the two
     /// agree.
     ///
-    /// `noise` is the sd of a rise owed to the loss's roughness alone
-    /// ([`Roughness`]): a knob's own rises are read at their one-sided 95 %
-    /// lower bound, `r - 1.645 noise`, in its curvature and its rejection,
-    /// so that a rough loss's jitter is not read as certainty (a pair's
-    /// cross term, a difference of rises, is read as measured).
-    fn read(&self, rises: &[f64], noise: f64, knobs: &[Knob]) -> Vec<Identification> {
+    /// `allowance` is what the loss's roughness alone may add to a rise
+    /// ([`Roughness::rise_allowance`]): a knob's own rises are read at
+    /// their one-sided 95 % lower bound, `r - allowance`, in its curvature
+    /// and its rejection, so that a rough loss's jitter is not read as
+    /// certainty (a pair's cross term, a difference of rises, is read as
+    /// measured).
+    fn read(&self, rises: &[f64], allowance: f64, knobs: &[Knob]) -> Vec<Identification> {
         let n = self.axial.len();
         // A probe whose simulation failed has an infinite (or NaN) misfit:
         // on the diagonal, a rise far beyond any bound; across a pair, no
@@ -679,7 +680,7 @@ impl ProbeDesign {
                 rises[p].min(FAILED_RISE)
             }
         };
-        let own_rise = |p: usize| rise(p) - Z_ONE_SIDED_95 * noise;
+        let own_rise = |p: usize| rise(p) - allowance;
         let step = |p: usize, i: usize| self.displacements[p][i];
         let mut h = DMatrix::<f64>::zeros(n, n);
         for (i, probes) in self.axial.iter().enumerate() {
@@ -771,13 +772,16 @@ impl Roughness {
         }
     }
 
-    /// The sd of a probe's rise (data term, `ratio` times weaker) owed to
-    /// the jitter: the probe's own and the level's.
-    fn rise_noise(&self, ratio: f64) -> f64 {
+    /// The one-sided 95 % bound of a probe's rise (data term, `ratio`
+    /// times weaker) owed to the jitter alone: the probe's own draw and the
+    /// level's, `sd √(1 + 1/n)`, with Student's t for the sd's `n - 1`
+    /// degrees of freedom, as `sd` is measured on the `n` points.
+    fn rise_allowance(&self, ratio: f64) -> f64 {
         if self.points < 2 {
             return 0.0;
         }
-        0.5 * self.sd * (1.0 + 1.0 / self.points as f64).sqrt() / ratio
+        let t = T_ONE_SIDED_95[self.points - 2];
+        t * 0.5 * self.sd * (1.0 + 1.0 / self.points as f64).sqrt() / ratio
     }
 }
 
@@ -791,8 +795,11 @@ pub const JITTER_POINTS: usize = LAMBDA;
 /// 0.02²), where the whole trials' jitter is tens to hundreds.
 pub const JITTER_SD: f64 = 0.02;
 
-/// The one-sided 95 % point of the standard normal.
-const Z_ONE_SIDED_95: f64 = 1.644_854;
+/// The one-sided 95 % points of Student's t with 1, 2, ... degrees of
+/// freedom, as many as a [`Roughness`] can have (its points less one).
+const T_ONE_SIDED_95: [f64; JITTER_POINTS - 1] = [
+    6.313_752, 2.919_986, 2.353_363, 2.131_847, 2.015_048, 1.943_180, 1.894_579,
+];
 
 /// What one fit did.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -1572,7 +1579,7 @@ impl Grounder {
             1.0
         };
         let rises = data_term_rises(&misfits, roughness.level, ratio);
-        let identifications = design.read(&rises, roughness.rise_noise(ratio), &Knob::ALL);
+        let identifications = design.read(&rises, roughness.rise_allowance(ratio), &Knob::ALL);
         let estimates = Self::estimates_at(unit, |i| Some(identifications[i]));
         (
             estimates,
@@ -2105,17 +2112,17 @@ pub(crate) mod tests {
     fn a_rough_loss_must_rise_beyond_its_jitter_to_pin_a_knob() {
         let prior = Knob::FootFriction.prior();
         let design = ProbeDesign::about(&[[5.0, 5.0]]);
-        let read = |noise| design.read(&[3.0, 3.0], noise, &[Knob::FootFriction])[0];
+        let read = |allowance| design.read(&[3.0, 3.0], allowance, &[Knob::FootFriction])[0];
         // A rise of 3 a sd away each way: pinned on a smooth loss
         // (precision 2 (3 + 3) / 2 + 1 = 7 prior sds⁻²) ...
         let smooth = read(0.0);
         assert!(smooth.pinned);
         assert!((smooth.posterior_sd - prior.sd / 7.0f64.sqrt()).abs() < 1e-12);
-        // ... not when the loss jitters by 1 at a point: each rise is read
-        // at 3 - 1.645, under the 1.92 bound, and the posterior widens.
-        let rough = read(1.0);
+        // ... not when the loss's jitter may add 1.5 to a rise: each is
+        // read at 3 - 1.5, under the 1.92 bound, and the posterior widens.
+        let rough = read(1.5);
         assert!(!rough.pinned && !rough.identified_alone);
-        let precision = 2.0 * (3.0 - Z_ONE_SIDED_95) + 1.0;
+        let precision: f64 = 2.0 * (3.0 - 1.5) + 1.0;
         assert!((rough.posterior_sd - prior.sd / precision.sqrt()).abs() < 1e-12);
     }
 
@@ -2123,14 +2130,20 @@ pub(crate) mod tests {
     fn the_roughness_is_the_scattered_points_spread_and_skips_failed_ones() {
         let r = Roughness::of(&[10.0, 12.0, f64::INFINITY, 14.0, f64::NAN], 5.0);
         assert_eq!((r.level, r.sd, r.points), (12.0, 2.0, 3));
-        // A rise's noise: half the misfit's sd (the data term), with the
-        // level's own uncertainty, read as the rises are (ratio times weaker).
-        let noise = 0.5 * 2.0 * (1.0f64 + 1.0 / 3.0).sqrt() / 2.0;
-        assert!((r.rise_noise(2.0) - noise).abs() < 1e-12);
+        // A rise's allowance: half the misfit's sd (the data term), with
+        // the level's own uncertainty, read as the rises are (ratio times
+        // weaker), at t's one-sided 95 % point for the 2 degrees of freedom
+        // of an sd of 3 points (2.920, where a known sd's would be 1.645).
+        let allowance = 2.919_986 * 0.5 * 2.0 * (1.0f64 + 1.0 / 3.0).sqrt() / 2.0;
+        assert!((r.rise_allowance(2.0) - allowance).abs() < 1e-12);
+        let of_eight = Roughness::of(&[10.0, 12.0, 14.0, 10.0, 12.0, 14.0, 10.0, 14.0], 5.0);
+        assert_eq!(of_eight.points, JITTER_POINTS);
+        let per_sd = of_eight.rise_allowance(1.0) / (0.5 * of_eight.sd * (1.125f64).sqrt());
+        assert!((per_sd - 1.894_579).abs() < 1e-12, "{per_sd}");
         // Fewer than two finite points: the fit's own misfit, no jitter.
         let lone = Roughness::of(&[f64::INFINITY, 9.0], 5.0);
         assert_eq!((lone.level, lone.sd, lone.points), (5.0, 0.0, 1));
-        assert_eq!(lone.rise_noise(1.0), 0.0);
+        assert_eq!(lone.rise_allowance(1.0), 0.0);
     }
 
     #[test]

@@ -499,8 +499,12 @@ fn grounding_section(
              it, is {:.2} ± {:.2} (a walk is chaotic: its loss is rough at every scale); \
              each probe's rise is read from that mean, not from the fit's own luckiest misfit, \
              and a knob's own rises at their one-sided 95 % lower bound given that spread \
-             (1.645 times half of it, with the mean's own uncertainty, over the misfit ratio).",
-            r.points, r.level, r.sd
+             (half of it, with the mean's own uncertainty, over the misfit ratio, times \
+             Student's t for its {} degrees of freedom).",
+            r.points,
+            r.level,
+            r.sd,
+            r.points - 1
         );
     }
     if let (Some(truth), Some(grounder)) = (truth, outcome.grounder.as_ref())
