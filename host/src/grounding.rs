@@ -56,12 +56,12 @@
 //! once its probes must beat that jitter. The first 2 s of 20 trials (the
 //! default) give a loss smooth enough near the fit (its jitter 3-23 % of
 //! the misfit, where the whole trials' is 10-98 %) that the knobs it names
-//! are right: servo strength on 6 seeds of 10 and torso mass on 2, all
+//! are right: servo strength on 8 seeds of 20 and torso mass on 3, all
 //! within 20 % of the stand-in's (`docs/experiments/grounding-recovery`).
-//! Both learn alike on the built-in robots (-9 mm, t = -0.03, 9 paired
-//! runs), and neither better than the interpolating learner (0.81x-0.98x
-//! with 2 s): the learning model merges their 22 joints, and what grounds
-//! the knobs does not ground that.
+//! Both learn alike on the built-in robots (+4 mm, t = 0.02, 15 paired
+//! runs), and neither better than the interpolating learner (0.84x /
+//! 1.01x / 0.86x with 2 s, 10 seeds): the learning model merges their 22
+//! joints, and what grounds the knobs does not ground that.
 //!
 //! # What the data identify
 //!
@@ -378,7 +378,8 @@ impl Default for GroundingConfig {
     /// worth), 128 evaluations: a fit simulates 129 × 40 s, about 260
     /// whole trials' worth, and the last fit's identification 43 × 40 s
     /// more. On the recovery stand-in every knob this fit calls identified
-    /// was within 20 % of the truth (8 of 8 over 10 seeds), where 4 whole
+    /// was within 20 % of the truth (11 of 11 over 20 seeds, 10 of them
+    /// run only after it was chosen), where 4 whole
     /// trials with their end position, 32 evaluations (the default until
     /// 2026-12-25), identified none once read with their loss's roughness;
     /// it learns as they did on the built-in robots, in 14-22 % of a run

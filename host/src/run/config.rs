@@ -1031,7 +1031,7 @@ impl RunConfig {
                       enough to identify knobs: the whole 20-s walk fits the fitness itself, \
                       but a walk is chaotic and its loss so rough that its fit identified \
                       none on the recovery stand-in, where 2 s named servo strength or torso \
-                      mass within 20 % on 8 seeds of 10 (docs/experiments/grounding-recovery). \
+                      mass within 20 % on 11 seeds of 20 (docs/experiments/grounding-recovery). \
                       At least 1.",
             },
             Key {
