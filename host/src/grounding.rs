@@ -781,7 +781,9 @@ impl Roughness {
         if self.points < 2 {
             return 0.0;
         }
-        let t = T_ONE_SIDED_95[self.points - 2];
+        // Beyond the table (more points than JITTER_POINTS), its last
+        // entry: a bound a little wider than the exact one.
+        let t = T_ONE_SIDED_95[(self.points - 2).min(T_ONE_SIDED_95.len() - 1)];
         t * 0.5 * self.sd * (1.0 + 1.0 / self.points as f64).sqrt() / ratio
     }
 }
@@ -2140,6 +2142,13 @@ pub(crate) mod tests {
         let of_eight = Roughness::of(&[10.0, 12.0, 14.0, 10.0, 12.0, 14.0, 10.0, 14.0], 5.0);
         assert_eq!(of_eight.points, JITTER_POINTS);
         let per_sd = of_eight.rise_allowance(1.0) / (0.5 * of_eight.sd * (1.125f64).sqrt());
+        assert!((per_sd - 1.894_579).abs() < 1e-12, "{per_sd}");
+        // More points than the table reaches: its last entry, no panic.
+        let many = Roughness::of(
+            &[10.0, 12.0, 14.0, 10.0, 12.0, 14.0, 10.0, 14.0, 12.0, 12.0],
+            5.0,
+        );
+        let per_sd = many.rise_allowance(1.0) / (0.5 * many.sd * (1.1f64).sqrt());
         assert!((per_sd - 1.894_579).abs() < 1e-12, "{per_sd}");
         // Fewer than two finite points: the fit's own misfit, no jitter.
         let lone = Roughness::of(&[f64::INFINITY, 9.0], 5.0);
