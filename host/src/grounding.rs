@@ -50,10 +50,10 @@
 //!
 //! A span shorter than the trial is cheaper but does not reach the end
 //! position. The whole trial fits the fitness itself, and its loss is the
-//! roughest: a walk is chaotic, and a fiftieth of a prior sd from a fit of
-//! 4 whole trials their misfit is 1.9 to 5 times the fit's on 7 seeds of
-//! 10, so such a fit is the luckiest of its draws and identifies nothing
-//! once its probes must beat that jitter. The first 2 s of 20 trials (the
+//! roughest: a walk is chaotic, and a fiftieth of a prior sd from a fit to
+//! 4 whole trials, the trials' misfit is 1.9 to 5 times the fit's on 7
+//! seeds of 10. Such a fit is the luckiest of its draws, and identifies
+//! nothing once its probes must beat that jitter. The first 2 s of 20 trials (the
 //! default) give a loss smooth enough near the fit (its jitter 3-23 % of
 //! the misfit, where the whole trials' is 10-98 %) that the knobs it names
 //! are right: servo strength on 8 seeds of 20 and torso mass on 3, all
@@ -379,10 +379,10 @@ impl Default for GroundingConfig {
     /// whole trials' worth, and the last fit's identification 43 × 40 s
     /// more. On the recovery stand-in every knob this fit calls identified
     /// was within 20 % of the truth (11 of 11 over 20 seeds, 10 of them
-    /// run only after it was chosen), where 4 whole
-    /// trials with their end position, 32 evaluations (the default until
-    /// 2026-12-25), identified none once read with their loss's roughness;
-    /// it learns as they did on the built-in robots, in 14-22 % of a run
+    /// run only after it was chosen), where 4 whole trials with their end
+    /// position in 32 evaluations (the default until 2026-12-25)
+    /// identified none once read with their loss's roughness; it learns as
+    /// they did on the built-in robots, in 12-22 % of a run
     /// (`docs/experiments/grounding-recovery`).
     fn default() -> Self {
         GroundingConfig {
