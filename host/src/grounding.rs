@@ -53,10 +53,10 @@
 //! roughest: a walk is chaotic, and a fiftieth of a prior sd from a fit to
 //! 4 whole trials, the trials' misfit is 1.9 to 5 times the fit's on 7
 //! seeds of 10. Such a fit is the luckiest of its draws, and identifies
-//! nothing once its probes must beat that jitter. The first 2 s of 20 trials (the
-//! default) give a loss smooth enough near the fit (its jitter 3-23 % of
-//! the misfit, where the whole trials' is 10-98 %) that the knobs it names
-//! are right: servo strength on 8 seeds of 20 and torso mass on 3, all
+//! nothing once its probes must beat that jitter. The first 2 s of 20
+//! trials (the default) give a loss smooth enough near the fit (its jitter
+//! 3-23 % of the misfit, where the whole trials' is 10-98 %) that the
+//! knobs it names are right: servo strength on 8 seeds of 20 and torso mass on 3, all
 //! within 20 % of the stand-in's (`docs/experiments/grounding-recovery`).
 //! Both learn alike on the built-in robots (+4 mm, t = 0.02, 15 paired
 //! runs), and neither better than the interpolating learner (0.84x /
