@@ -164,3 +164,52 @@ fn an_experiment_refuses_the_ceiling_of_another_robot_or_behaviour() {
         assert!(!out.exists(), "{ceiling} created the folder");
     }
 }
+
+/// `experiment ceiling --from FILE` climbs from the gait in the file, which
+/// is re-measured beside the searches' finalists; a file of the other
+/// behaviour is refused by name before any trial or folder.
+#[test]
+fn a_ceiling_searches_from_a_given_gait() {
+    let dir = scratch("ceiling-from");
+    let docs = concat!(env!("CARGO_MANIFEST_DIR"), "/../docs/experiments");
+    let kick = format!("{docs}/ceiling-kick-heavy-battery/ceiling.toml");
+    let out = dir.join("kick");
+    let ceiling = |behaviour: &str, out: &Path| {
+        let mut args: Vec<std::ffi::OsString> = [
+            "experiment",
+            "ceiling",
+            behaviour,
+            "--real",
+            "reality:heavy-battery",
+            "--trials",
+            "20",
+            "--sigma",
+            "0.05",
+            "--from",
+            &kick,
+            "--out",
+        ]
+        .map(Into::into)
+        .to_vec();
+        args.push(out.into());
+        args
+    };
+    let table = ok(&ceiling("kick", &out));
+    assert!(
+        table.contains(&format!("from {kick} at initial step 0.05")),
+        "{table}"
+    );
+    assert!(table.contains(&format!("| the start, {kick}: ")), "{table}");
+    assert!(out.join("ceiling.toml").exists());
+    // The start's 8 trials, in the table and in ceiling.json.
+    let json = std::fs::read_to_string(out.join("ceiling.json")).unwrap();
+    assert!(json.contains("\"origin\": \"start\""), "{json}");
+
+    let walk = dir.join("walk");
+    let err = fails(&ceiling("walk", &walk));
+    assert!(
+        err.contains("ceiling.toml") && err.contains("kick"),
+        "{err}"
+    );
+    assert!(!walk.exists(), "the refused ceiling created its folder");
+}

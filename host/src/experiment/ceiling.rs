@@ -5,7 +5,9 @@
 //! default by 3x on a robot whose ceiling is 30x has not.
 //!
 //! The search spends `trials` real trials with one of two optimisers, both
-//! started at the defaults:
+//! started at the defaults or at a gait given ([`CeilingConfig::start`],
+//! `--from FILE`: a ceiling is only as high as the hill it climbs, and a
+//! learner that walks farther than the ceiling has found a higher one):
 //! - [`Optimiser::Cmaes`] (the default): CMA-ES ([`crate::cma`]) in the unit
 //!   cube, samples folded into it at the bounds, ranked with fallen trials
 //!   last (those that stood longer first);
@@ -23,8 +25,9 @@
 //! A search's best single measurement on a noisy robot is the top of many
 //! draws of noise, so the searches end by judging means: the best
 //! `finalists` distinct gaits measured during each search (and, for CMA-ES,
-//! its final mean, the strategy's own estimate of the optimum) are measured
-//! `finalist_trials` more times each, the one whose mean less one standard
+//! its final mean, the strategy's own estimate of the optimum) and the
+//! start itself (so that a search cannot report less than where it began)
+//! are measured `finalist_trials` more times each, the one whose mean less one standard
 //! error is highest is chosen (the learner's rule for `best.toml`, so that
 //! a gait that falls in one trial of eight is not the ceiling for its seven
 //! lucky ones), and that gait is measured on `final_trials` fresh trials,
@@ -53,17 +56,17 @@ use crate::space::SearchSpace;
 /// finalist `k` the number `FRESH + k`, the chosen gait `FRESH + FINAL`.
 const FRESH: u64 = u64::MAX - 16;
 const FINAL: u64 = 15;
-/// The most finalists of all searches together, final means included:
-/// each has a generation number of its own below `FINAL`.
+/// The most finalists of all searches together, final means and the start
+/// included: each has a generation number of its own below `FINAL`.
 const MAX_FINALISTS: usize = FINAL as usize - 1;
 
 /// The optimiser of the ceiling's search.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Optimiser {
-    /// CMA-ES from the defaults.
+    /// CMA-ES from the start.
     Cmaes,
-    /// The paper's GA from the defaults, every trial real.
+    /// The paper's GA from the start, every trial real.
     Ga,
 }
 
@@ -92,6 +95,15 @@ impl Optimiser {
     }
 }
 
+/// A gait the searches start from, other than the defaults.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Start {
+    /// Where it came from, for the table (a file's path).
+    pub name: String,
+    /// The gait, in the unit cube.
+    pub x: Vec<f64>,
+}
+
 /// How the ceiling is searched.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CeilingConfig {
@@ -99,6 +111,8 @@ pub struct CeilingConfig {
     pub learner: RunConfig,
     /// The optimiser.
     pub optimiser: Optimiser,
+    /// The gait every search starts from (`None`: the behaviour's defaults).
+    pub start: Option<Start>,
     /// Real trials the search spends (generations of `population`).
     pub trials: usize,
     /// Individuals per generation.
@@ -138,6 +152,7 @@ impl CeilingConfig {
         CeilingConfig {
             learner,
             optimiser: Optimiser::Cmaes,
+            start: None,
             trials: Self::DEFAULT_TRIALS,
             population: 20,
             sigmas: Self::DEFAULT_SIGMAS.to_vec(),
@@ -181,26 +196,28 @@ impl CeilingConfig {
                 "finalists and their trials must be at least 1".to_owned(),
             );
         }
+        // Each search's finalists, and the start.
         let per_search = self.finalists_per_search();
-        if per_search > MAX_FINALISTS {
+        if per_search + 1 > MAX_FINALISTS {
             return bad(
                 "finalists",
                 format!(
                     "must be at most {}, found {}",
-                    MAX_FINALISTS - (per_search - self.finalists),
+                    MAX_FINALISTS - 1 - (per_search - self.finalists),
                     self.finalists
                 ),
             );
         }
-        if self.searches() * per_search > MAX_FINALISTS {
+        if self.searches() * per_search + 1 > MAX_FINALISTS {
             return bad(
                 "sigma",
                 format!(
-                    "{} steps, {} searches of {per_search} finalists each, are more than the \
-                     {MAX_FINALISTS} finalists a ceiling measures: give at most {} steps",
+                    "{} steps, {} searches of {per_search} finalists each and the start, are \
+                     more than the {MAX_FINALISTS} finalists a ceiling measures: give at most \
+                     {} steps",
                     self.searches(),
                     self.searches(),
-                    MAX_FINALISTS / per_search
+                    (MAX_FINALISTS - 1) / per_search
                 ),
             );
         }
@@ -219,7 +236,16 @@ impl CeilingConfig {
         self.searches()
             * (self.generations() * self.population
                 + self.finalists_per_search() * self.finalist_trials)
+            + self.finalist_trials
             + self.final_trials
+    }
+
+    /// The gait the searches start from, in the unit cube, and its name.
+    pub fn start<'a>(&'a self, space: &SearchSpace) -> (Vec<f64>, &'a str) {
+        match &self.start {
+            Some(start) => (start.x.clone(), start.name.as_str()),
+            None => (space.default_unit(), "the defaults"),
+        }
     }
 
     /// The finalists each search hands to the fresh trials: its best
@@ -242,20 +268,31 @@ impl CeilingConfig {
     }
 }
 
+/// Where a finalist came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Origin {
+    /// One of the best gaits search `k` measured (an index into
+    /// [`Ceiling::searches`]).
+    Measured(usize),
+    /// CMA-ES's final mean of search `k`.
+    Centre(usize),
+    /// The gait the searches started from.
+    Start,
+}
+
 /// One finalist: where it came from and what it measured.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Finalist {
     /// The point in the unit cube.
     pub x: Vec<f64>,
-    /// Its best single trial in the search (NaN for the final mean, which
-    /// the search never measured).
+    /// Its best single trial in the search (NaN for a final mean or the
+    /// start, which the search never measured).
     pub best_single: f64,
     /// Its fresh trials' fitness (empty until measured).
     pub fresh: Vec<f64>,
-    /// Whether it is CMA-ES's final mean.
-    pub centre: bool,
-    /// The search it came from (an index into [`Ceiling::searches`]).
-    pub search: usize,
+    /// Where it came from.
+    pub origin: Origin,
 }
 
 impl Finalist {
@@ -312,6 +349,8 @@ pub struct Ceiling {
     pub real: String,
     /// The optimiser that searched.
     pub optimiser: Optimiser,
+    /// Where the searches started: `the defaults`, or a file's path.
+    pub start: String,
     /// Trials spent by the searches themselves.
     pub search_trials: usize,
     /// The searches' trials that fell.
@@ -346,17 +385,19 @@ impl Ceiling {
         let several = self.searches.len() > 1;
         let _ = writeln!(
             t,
-            "robot `{}`; {} {} of {} real trials{} ({} fell){}, then {} gaits re-measured\n",
+            "robot `{}`; {} {} of {} real trials{} ({} fell) from {}{}, then {} gaits \
+             re-measured\n",
             self.real,
             self.optimiser.title(),
             if several { "searches" } else { "search" },
             self.search_trials,
             if several { " in all" } else { "" },
             self.search_falls,
+            self.start,
             match steps.len() {
                 0 => String::new(),
-                1 => format!(" from initial step {}", steps[0]),
-                _ => format!(" from initial steps {}", steps.join(" and ")),
+                1 => format!(" at initial step {}", steps[0]),
+                _ => format!(" at initial steps {}", steps.join(" and ")),
             },
             self.finalists.len()
         );
@@ -375,14 +416,14 @@ impl Ceiling {
             number(self.chosen_best_single(), 1)
         );
         for (k, f) in self.finalists.iter().enumerate() {
-            let from = match self.searches.get(f.search).and_then(|s| s.sigma) {
+            let from = |search: usize| match self.searches.get(search).and_then(|s| s.sigma) {
                 Some(step) if self.searches.len() > 1 => format!(" (step {step})"),
                 _ => String::new(),
             };
-            let what = if f.centre {
-                format!("the search's final mean{from}")
-            } else {
-                format!("finalist {}{from}", k + 1)
+            let what = match f.origin {
+                Origin::Measured(search) => format!("finalist {}{}", k + 1, from(search)),
+                Origin::Centre(search) => format!("the search's final mean{}", from(search)),
+                Origin::Start => format!("the start, {}", self.start),
             };
             let (mean, sd) = f.fresh_mean_sd();
             let _ = writeln!(
@@ -499,6 +540,16 @@ pub fn search(
     observer: &mut dyn Observer,
 ) -> Result<Ceiling, HostError> {
     config.validate()?;
+    let (start, start_name) = config.start(space);
+    if start.len() != space.len() || !start.iter().all(|x| (0.0..=1.0).contains(x)) {
+        return Err(HostError::InvalidConfig {
+            key: "from",
+            message: format!(
+                "{start_name} is not a gait of this search space ({} parameters in the unit cube)",
+                space.len()
+            ),
+        });
+    }
     let seed = config.learner.seed;
     let mut searches = Vec::new();
     let mut finalists: Vec<Finalist> = Vec::new();
@@ -509,15 +560,15 @@ pub fn search(
             centre,
             sigmas,
         } = match config.optimiser {
-            Optimiser::Cmaes => cma_search(config, k, space, real, observer)?,
+            Optimiser::Cmaes => cma_search(config, k, &start, real, observer)?,
             Optimiser::Ga => Searched {
-                measured: ga_search(config, space, real, observer)?,
+                measured: ga_search(config, space, &start, real, observer)?,
                 centre: None,
                 sigmas: Vec::new(),
             },
         };
         search_trials += measured.len();
-        finalists.extend(finalists_of(&measured, centre, config.finalists, k));
+        finalists.extend(finalists_of(&measured, centre, config.finalists, k, &start));
         searches.push(SearchRun {
             sigma: (config.optimiser == Optimiser::Cmaes).then(|| config.sigmas[k]),
             falls: measured.iter().filter(|(_, e)| e.fell).count(),
@@ -528,15 +579,14 @@ pub fn search(
                 .collect(),
         });
     }
-    if finalists.is_empty() {
-        finalists.push(Finalist {
-            x: space.default_unit(),
-            best_single: f64::NAN,
-            fresh: Vec::new(),
-            centre: false,
-            search: 0,
-        });
-    }
+    // Last, so that the finalists of a search from the defaults keep the
+    // trial seeds they had before the start was one.
+    finalists.push(Finalist {
+        x: start,
+        best_single: f64::NAN,
+        fresh: Vec::new(),
+        origin: Origin::Start,
+    });
 
     let mut fresh = |x: &[f64], which: u64, count: usize| -> Result<Vec<_>, HostError> {
         let batch: Vec<Candidate<'_>> = (0..count as u64)
@@ -551,11 +601,12 @@ pub fn search(
     let chosen = finalists
         .iter()
         .max_by(|a, b| a.lower_bound().total_cmp(&b.lower_bound()))
-        .expect("there is always a finalist");
+        .expect("the start is always a finalist");
     let trials = fresh(&chosen.x, FINAL, config.final_trials)?;
     Ok(Ceiling {
         real: real.label(),
         optimiser: config.optimiser,
+        start: start_name.to_owned(),
         search_trials,
         search_falls: searches.iter().map(|s| s.falls).sum(),
         searches,
@@ -567,15 +618,16 @@ pub fn search(
 
 /// A search's finalists: its best `count` distinct gaits that stood, by
 /// their best single trial, and its final mean (`centre`) unless it is one
-/// of them.
+/// of them; never the start, which is a finalist of its own.
 fn finalists_of(
     measured: &Measured,
     centre: Option<Vec<f64>>,
     count: usize,
     search: usize,
+    start: &[f64],
 ) -> Vec<Finalist> {
     let mut candidates: Vec<(Vec<f64>, f64)> = Vec::new();
-    for (x, e) in measured.iter().filter(|(_, e)| !e.fell) {
+    for (x, e) in measured.iter().filter(|(x, e)| !e.fell && x != start) {
         match candidates.iter_mut().find(|(c, _)| c == x) {
             Some(entry) => entry.1 = entry.1.max(e.fitness),
             None => candidates.push((x.clone(), e.fitness)),
@@ -589,17 +641,15 @@ fn finalists_of(
             x,
             best_single,
             fresh: Vec::new(),
-            centre: false,
-            search,
+            origin: Origin::Measured(search),
         })
         .collect();
-    if let Some(x) = centre.filter(|x| !finalists.iter().any(|f| f.x == *x)) {
+    if let Some(x) = centre.filter(|x| x != start && !finalists.iter().any(|f| f.x == *x)) {
         finalists.push(Finalist {
             x,
             best_single: f64::NAN,
             fresh: Vec::new(),
-            centre: true,
-            search,
+            origin: Origin::Centre(search),
         });
     }
     finalists
@@ -618,10 +668,11 @@ struct Searched {
     sigmas: Vec<f64>,
 }
 
-/// The paper's GA, every trial real, from the defaults.
+/// The paper's GA, every trial real, from `start`.
 fn ga_search(
     config: &CeilingConfig,
     space: &SearchSpace,
+    start: &[f64],
     real: &mut dyn Evaluator,
     observer: &mut dyn Observer,
 ) -> Result<Measured, HostError> {
@@ -629,7 +680,7 @@ fn ga_search(
     learner.ga.population = config.population;
     learner.real_count = config.population;
     learner.rounds = config.generations();
-    let outcome = real_only(&learner, space.default_unit(), real, observer)?;
+    let outcome = real_only(&learner, start.to_vec(), real, observer)?;
     Ok(outcome
         .history
         .iter()
@@ -658,19 +709,19 @@ fn summarise(trials: &[(Vec<f64>, Evaluation)], sigma: Option<f64>) -> Generatio
     }
 }
 
-/// CMA-ES from the defaults with step `config.sigmas[k]`; also returns its
+/// CMA-ES from `start` with step `config.sigmas[k]`; also returns its
 /// final mean and its step size after each generation. Search `k` numbers
 /// its generations from `k` times a search's (its samples and trial seeds
 /// are its own; the first search is the single search of before).
 fn cma_search(
     config: &CeilingConfig,
     k: usize,
-    space: &SearchSpace,
+    start: &[f64],
     real: &mut dyn Evaluator,
     observer: &mut dyn Observer,
 ) -> Result<Searched, HostError> {
     let seed = config.learner.seed;
-    let mut cma = CmaEs::new(space.default_unit(), config.sigmas[k], config.population)?;
+    let mut cma = CmaEs::new(start.to_vec(), config.sigmas[k], config.population)?;
     let mut measured = Vec::with_capacity(config.trials);
     let mut sigmas = Vec::with_capacity(config.generations());
     let first = k * config.generations();
@@ -783,16 +834,28 @@ mod tests {
             assert_eq!(ceiling.result.fitness.len(), 3);
             assert_eq!(count.get(), config.real_trials(), "{optimiser:?}");
             // CMA-ES searches from each of its two steps, the GA once;
-            // each search brings its 5 finalists and (CMA-ES) its mean.
+            // each search brings its 5 finalists and (CMA-ES) its mean,
+            // and the start (the defaults) is measured last.
             let cmaes = optimiser == Optimiser::Cmaes;
             let searches = if cmaes { 2 } else { 1 };
             assert_eq!(ceiling.searches.len(), searches);
             assert_eq!(ceiling.search_trials, 400 * searches);
-            let centres = ceiling.finalists.iter().filter(|f| f.centre).count();
+            let centres = (ceiling.finalists.iter())
+                .filter(|f| matches!(f.origin, Origin::Centre(_)))
+                .count();
             assert_eq!(centres, usize::from(cmaes) * searches);
-            assert_eq!(ceiling.finalists.len(), searches * 5 + centres);
+            assert_eq!(ceiling.finalists.len(), searches * 5 + centres + 1);
+            let start = ceiling.finalists.last().unwrap();
+            assert_eq!(start.origin, Origin::Start);
+            assert_eq!(start.x, space.default_unit());
+            assert_eq!(start.fresh, vec![default; config.finalist_trials]);
+            assert_eq!(ceiling.start, "the defaults");
             for (k, search) in ceiling.searches.iter().enumerate() {
-                let from = ceiling.finalists.iter().filter(|f| f.search == k).count();
+                let from = (ceiling.finalists.iter())
+                    .filter(
+                        |f| matches!(f.origin, Origin::Measured(s) | Origin::Centre(s) if s == k),
+                    )
+                    .count();
                 assert_eq!(from, 5 + usize::from(cmaes), "search {k}");
                 assert_eq!(search.sigma, cmaes.then(|| config.sigmas[k]));
                 assert_eq!(search.generations.len(), 40);
@@ -819,7 +882,11 @@ mod tests {
             );
             assert!(table.contains(optimiser.title()), "{table}");
             let single = ceiling.chosen_best_single();
-            assert_eq!(single.is_nan(), best.centre, "only a final mean has none");
+            assert_eq!(
+                single.is_nan(),
+                best.origin != Origin::Measured(0) && best.origin != Origin::Measured(1),
+                "only a final mean or the start has none"
+            );
             // What `experiment walk --ceiling` reads back from its folder.
             let dir = std::env::temp_dir().join(format!(
                 "gaitlab-ceiling-{}-{optimiser:?}",
@@ -860,13 +927,61 @@ mod tests {
     }
 
     #[test]
+    fn a_search_from_a_given_gait_climbs_from_it_and_cannot_end_below_it() {
+        let space = SearchSpace::from_schema(&Behaviour::Walk.schema());
+        let mut config = CeilingConfig::new(RunConfig::default());
+        config.trials = 40;
+        config.population = 10;
+        config.final_trials = 3;
+        // Started at the bowl's top, nothing the searches find is as high:
+        // the start itself is the ceiling, and the table says where it was.
+        let top = vec![0.7; space.len()];
+        config.start = Some(Start {
+            name: "top.toml".to_owned(),
+            x: top.clone(),
+        });
+        for optimiser in Optimiser::ALL {
+            config.optimiser = optimiser;
+            let count = std::rc::Rc::new(std::cell::Cell::new(0));
+            let ceiling =
+                search(&config, &space, &mut bowl(&space, count), &mut NoObserver).unwrap();
+            assert_eq!(ceiling.chosen, top, "{optimiser:?}");
+            let (mean, _) = ceiling.result.mean_sd();
+            assert!((mean - 100.0).abs() < 1e-9, "{optimiser:?}: {mean}");
+            let start = ceiling.finalists.last().unwrap();
+            assert_eq!(start.origin, Origin::Start);
+            let table = ceiling.table("mm");
+            assert!(table.contains("from top.toml"), "{table}");
+            assert!(table.contains("| the start, top.toml:"), "{table}");
+        }
+        // A start from another space, or outside the cube, is refused by
+        // name before any trial.
+        for bad in [vec![0.5; 3], vec![1.5; space.len()]] {
+            config.start = Some(Start {
+                name: "bad.toml".to_owned(),
+                x: bad,
+            });
+            let count = std::rc::Rc::new(std::cell::Cell::new(0));
+            let err = search(
+                &config,
+                &space,
+                &mut bowl(&space, count.clone()),
+                &mut NoObserver,
+            )
+            .unwrap_err()
+            .to_string();
+            assert!(err.contains("`from`") && err.contains("bad.toml"), "{err}");
+            assert_eq!(count.get(), 0);
+        }
+    }
+
+    #[test]
     fn a_finalist_that_falls_once_loses_to_a_steadier_one_with_a_lower_mean() {
         let finalist = |fresh: Vec<f64>| Finalist {
             x: vec![0.5],
             best_single: 120.0,
             fresh,
-            centre: false,
-            search: 0,
+            origin: Origin::Measured(0),
         };
         // Seven trials of 100 mm and a fall (0): mean 87.5, sd 35.4, less
         // its standard error 75.0. Eight of 79-81: mean 80, less 0.4.
@@ -912,8 +1027,9 @@ mod tests {
         config.trials = 2000;
         config.finalists = MAX_FINALISTS;
         let err = config.validate().unwrap_err().to_string();
-        assert!(err.contains("`finalists`: must be at most 13"), "{err}");
-        // Three searches of 5 finalists and a final mean: 18, 14 at most.
+        assert!(err.contains("`finalists`: must be at most 12"), "{err}");
+        // Three searches of 5 finalists and a final mean, and the start:
+        // 19, 14 at most.
         config.finalists = 5;
         config.sigmas = vec![0.05, 0.05, 0.05];
         let err = config.validate().unwrap_err().to_string();

@@ -20,6 +20,7 @@ use gaitlab_host::experiment::fidelity::{self, FidelityConfig};
 use gaitlab_host::experiment::one_d::{self, OneDConfig};
 use gaitlab_host::experiment::robot::{self, CeilingReference, RobotConfig};
 use gaitlab_host::interleave::{EvaluationEvent, Observer};
+use gaitlab_host::param_file::ParamFile;
 use gaitlab_host::run::{RealSpec, RunConfig};
 use gaitlab_sim::{Environment, Simulator};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -105,6 +106,12 @@ pub struct CeilingArgs {
     /// them. [default: 0.05 and 0.1]
     #[arg(long = "sigma", value_name = "SIGMA")]
     pub sigmas: Vec<f64>,
+    /// Start every search from this gait (a parameter file of the
+    /// behaviour: a run's `best.toml`, a ceiling's `ceiling.toml`) instead
+    /// of the defaults: to climb on from the best gait known when a
+    /// learner has walked farther than the ceiling. [default: the defaults]
+    #[arg(long, value_name = "FILE")]
+    pub from: Option<PathBuf>,
 }
 
 /// Arguments of `gaitlab experiment fidelity`.
@@ -332,6 +339,7 @@ fn output_dir(out: &Option<PathBuf>, name: &str, behaviour: Behaviour) -> Result
 
 fn ceiling_experiment(args: &CeilingArgs) -> Result<()> {
     let behaviour = args.on.behaviour;
+    let space = gaitlab_host::space::SearchSpace::from_schema(&behaviour.schema());
     let config = CeilingConfig {
         trials: args.trials,
         optimiser: args.optimiser,
@@ -339,6 +347,17 @@ fn ceiling_experiment(args: &CeilingArgs) -> Result<()> {
             CeilingConfig::DEFAULT_SIGMAS.to_vec()
         } else {
             args.sigmas.clone()
+        },
+        start: match &args.from {
+            Some(path) => {
+                let gait = ParamFile::read_as(behaviour, path)?;
+                let values: Vec<f64> = gait.values().iter().map(|&v| f64::from(v)).collect();
+                Some(ceiling::Start {
+                    name: path.display().to_string(),
+                    x: space.to_unit(&values),
+                })
+            }
+            None => None,
         },
         ..CeilingConfig::new(learner_config(behaviour, &args.on)?)
     };
@@ -350,7 +369,6 @@ fn ceiling_experiment(args: &CeilingArgs) -> Result<()> {
         config.real_trials() as u64,
         format!("ceiling {}", behaviour.name()),
     );
-    let space = gaitlab_host::space::SearchSpace::from_schema(&behaviour.schema());
     let mut real = SimEvaluator::new(simulator, profile, behaviour);
     let found = ceiling::search(
         &config,
