@@ -26,13 +26,13 @@
 //! draws of noise, so the searches end by judging means: the best
 //! `finalists` distinct gaits measured during each search (and, for CMA-ES,
 //! its final mean, the strategy's own estimate of the optimum) and the
-//! start itself (so that a search cannot report less than where it began)
-//! are measured `finalist_trials` more times each, the one whose mean less one standard
-//! error is highest is chosen (the learner's rule for `best.toml`, so that
-//! a gait that falls in one trial of eight is not the ceiling for its seven
-//! lucky ones), and that gait is measured on `final_trials` fresh trials,
-//! which are the ceiling reported (mean ± sd, falls, coefficient of
-//! variation).
+//! start itself (so that no gait is chosen that measured worse than where
+//! the searches began) are measured `finalist_trials` more times each, the
+//! one whose mean less one standard error is highest is chosen (the
+//! learner's rule for `best.toml`, so that a gait that falls in one trial
+//! of eight is not the ceiling for its seven lucky ones), and that gait is
+//! measured on `final_trials` fresh trials, which are the ceiling reported
+//! (mean ± sd, falls, coefficient of variation).
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -367,7 +367,7 @@ pub struct Ceiling {
 
 impl Ceiling {
     /// The chosen gait's best single trial in the search (NaN when it is a
-    /// search's final mean, which the search never measured).
+    /// search's final mean or the start, which the search never measured).
     pub fn chosen_best_single(&self) -> f64 {
         (self.finalists.iter())
             .find(|f| f.x == self.chosen)
