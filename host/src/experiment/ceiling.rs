@@ -28,11 +28,22 @@
 //! its final mean, the strategy's own estimate of the optimum) and the
 //! start itself (so that no gait is chosen that measured worse than where
 //! the searches began) are measured `finalist_trials` more times each, the
-//! one whose mean less one standard error is highest is chosen (the
+//! best `contenders` of them by their mean less one standard error (the
 //! learner's rule for `best.toml`, so that a gait that falls in one trial
-//! of eight is not the ceiling for its seven lucky ones), and that gait is
-//! measured on `final_trials` fresh trials, which are the ceiling reported
-//! (mean ± sd, falls, coefficient of variation).
+//! of eight is not the ceiling for its seven lucky ones) `contender_trials`
+//! more, the one best by the same rule over all its trials is chosen, and
+//! that gait is measured on `final_trials` fresh trials, which are the
+//! ceiling reported (mean ± sd, falls, coefficient of variation).
+//!
+//! The second round is there because a stand-in robot's gait may be
+//! bimodal: it walks far in most trials and stays put, standing, in the
+//! others, as its trial noise decides. Of a dozen finalists, the one whose
+//! 8 trials missed its bad mode wins them. On waxed-floor, climbing from a
+//! learner's gait, a finalist measured 6447.5 ± 310.3 mm on 8 trials and
+//! 5330.4 ± 2586.8 mm (coefficient of variation 0.49) on the 20 fresh
+//! trials after it was chosen (one round, 8 trials each). A gait that stays
+//! put one trial in five shows no bad trial in 8 about one time in six
+//! (0.8⁸), in 20 about one time in a hundred (0.8²⁰).
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -124,6 +135,11 @@ pub struct CeilingConfig {
     pub finalists: usize,
     /// Fresh trials per finalist.
     pub finalist_trials: usize,
+    /// Finalists, the best by their mean less one standard error, measured
+    /// again before the choice.
+    pub contenders: usize,
+    /// Fresh trials more per contender.
+    pub contender_trials: usize,
     /// Fresh trials of the chosen gait: the reported ceiling.
     pub final_trials: usize,
 }
@@ -137,8 +153,8 @@ impl CeilingConfig {
     /// The defaults: CMA-ES, two searches of 2000 trials in generations of
     /// 20 (Hansen's default for 19 parameters is 12; more samples average
     /// the trial noise), from initial steps of 0.05 and 0.1 of each range,
-    /// the best 5 of each and each final mean measured 8 more times, the
-    /// chosen one 20 times.
+    /// the best 5 of each, each final mean and the start measured 8 more
+    /// times, the best 3 of them 12 times more, the chosen one 20 times.
     ///
     /// The steps: a stand-in robot's gaits that stand are a narrow region
     /// around the default (of 800 gaits drawn within 15 % of each range of
@@ -158,6 +174,8 @@ impl CeilingConfig {
             sigmas: Self::DEFAULT_SIGMAS.to_vec(),
             finalists: 5,
             finalist_trials: 8,
+            contenders: 3,
+            contender_trials: 12,
             final_trials: 20,
         }
     }
@@ -195,6 +213,9 @@ impl CeilingConfig {
                 "finalists",
                 "finalists and their trials must be at least 1".to_owned(),
             );
+        }
+        if self.contenders == 0 {
+            return bad("contenders", "must be at least 1, found 0".to_owned());
         }
         // Each search's finalists, and the start.
         let per_search = self.finalists_per_search();
@@ -237,6 +258,7 @@ impl CeilingConfig {
             * (self.generations() * self.population
                 + self.finalists_per_search() * self.finalist_trials)
             + self.finalist_trials
+            + self.contenders * self.contender_trials
             + self.final_trials
     }
 
@@ -588,21 +610,25 @@ pub fn search(
         origin: Origin::Start,
     });
 
-    let mut fresh = |x: &[f64], which: u64, count: usize| -> Result<Vec<_>, HostError> {
-        let batch: Vec<Candidate<'_>> = (0..count as u64)
-            .map(|k| Candidate::new(x, trial_seed(seed, Stream::Real, FRESH + which, k)))
+    // Finalist `k`'s trials are numbers 0, 1, ... of generation `FRESH + k`
+    // (a contender's second round goes on counting).
+    let chosen = race(&mut finalists, config, |finalist, k, count| {
+        let first = finalist.fresh.len() as u64;
+        let batch: Vec<Candidate<'_>> = (first..first + count as u64)
+            .map(|i| {
+                let seed = trial_seed(seed, Stream::Real, FRESH + k as u64, i);
+                Candidate::new(&finalist.x, seed)
+            })
             .collect();
-        real.evaluate(&batch)
-    };
-    for (k, finalist) in finalists.iter_mut().enumerate() {
-        let trials = fresh(&finalist.x, k as u64, config.finalist_trials)?;
-        finalist.fresh = trials.iter().map(|e| e.fitness).collect();
-    }
-    let chosen = finalists
-        .iter()
-        .max_by(|a, b| a.lower_bound().total_cmp(&b.lower_bound()))
-        .expect("the start is always a finalist");
-    let trials = fresh(&chosen.x, FINAL, config.final_trials)?;
+        let trials = real.evaluate(&batch)?;
+        finalist.fresh.extend(trials.iter().map(|e| e.fitness));
+        Ok(())
+    })?;
+    let chosen = &finalists[chosen];
+    let final_trials: Vec<Candidate<'_>> = (0..config.final_trials as u64)
+        .map(|i| Candidate::new(&chosen.x, trial_seed(seed, Stream::Real, FRESH + FINAL, i)))
+        .collect();
+    let trials = real.evaluate(&final_trials)?;
     Ok(Ceiling {
         real: real.label(),
         optimiser: config.optimiser,
@@ -614,6 +640,31 @@ pub fn search(
         chosen: chosen.x.clone(),
         finalists,
     })
+}
+
+/// Measures every finalist `config.finalist_trials` times and the best
+/// `config.contenders` of them `config.contender_trials` times more, with
+/// `measure(finalist, k, count)`; returns the index of the one whose mean
+/// less one standard error is then highest.
+fn race(
+    finalists: &mut [Finalist],
+    config: &CeilingConfig,
+    mut measure: impl FnMut(&mut Finalist, usize, usize) -> Result<(), HostError>,
+) -> Result<usize, HostError> {
+    for (k, finalist) in finalists.iter_mut().enumerate() {
+        measure(finalist, k, config.finalist_trials)?;
+    }
+    let best_first = |finalists: &[Finalist], order: &mut Vec<usize>| {
+        order.sort_by(|a, b| (finalists[*b].lower_bound()).total_cmp(&finalists[*a].lower_bound()))
+    };
+    let mut order: Vec<usize> = (0..finalists.len()).collect();
+    best_first(finalists, &mut order);
+    order.truncate(config.contenders);
+    for &k in &order {
+        measure(&mut finalists[k], k, config.contender_trials)?;
+    }
+    best_first(finalists, &mut order);
+    Ok(order[0])
 }
 
 /// A search's finalists: its best `count` distinct gaits that stood, by
@@ -861,14 +912,23 @@ mod tests {
                 assert_eq!(search.generations.len(), 40);
             }
             // The chosen gait is the finalist with the best fresh mean less
-            // one standard error, whichever search found it.
+            // one standard error, whichever search found it; the best 3
+            // were measured 12 times more.
             let best = ceiling
                 .finalists
                 .iter()
                 .max_by(|a, b| a.lower_bound().total_cmp(&b.lower_bound()))
                 .unwrap();
-            let measured = |f: &Finalist| f.fresh.len() == config.finalist_trials;
-            assert!(ceiling.finalists.iter().all(measured));
+            let trials = |n: usize| {
+                ceiling
+                    .finalists
+                    .iter()
+                    .filter(|f| f.fresh.len() == n)
+                    .count()
+            };
+            assert_eq!(trials(8 + 12), 3);
+            assert_eq!(trials(8), ceiling.finalists.len() - 3);
+            assert_eq!(best.fresh.len(), 20);
             assert_eq!(ceiling.chosen, best.x);
             let (mean, _) = ceiling.result.mean_sd();
             assert!(
@@ -973,6 +1033,52 @@ mod tests {
             assert!(err.contains("`from`") && err.contains("bad.toml"), "{err}");
             assert_eq!(count.get(), 0);
         }
+    }
+
+    #[test]
+    fn a_second_round_unmasks_a_gait_whose_first_trials_were_lucky() {
+        // Finalist 0 walks 120 but stays put (0) on its 10th, 15th and 20th
+        // trials; finalist 1 walks 100 every time, finalist 2 90 and 3 80.
+        let finalist = |k: usize| Finalist {
+            x: vec![k as f64],
+            best_single: f64::NAN,
+            fresh: Vec::new(),
+            origin: Origin::Measured(0),
+        };
+        let mut finalists: Vec<Finalist> = (0..4).map(finalist).collect();
+        let mut config = CeilingConfig::new(RunConfig::default());
+        config.contenders = 2;
+        let walk = |k: usize, i: usize| match k {
+            0 if i % 5 == 4 && i > 8 => 0.0,
+            0 => 120.0,
+            _ => 110.0 - 10.0 * k as f64,
+        };
+        let chosen = race(&mut finalists, &config, |f, k, count| {
+            let first = f.fresh.len();
+            f.fresh.extend((first..first + count).map(|i| walk(k, i)));
+            Ok(())
+        })
+        .unwrap();
+        // After 8 trials finalist 0 leads (120 against 100); after 20 its
+        // mean is 102 less a standard error of 9.8, and the steady one wins.
+        assert_eq!(chosen, 1);
+        let counts: Vec<usize> = finalists.iter().map(|f| f.fresh.len()).collect();
+        assert_eq!(counts, vec![20, 20, 8, 8]);
+        assert!(
+            finalists[0].lower_bound() < 100.0,
+            "{}",
+            finalists[0].lower_bound()
+        );
+        // With one round only, the lucky one would have been chosen.
+        let mut once: Vec<Finalist> = (0..4).map(finalist).collect();
+        config.contender_trials = 0;
+        let chosen = race(&mut once, &config, |f, k, count| {
+            let first = f.fresh.len();
+            f.fresh.extend((first..first + count).map(|i| walk(k, i)));
+            Ok(())
+        })
+        .unwrap();
+        assert_eq!(chosen, 0);
     }
 
     #[test]

@@ -93,9 +93,9 @@ pub struct CeilingArgs {
     /// Behaviour, configuration, robot and output folder.
     #[command(flatten)]
     pub on: StandInArgs,
-    /// Real trials each search spends (then its 5 finalists and its final
-    /// mean x 8, and 20 final trials of the best of them by mean less one
-    /// standard error).
+    /// Real trials each search spends (then its 5 finalists, its final mean
+    /// and the start x 8, the best 3 of them by mean less one standard
+    /// error x 12 more, and 20 final trials of the best of those).
     #[arg(long, default_value_t = CeilingConfig::DEFAULT_TRIALS)]
     pub trials: usize,
     /// The optimiser: CMA-ES, or the paper's GA with every trial real.
