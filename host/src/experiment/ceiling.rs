@@ -1039,46 +1039,41 @@ mod tests {
     fn a_second_round_unmasks_a_gait_whose_first_trials_were_lucky() {
         // Finalist 0 walks 120 but stays put (0) on its 10th, 15th and 20th
         // trials; finalist 1 walks 100 every time, finalist 2 90 and 3 80.
-        let finalist = |k: usize| Finalist {
-            x: vec![k as f64],
-            best_single: f64::NAN,
-            fresh: Vec::new(),
-            origin: Origin::Measured(0),
-        };
-        let mut finalists: Vec<Finalist> = (0..4).map(finalist).collect();
-        let mut config = CeilingConfig::new(RunConfig::default());
-        config.contenders = 2;
         let walk = |k: usize, i: usize| match k {
             0 if i % 5 == 4 && i > 8 => 0.0,
             0 => 120.0,
             _ => 110.0 - 10.0 * k as f64,
         };
-        let chosen = race(&mut finalists, &config, |f, k, count| {
-            let first = f.fresh.len();
-            f.fresh.extend((first..first + count).map(|i| walk(k, i)));
-            Ok(())
-        })
-        .unwrap();
+        let raced = |config: &CeilingConfig| {
+            let mut finalists: Vec<Finalist> = (0..4)
+                .map(|k| Finalist {
+                    x: vec![k as f64],
+                    best_single: f64::NAN,
+                    fresh: Vec::new(),
+                    origin: Origin::Measured(0),
+                })
+                .collect();
+            let chosen = race(&mut finalists, config, |f, k, count| {
+                let first = f.fresh.len();
+                f.fresh.extend((first..first + count).map(|i| walk(k, i)));
+                Ok(())
+            })
+            .unwrap();
+            (chosen, finalists)
+        };
+        let mut config = CeilingConfig::new(RunConfig::default());
+        config.contenders = 2;
+        let (chosen, finalists) = raced(&config);
         // After 8 trials finalist 0 leads (120 against 100); after 20 its
         // mean is 102 less a standard error of 9.8, and the steady one wins.
         assert_eq!(chosen, 1);
         let counts: Vec<usize> = finalists.iter().map(|f| f.fresh.len()).collect();
         assert_eq!(counts, vec![20, 20, 8, 8]);
-        assert!(
-            finalists[0].lower_bound() < 100.0,
-            "{}",
-            finalists[0].lower_bound()
-        );
+        let lucky = finalists[0].lower_bound();
+        assert!((lucky - (102.0 - 9.83)).abs() < 0.01, "{lucky}");
         // With one round only, the lucky one would have been chosen.
-        let mut once: Vec<Finalist> = (0..4).map(finalist).collect();
         config.contender_trials = 0;
-        let chosen = race(&mut once, &config, |f, k, count| {
-            let first = f.fresh.len();
-            f.fresh.extend((first..first + count).map(|i| walk(k, i)));
-            Ok(())
-        })
-        .unwrap();
-        assert_eq!(chosen, 0);
+        assert_eq!(raced(&config).0, 0);
     }
 
     #[test]
