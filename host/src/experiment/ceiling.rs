@@ -654,16 +654,16 @@ fn race(
     for (k, finalist) in finalists.iter_mut().enumerate() {
         measure(finalist, k, config.finalist_trials)?;
     }
-    let best_first = |finalists: &[Finalist], order: &mut Vec<usize>| {
+    let rank_by_bound = |finalists: &[Finalist], order: &mut Vec<usize>| {
         order.sort_by(|a, b| (finalists[*b].lower_bound()).total_cmp(&finalists[*a].lower_bound()))
     };
     let mut order: Vec<usize> = (0..finalists.len()).collect();
-    best_first(finalists, &mut order);
+    rank_by_bound(finalists, &mut order);
     order.truncate(config.contenders);
     for &k in &order {
         measure(&mut finalists[k], k, config.contender_trials)?;
     }
-    best_first(finalists, &mut order);
+    rank_by_bound(finalists, &mut order);
     Ok(order[0])
 }
 
