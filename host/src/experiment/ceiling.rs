@@ -610,25 +610,23 @@ pub fn search(
         origin: Origin::Start,
     });
 
-    // Finalist `k`'s trials are numbers 0, 1, ... of generation `FRESH + k`
-    // (a contender's second round goes on counting).
+    // Fresh trials `trials` of `x` in generation `FRESH + which`: finalist
+    // `k`'s are numbers 0, 1, ... of `FRESH + k` (a contender's second
+    // round goes on counting), the chosen gait's of `FRESH + FINAL`.
+    let mut fresh = |x: &[f64], which: u64, trials: std::ops::Range<u64>| {
+        let batch: Vec<Candidate<'_>> = trials
+            .map(|i| Candidate::new(x, trial_seed(seed, Stream::Real, FRESH + which, i)))
+            .collect();
+        real.evaluate(&batch)
+    };
     let chosen = race(&mut finalists, config, |finalist, k, count| {
         let first = finalist.fresh.len() as u64;
-        let batch: Vec<Candidate<'_>> = (first..first + count as u64)
-            .map(|i| {
-                let seed = trial_seed(seed, Stream::Real, FRESH + k as u64, i);
-                Candidate::new(&finalist.x, seed)
-            })
-            .collect();
-        let trials = real.evaluate(&batch)?;
+        let trials = fresh(&finalist.x, k as u64, first..first + count as u64)?;
         finalist.fresh.extend(trials.iter().map(|e| e.fitness));
         Ok(())
     })?;
     let chosen = &finalists[chosen];
-    let final_trials: Vec<Candidate<'_>> = (0..config.final_trials as u64)
-        .map(|i| Candidate::new(&chosen.x, trial_seed(seed, Stream::Real, FRESH + FINAL, i)))
-        .collect();
-    let trials = real.evaluate(&final_trials)?;
+    let trials = fresh(&chosen.x, FINAL, 0..config.final_trials as u64)?;
     Ok(Ceiling {
         real: real.label(),
         optimiser: config.optimiser,
